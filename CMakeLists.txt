@@ -1,0 +1,58 @@
+cmake_minimum_required(VERSION 3.22)
+project(delight VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+
+option(DELIGHT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(DELIGHT_BUILD_TESTS "Build the tests" ON)
+
+add_compile_options(-Wall -Wextra)
+if(DELIGHT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(TBB REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(OpenImageIO REQUIRED)
+find_package(pugixml REQUIRED)
+find_package(tinyobjloader REQUIRED)
+find_package(assimp REQUIRED)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(CLI11 QUIET)
+
+# One library per module; a module links only the modules to its left (DESIGN.md).
+function(delight_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  add_library(delight_${name} STATIC ${M_SOURCES})
+  target_include_directories(delight_${name} PUBLIC ${PROJECT_SOURCE_DIR}/include)
+  target_link_libraries(delight_${name} PUBLIC ${M_PUBLIC} PRIVATE ${M_PRIVATE})
+endfunction()
+
+delight_module(core SOURCES src/core/math.cpp src/core/error.cpp src/core/log.cpp src/core/parallel.cpp
+               PUBLIC fmt::fmt spdlog::spdlog TBB::tbb)
+delight_module(image SOURCES src/image/image.cpp PUBLIC delight_core PRIVATE OpenImageIO::OpenImageIO)
+delight_module(scene SOURCES src/scene/camera.cpp src/scene/texture.cpp src/scene/lights.cpp
+               # parser, builder, shapes, mesh files:
+               src/scene/scene.cpp src/scene/xml.cpp src/scene/builder.cpp src/scene/shapes.cpp src/scene/mesh_io.cpp
+               PUBLIC delight_image PRIVATE pugixml::pugixml tinyobjloader::tinyobjloader assimp::assimp)
+delight_module(trace SOURCES src/trace/tracer.cpp PUBLIC delight_scene PRIVATE embree)
+delight_module(render SOURCES src/render/render.cpp src/render/emitters.cpp PUBLIC delight_trace)
+
+add_executable(delight apps/delight/main.cpp)
+target_link_libraries(delight PRIVATE delight_render)
+if(TARGET CLI11::CLI11)
+  target_link_libraries(delight PRIVATE CLI11::CLI11)
+endif()
+
+if(DELIGHT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

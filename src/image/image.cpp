@@ -1,0 +1,98 @@
+#include "delight/image/image.h"
+
+#include <filesystem>
+#include <memory>
+
+#include <OpenImageIO/imageio.h>
+
+#include "delight/core/error.h"
+
+namespace delight::image {
+
+namespace fs = std::filesystem;
+
+Image read(const std::string& path, ImageInfo* info) {
+    if (!fs::exists(path)) throw Error(ErrorKind::IO, Location{path}, "file not found");
+    auto in = OIIO::ImageInput::open(path);
+    if (!in) throw Error(ErrorKind::IO, Location{path}, "cannot read image: " + OIIO::geterror());
+    const OIIO::ImageSpec& spec = in->spec();
+    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
+        throw Error(ErrorKind::IO, Location{path}, "image has no pixels");
+    Image img(spec.width, spec.height, spec.nchannels);
+    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.data().data()))
+        throw Error(ErrorKind::IO, Location{path}, "cannot decode image: " + in->geterror());
+    if (info) {
+        info->bits = int(spec.format.size() * 8);
+        bool is_int = spec.format.basetype == OIIO::TypeDesc::UINT8 || spec.format.basetype == OIIO::TypeDesc::UINT16 ||
+                      spec.format.basetype == OIIO::TypeDesc::INT8 || spec.format.basetype == OIIO::TypeDesc::INT16;
+        std::string cs = spec.get_string_attribute("oiio:ColorSpace");
+        info->srgb_encoded = is_int && cs != "Linear" && cs != "linear";
+    }
+    in->close();
+    return img;
+}
+
+static bool ext_is(const std::string& path, std::initializer_list<const char*> exts) {
+    std::string e = fs::path(path).extension().string();
+    for (auto& ch : e) ch = char(std::tolower(ch));
+    for (const char* x : exts)
+        if (e == x) return true;
+    return false;
+}
+
+void write(const Image& img, const std::string& path, bool half) {
+    bool ldr = ext_is(path, {".png", ".jpg", ".jpeg"});
+    const Image* src = &img;
+    Image encoded;
+    if (ldr) {
+        encoded = img;
+        for (int y = 0; y < img.height(); ++y)
+            for (int x = 0; x < img.width(); ++x)
+                for (int c = 0; c < std::min(3, img.channels()); ++c)
+                    encoded.at(x, y, c) = linear_to_srgb(std::clamp(img.at(x, y, c), 0.0f, 1.0f));
+        src = &encoded;
+    }
+    fs::path target(path);
+    fs::path tmp = target.parent_path() / (".tmp-" + target.filename().string());
+    if (!target.parent_path().empty() && !fs::exists(target.parent_path()))
+        throw Error(ErrorKind::IO, Location{path}, "folder does not exist");
+    {
+        auto out = OIIO::ImageOutput::create(path);
+        if (!out) throw Error(ErrorKind::IO, Location{path}, "unsupported image format: " + OIIO::geterror());
+        OIIO::TypeDesc fmt = ldr ? OIIO::TypeDesc::UINT8 : (half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT);
+        if (ext_is(path, {".hdr", ".pfm"})) fmt = OIIO::TypeDesc::FLOAT;
+        OIIO::ImageSpec spec(img.width(), img.height(), img.channels(), fmt);
+        if (ext_is(path, {".exr"})) spec.attribute("compression", "zip");
+        // OIIO picks the writer from the file name, so the temporary name keeps the extension.
+        tmp = target.parent_path() / (".tmp-" + target.stem().string() + target.extension().string());
+        if (!out->open(tmp.string(), spec))
+            throw Error(ErrorKind::IO, Location{path}, "cannot write image: " + out->geterror());
+        bool ok = out->write_image(OIIO::TypeDesc::FLOAT, src->data().data());
+        ok = out->close() && ok;
+        if (!ok) {
+            std::error_code ec;
+            fs::remove(tmp, ec);
+            throw Error(ErrorKind::IO, Location{path}, "cannot write image: " + out->geterror());
+        }
+    }
+    std::error_code ec;
+    fs::rename(tmp, target, ec);
+    if (ec) throw Error(ErrorKind::IO, Location{path}, "cannot rename temporary file: " + ec.message());
+}
+
+float srgb_to_linear(float v) {
+    return v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
+}
+
+float linear_to_srgb(float v) {
+    return v <= 0.0031308f ? v * 12.92f : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
+}
+
+void srgb_to_linear(Image& img) {
+    int nc = std::min(3, img.channels());
+    for (int y = 0; y < img.height(); ++y)
+        for (int x = 0; x < img.width(); ++x)
+            for (int c = 0; c < nc; ++c) img.at(x, y, c) = srgb_to_linear(img.at(x, y, c));
+}
+
+}  // namespace delight::image
