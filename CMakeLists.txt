@@ -48,6 +48,7 @@ delight_module(render SOURCES src/render/render.cpp src/render/emitters.cpp PUBL
 
 add_executable(delight apps/delight/main.cpp)
 target_link_libraries(delight PRIVATE delight_render)
+target_compile_definitions(delight PRIVATE DELIGHT_VERSION="${PROJECT_VERSION}")
 if(TARGET CLI11::CLI11)
   target_link_libraries(delight PRIVATE CLI11::CLI11)
 endif()

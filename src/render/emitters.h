@@ -1,0 +1,71 @@
+#pragma once
+/// Internal to the render module: next-event estimation over a scene's emitters (area lights by
+/// area-weighted triangle choice, point and spot lights), and the matching solid-angle pdf for
+/// BSDF-sampled hits on area lights (needed by MIS).
+#include <cstdint>
+#include <vector>
+
+#include "delight/core/math.h"
+#include "delight/scene/scene.h"
+
+namespace delight::render {
+
+/// One light sample seen from a reference point.
+struct LightSample {
+    Vec3f q;          ///< point on the light (its position for point / spot lights)
+    Vec3f nq;         ///< geometric normal at q (area lights only)
+    Vec3f wi;         ///< unit direction from the reference point towards q
+    float dist = 0;   ///< distance from the reference point to q
+    Color value{0.f}; ///< area: emitted radiance; point / spot: intensity × falloff / dist²
+    float pdf = 0;    ///< area: solid-angle pdf × selection probability; delta: selection probability
+    bool delta = false;  ///< point or spot light (no MIS, no surface at q)
+};
+
+/// Emitters that next-event estimation samples, with per-light precomputed data.
+class EmitterSampler {
+public:
+    explicit EmitterSampler(const scene::Scene& scene);
+
+    /// True when there is at least one light to sample.
+    bool empty() const { return m_lights.empty(); }
+    /// Samples a light and a point on it as seen from `p`; u0 chooses the light, (u1, u2) the point.
+    /// pdf = 0 when the sample is useless (back of an area light, degenerate).
+    LightSample sample(const Vec3f& p, float u0, float u1, float u2) const;
+    /// Light index of mesh `shape` when it is a sampled area light, else −1.
+    int light_of_mesh(uint32_t shape) const {
+        return shape < m_mesh_light.size() ? m_mesh_light[shape] : -1;
+    }
+    /// Emitted radiance of area light `light` (front side only; the caller checks the side).
+    const Color& radiance(int light) const { return m_lights[std::size_t(light)].radiance; }
+    /// Solid-angle pdf (× selection probability) with which `sample` would pick point q with
+    /// geometric normal nq on area light `light`, seen from p.
+    float pdf_area(int light, const Vec3f& p, const Vec3f& q, const Vec3f& nq) const;
+    /// Sum of the constant (environment) emitters' radiance.
+    const Color& environment() const { return m_environment; }
+    /// True when the scene has a constant emitter.
+    bool has_environment() const { return m_has_environment; }
+
+private:
+    struct Triangle {
+        Vec3f p0, e1, e2, n;  // vertex, edges, unit geometric normal
+    };
+    struct Light {
+        scene::Emitter::Type type;
+        Color radiance{0.f};    // area
+        Color intensity{0.f};   // point, spot
+        Vec3f position;         // point, spot
+        const scene::Emitter* emitter = nullptr;  // spot: for spot_factor and to_world
+        Transform world_to_local;                 // spot
+        uint32_t first = 0, count = 0;            // area: range in m_triangles / m_cdf
+        float inv_area = 0;                       // area: 1 / total area
+    };
+    std::vector<Light> m_lights;
+    std::vector<Triangle> m_triangles;
+    std::vector<float> m_cdf;        // per area light, normalised running sums (last = 1)
+    std::vector<int> m_mesh_light;   // mesh index → light index or −1
+    float m_select_pdf = 0;          // uniform choice among lights
+    Color m_environment{0.f};
+    bool m_has_environment = false;
+};
+
+}  // namespace delight::render

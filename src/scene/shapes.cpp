@@ -1,0 +1,163 @@
+#include "shapes.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace delight::scene::shapes {
+
+namespace {
+
+void add_quad(Mesh& m, const Vec3f (&p)[4], const Vec3f& n, const Vec2f (&uv)[4]) {
+    uint32_t base = uint32_t(m.positions.size());
+    for (int i = 0; i < 4; ++i) {
+        m.positions.push_back(p[i]);
+        m.normals.push_back(n);
+        m.uvs.push_back(uv[i]);
+    }
+    // Mitsuba's cube splits each face as (0,1,2), (3,0,2).
+    m.triangles.push_back({base + 0, base + 1, base + 2});
+    m.triangles.push_back({base + 3, base + 0, base + 2});
+}
+
+}  // namespace
+
+Mesh make_rectangle() {
+    Mesh m;
+    m.positions = {{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}};
+    m.normals.assign(4, Vec3f{0, 0, 1});
+    for (const auto& p : m.positions) m.uvs.push_back({(p.x + 1) * 0.5f, (p.y + 1) * 0.5f});
+    m.triangles = {{0, 1, 2}, {0, 2, 3}};  // counter-clockwise seen from +z
+    return m;
+}
+
+Mesh make_cube() {
+    // Per face: four corners in Mitsuba's order, so that uv (0,1),(1,1),(1,0),(0,0) land where
+    // Mitsuba puts them (a texture on a cube then matches a Mitsuba render).
+    struct Face {
+        Vec3f p[4];
+        Vec3f n;
+    };
+    static const Face faces[6] = {
+        {{{1, -1, -1}, {1, -1, 1}, {-1, -1, 1}, {-1, -1, -1}}, {0, -1, 0}},
+        {{{1, 1, -1}, {-1, 1, -1}, {-1, 1, 1}, {1, 1, 1}}, {0, 1, 0}},
+        {{{1, -1, -1}, {1, 1, -1}, {1, 1, 1}, {1, -1, 1}}, {1, 0, 0}},
+        {{{1, -1, 1}, {1, 1, 1}, {-1, 1, 1}, {-1, -1, 1}}, {0, 0, 1}},
+        {{{-1, -1, 1}, {-1, 1, 1}, {-1, 1, -1}, {-1, -1, -1}}, {-1, 0, 0}},
+        {{{1, 1, -1}, {1, -1, -1}, {-1, -1, -1}, {-1, 1, -1}}, {0, 0, -1}},
+    };
+    static const Vec2f uv[4] = {{0, 1}, {1, 1}, {1, 0}, {0, 0}};
+    Mesh m;
+    for (const auto& f : faces) add_quad(m, f.p, f.n, uv);
+    return m;
+}
+
+Mesh make_disk(int segments) {
+    segments = std::max(segments, 3);
+    Mesh m;
+    // One centre vertex per segment so that the uv seam (v = φ/2π jumps 1 → 0) stays exact.
+    for (int i = 0; i <= segments; ++i) {
+        double phi = 2.0 * kPi * i / segments;
+        m.positions.push_back(Vec3f(Vec3d{std::cos(phi), std::sin(phi), 0.0}));
+        m.uvs.push_back({1.0f, float(double(i) / segments)});
+    }
+    for (int i = 0; i < segments; ++i) {
+        m.positions.push_back({0, 0, 0});
+        m.uvs.push_back({0.0f, float((i + 0.5) / segments)});
+    }
+    m.normals.assign(m.positions.size(), Vec3f{0, 0, 1});
+    uint32_t centre = uint32_t(segments + 1);
+    for (int i = 0; i < segments; ++i) m.triangles.push_back({centre + uint32_t(i), uint32_t(i), uint32_t(i + 1)});
+    return m;
+}
+
+Mesh make_sphere(int segments) {
+    int nphi = std::max(segments, 4);
+    int ntheta = std::max(nphi / 2, 2);
+    Mesh m;
+    // Rings j = 0..ntheta (θ = π j / ntheta), each with nphi + 1 vertices (the seam duplicated).
+    for (int j = 0; j <= ntheta; ++j) {
+        double theta = kPi * j / ntheta;
+        for (int i = 0; i <= nphi; ++i) {
+            // At the poles, one vertex per segment at the segment's middle φ keeps uv sensible.
+            double fi = (j == 0 || j == ntheta) ? std::min(i + 0.5, double(nphi)) : double(i);
+            double phi = 2.0 * kPi * fi / nphi;
+            Vec3d p{std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)};
+            if (j == 0) p = {0, 0, 1};
+            if (j == ntheta) p = {0, 0, -1};
+            m.positions.push_back(Vec3f(p));
+            m.normals.push_back(Vec3f(p));
+            m.uvs.push_back({float(fi / nphi), float(double(j) / ntheta)});
+        }
+    }
+    auto at = [&](int j, int i) { return uint32_t(j * (nphi + 1) + i); };
+    for (int j = 0; j < ntheta; ++j)
+        for (int i = 0; i < nphi; ++i) {
+            // Edge (j,i)→(j+1,i) runs along +θ, (j,i)→(j,i+1) along +φ: dθ × dφ points outward.
+            if (j != ntheta - 1) m.triangles.push_back({at(j, i), at(j + 1, i), at(j + 1, i + 1)});
+            if (j != 0) m.triangles.push_back({at(j, i), at(j + 1, i + 1), at(j, i + 1)});
+        }
+    return m;
+}
+
+void recompute_vertex_normals(Mesh& mesh) {
+    std::vector<Vec3d> acc(mesh.positions.size(), Vec3d{0, 0, 0});
+    for (const auto& t : mesh.triangles) {
+        Vec3d v[3] = {Vec3d(mesh.positions[t[0]]), Vec3d(mesh.positions[t[1]]), Vec3d(mesh.positions[t[2]])};
+        Vec3d n = cross(v[1] - v[0], v[2] - v[0]);
+        double len = length(n);
+        if (!(len > 0) || !std::isfinite(len)) continue;  // degenerate faces contribute nothing
+        n = n / len;
+        for (int i = 0; i < 3; ++i) {
+            Vec3d d0 = v[(i + 1) % 3] - v[i], d1 = v[(i + 2) % 3] - v[i];
+            double l0 = length(d0), l1 = length(d1);
+            if (!(l0 > 0) || !(l1 > 0)) continue;
+            double c = std::clamp(dot(d0, d1) / (l0 * l1), -1.0, 1.0);
+            acc[t[i]] += n * std::acos(c);
+        }
+    }
+    mesh.normals.resize(acc.size());
+    for (std::size_t i = 0; i < acc.size(); ++i) {
+        double len = length(acc[i]);
+        mesh.normals[i] = len > 0 ? Vec3f(acc[i] / len) : Vec3f{1, 0, 0};
+    }
+}
+
+void finish_mesh(Mesh& mesh, const Transform& to_world, bool flip_normals, bool face_normals,
+                 const std::string& what, const Location& loc) {
+    std::size_t nv = mesh.positions.size();
+    for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+        for (uint32_t idx : mesh.triangles[t])
+            if (idx >= nv)
+                input_error(loc, "{}: triangle {} refers to vertex {}, but there are only {} vertices", what, t, idx, nv);
+    if (!mesh.normals.empty() && mesh.normals.size() != nv) input_error(loc, "{}: normal count differs from vertex count", what);
+    if (!mesh.uvs.empty() && mesh.uvs.size() != nv) input_error(loc, "{}: uv count differs from vertex count", what);
+
+    for (std::size_t i = 0; i < nv; ++i) {
+        if (!all_finite(mesh.positions[i])) input_error(loc, "{}: vertex {} is not finite", what, i);
+        mesh.positions[i] = to_world.point(mesh.positions[i]);
+        if (!all_finite(mesh.positions[i])) input_error(loc, "{}: vertex {} is not finite after to_world", what, i);
+    }
+    for (const auto& uv : mesh.uvs)
+        if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) input_error(loc, "{}: a texture coordinate is not finite", what);
+
+    if (face_normals) {
+        mesh.normals.clear();
+    } else if (mesh.normals.empty()) {
+        // Smooth normals come from the world-space positions, as Mitsuba computes them after to_world.
+        recompute_vertex_normals(mesh);
+    } else {
+        for (auto& n : mesh.normals) {
+            Vec3f w = to_world.normal(n);
+            float len = length(w);
+            n = (len > 0 && std::isfinite(len)) ? w / len : Vec3f{1, 0, 0};
+        }
+    }
+    mesh.face_normals = face_normals;
+
+    if (flip_normals) {
+        for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
+        for (auto& n : mesh.normals) n = -n;
+    }
+}
+
+}  // namespace delight::scene::shapes

@@ -1,0 +1,304 @@
+#include "xml.h"
+
+#include <algorithm>
+#include <cctype>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <pugixml.hpp>
+
+namespace fs = std::filesystem;
+
+namespace delight::scene::xml {
+
+const std::string* Record::attr(const std::string& key) const {
+    for (const auto& [k, v] : attributes)
+        if (k == key) return &v;
+    return nullptr;
+}
+
+namespace {
+
+/// Attributes each tag may carry; anything else is a typo of the author's (Mitsuba rejects them too).
+const std::map<std::string, std::set<std::string>>& allowed_attributes() {
+    static const std::map<std::string, std::set<std::string>> table = [] {
+        std::map<std::string, std::set<std::string>> t;
+        const std::set<std::string> object = {"type", "id", "name"};
+        for (const char* tag : {"shape", "bsdf", "texture", "emitter", "sensor", "film", "rfilter", "sampler",
+                                "integrator", "medium", "phase", "volume"})
+            t[tag] = object;
+        for (const char* tag : {"float", "integer", "boolean", "string"}) t[tag] = {"name", "value"};
+        t["point"] = t["vector"] = {"name", "value", "x", "y", "z"};
+        t["rgb"] = {"name", "value"};
+        t["spectrum"] = {"name", "value", "filename", "type"};
+        t["transform"] = {"name"};
+        t["translate"] = {"value", "x", "y", "z"};
+        t["scale"] = {"value", "x", "y", "z"};
+        t["rotate"] = {"value", "x", "y", "z", "angle"};
+        t["matrix"] = {"value"};
+        t["lookat"] = {"origin", "target", "up"};
+        t["ref"] = {"id", "name"};
+        t["default"] = {"name", "value"};
+        t["include"] = {"filename"};
+        t["path"] = {"value"};
+        t["scene"] = {"version"};
+        return t;
+    }();
+    return table;
+}
+
+/// Maps byte offsets of one file to 1-based line:col.
+class LineIndex {
+public:
+    explicit LineIndex(const std::string& text) {
+        m_starts.push_back(0);
+        for (std::size_t i = 0; i < text.size(); ++i)
+            if (text[i] == '\n') m_starts.push_back(i + 1);
+    }
+    std::pair<int, int> line_col(std::ptrdiff_t offset) const {
+        if (offset < 0) return {0, 0};
+        auto it = std::upper_bound(m_starts.begin(), m_starts.end(), std::size_t(offset));
+        std::size_t line = std::size_t(it - m_starts.begin());  // 1-based
+        return {int(line), int(std::size_t(offset) - m_starts[line - 1] + 1)};
+    }
+
+private:
+    std::vector<std::size_t> m_starts;
+};
+
+bool is_ident_start(char c) { return std::isalpha(static_cast<unsigned char>(c)) || c == '_'; }
+bool is_ident_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }
+
+class Parser {
+public:
+    explicit Parser(const std::map<std::string, std::string>& defines) : m_params(defines) {}
+
+    Document parse(const std::string& path) {
+        Document doc;
+        fs::path p(path);
+        doc.scene_dir = p.parent_path().empty() ? std::string(".") : p.parent_path().string();
+        m_doc = &doc;
+        std::vector<Record> roots = parse_one(path, Location{}, true);
+        doc.root = std::move(roots.front());
+        register_ids(doc.root, doc);
+        check_refs(doc.root, doc);
+        return doc;
+    }
+
+private:
+    /// Parses one file; the top-level file yields its `<scene>`, an included one the records to merge.
+    std::vector<Record> parse_one(const std::string& path, const Location& from, bool top) {
+        std::error_code ec;
+        if (!fs::is_regular_file(path, ec)) {
+            if (top) throw Error(ErrorKind::Input, Location{path}, "scene file not found: '" + path + "'");
+            input_error(from, "included file not found: '{}'", path);
+        }
+        std::string canon = fs::weakly_canonical(path, ec).string();
+        if (std::find(m_stack.begin(), m_stack.end(), canon) != m_stack.end())
+            input_error(from, "'{}' includes itself (directly or through other files)", path);
+        if (m_stack.size() > 64) input_error(from, "includes nested too deeply");
+
+        std::ifstream in(path, std::ios::binary);
+        std::stringstream ss;
+        ss << in.rdbuf();
+        if (!in && !in.eof()) input_error(top ? Location{path} : from, "cannot read '{}'", path);
+        std::string text = ss.str();
+        LineIndex lines(text);
+
+        pugi::xml_document xdoc;
+        pugi::xml_parse_result res = xdoc.load_buffer(text.data(), text.size(), pugi::parse_default, pugi::encoding_utf8);
+        if (!res) {
+            auto [l, c] = lines.line_col(res.offset);
+            throw Error(ErrorKind::Input, Location{path, l, c}, std::string("malformed XML: ") + res.description());
+        }
+        std::vector<pugi::xml_node> elems;
+        for (pugi::xml_node n : xdoc.children())
+            if (n.type() == pugi::node_element) elems.push_back(n);
+        if (elems.empty()) throw Error(ErrorKind::Input, Location{path, 1, 1}, "no root element");
+
+        m_stack.push_back(canon);
+        FileCtx ctx{path, &lines};
+        std::vector<Record> out;
+        for (pugi::xml_node n : elems) {
+            Location loc = location(ctx, n);
+            if (top && (elems.size() != 1 || std::string(n.name()) != "scene"))
+                input_error(loc, "the root element must be a single <scene>, found <{}>", n.name());
+            if (std::string(n.name()) == "scene") {
+                Record scene = convert(ctx, n);
+                if (top) {
+                    out.push_back(std::move(scene));
+                } else {
+                    for (auto& c : scene.children) out.push_back(std::move(c));
+                }
+            } else {
+                process_child(ctx, n, out);
+            }
+        }
+        m_stack.pop_back();
+        return out;
+    }
+
+    struct FileCtx {
+        std::string path;
+        const LineIndex* lines;
+    };
+
+    static Location location(const FileCtx& ctx, const pugi::xml_node& n) {
+        // offset_debug() is the offset of the element's name; its '<' is one byte before.
+        auto [l, c] = ctx.lines->line_col(n.offset_debug() - 1);
+        return Location{ctx.path, l, c};
+    }
+
+    /// Replaces every `$name` by its parameter; an unknown name is an error.
+    std::string substitute(const std::string& value, const Location& loc) const {
+        if (value.find('$') == std::string::npos) return value;
+        std::string out;
+        for (std::size_t i = 0; i < value.size(); ++i) {
+            if (value[i] != '$' || i + 1 >= value.size() || !is_ident_start(value[i + 1])) {
+                out += value[i];
+                continue;
+            }
+            std::size_t j = i + 1;
+            while (j < value.size() && is_ident_char(value[j])) ++j;
+            std::string key = value.substr(i + 1, j - i - 1);
+            auto it = m_params.find(key);
+            if (it == m_params.end())
+                input_error(loc, "undefined parameter '${}' (declare it with <default name=\"{}\" value=\"...\"/> or pass -D {}=...)",
+                            key, key, key);
+            out += it->second;
+            i = j - 1;
+        }
+        return out;
+    }
+
+    /// Converts one element (already known not to be default/include/path) to a record.
+    Record convert(const FileCtx& ctx, const pugi::xml_node& n) {
+        Record r;
+        r.tag = n.name();
+        r.loc = location(ctx, n);
+        const auto& table = allowed_attributes();
+        auto allowed = table.find(r.tag);
+        if (allowed == table.end()) input_error(r.loc, "unknown tag <{}>", r.tag);
+        for (pugi::xml_attribute a : n.attributes()) {
+            std::string key = a.name();
+            if (!allowed->second.count(key)) input_error(r.loc, "unexpected attribute '{}' in <{}>", key, r.tag);
+            std::string value = substitute(a.value(), r.loc);
+            if (key == "type") r.type = value;
+            if (key == "name") r.name = value;
+            if (key == "id") r.id = value;
+            r.attributes.emplace_back(key, value);
+        }
+        for (pugi::xml_node c : n.children()) {
+            if (c.type() == pugi::node_element) {
+                process_child(ctx, c, r.children);
+            } else if (c.type() == pugi::node_pcdata || c.type() == pugi::node_cdata) {
+                std::string s = c.value();
+                if (std::any_of(s.begin(), s.end(), [](char ch) { return !std::isspace(static_cast<unsigned char>(ch)); }))
+                    input_error(r.loc, "unexpected text inside <{}>", r.tag);
+            }
+        }
+        return r;
+    }
+
+    const char* required(const pugi::xml_node& n, const char* key, const Location& loc) {
+        pugi::xml_attribute a = n.attribute(key);
+        if (!a) input_error(loc, "<{}> needs a '{}' attribute", n.name(), key);
+        return a.value();
+    }
+
+    void check_attributes(const pugi::xml_node& n, const Location& loc) {
+        const auto& allowed = allowed_attributes().at(n.name());
+        for (pugi::xml_attribute a : n.attributes())
+            if (!allowed.count(a.name())) input_error(loc, "unexpected attribute '{}' in <{}>", a.name(), n.name());
+    }
+
+    /// Handles the directives (default, include, path) in document order; other elements are converted.
+    void process_child(const FileCtx& ctx, const pugi::xml_node& c, std::vector<Record>& out) {
+        std::string tag = c.name();
+        Location loc = location(ctx, c);
+        if (tag == "default") {
+            check_attributes(c, loc);
+            std::string name = substitute(required(c, "name", loc), loc);
+            std::string value = substitute(required(c, "value", loc), loc);
+            if (name.empty() || !is_ident_start(name[0]) ||
+                !std::all_of(name.begin(), name.end(), is_ident_char))
+                input_error(loc, "invalid parameter name '{}'", name);
+            m_params.emplace(name, value);  // an existing entry (-D or earlier default) wins
+        } else if (tag == "include") {
+            check_attributes(c, loc);
+            std::string file = substitute(required(c, "filename", loc), loc);
+            fs::path p(file);
+            if (p.is_relative()) p = fs::path(ctx.path).parent_path() / p;
+            std::vector<Record> recs = parse_one(p.lexically_normal().string(), loc, false);
+            for (auto& r : recs) out.push_back(std::move(r));
+        } else if (tag == "path") {
+            check_attributes(c, loc);
+            fs::path p(substitute(required(c, "value", loc), loc));
+            if (p.is_relative()) p = fs::path(m_doc->scene_dir) / p;
+            std::error_code ec;
+            if (!fs::is_directory(p, ec)) input_error(loc, "path: folder '{}' not found", p.string());
+            m_doc->search_paths.push_back(p.lexically_normal().string());
+        } else if (tag == "scene") {
+            input_error(loc, "<scene> may only be the root element");
+        } else {
+            Record r = convert(ctx, c);
+            if (r.tag == "ref" && !r.attr("id")) input_error(r.loc, "<ref> needs an 'id' attribute");
+            static const std::set<std::string> needs_value = {"float", "integer", "boolean", "string", "rgb", "matrix"};
+            if (needs_value.count(r.tag) && !r.attr("value")) input_error(r.loc, "<{}> needs a 'value' attribute", r.tag);
+            if (r.tag == "lookat")
+                for (const char* k : {"origin", "target"})
+                    if (!r.attr(k)) input_error(r.loc, "<lookat> needs an '{}' attribute", k);
+            static const std::set<std::string> objects = {"shape", "bsdf", "texture", "emitter", "sensor", "film",
+                                                          "rfilter", "sampler", "integrator", "medium", "phase", "volume"};
+            if (objects.count(r.tag) && !r.attr("type")) input_error(r.loc, "<{}> needs a 'type' attribute", r.tag);
+            out.push_back(std::move(r));
+        }
+    }
+
+    static void register_ids(const Record& r, Document& doc) {
+        if (r.tag != "ref" && r.attr("id")) {
+            if (r.id.empty()) input_error(r.loc, "empty id");
+            auto [it, fresh] = doc.ids.emplace(r.id, &r);
+            if (!fresh) input_error(r.loc, "duplicate id '{}' (first declared at {})", r.id, it->second->loc.str());
+        }
+        for (const auto& c : r.children) register_ids(c, doc);
+    }
+
+    static void check_refs(const Record& r, const Document& doc) {
+        if (r.tag == "ref" && !doc.ids.count(r.id)) input_error(r.loc, "reference to undefined id '{}'", r.id);
+        for (const auto& c : r.children) check_refs(c, doc);
+    }
+
+    std::map<std::string, std::string> m_params;
+    std::vector<std::string> m_stack;
+    Document* m_doc = nullptr;
+};
+
+}  // namespace
+
+Document parse_file(const std::string& path, const std::map<std::string, std::string>& defines) {
+    return Parser(defines).parse(path);
+}
+
+std::string resolve_file(const Document& doc, const std::string& filename, const Location& loc) {
+    if (filename.empty()) input_error(loc, "empty filename");
+    fs::path p(filename);
+    std::error_code ec;
+    if (p.is_absolute()) {
+        if (fs::is_regular_file(p, ec)) return p.string();
+        input_error(loc, "file not found: '{}'", filename);
+    }
+    std::vector<std::string> dirs{doc.scene_dir};
+    dirs.insert(dirs.end(), doc.search_paths.begin(), doc.search_paths.end());
+    for (const auto& d : dirs) {
+        fs::path candidate = (fs::path(d) / p).lexically_normal();
+        if (fs::is_regular_file(candidate, ec)) return candidate.string();
+    }
+    std::string searched;
+    for (const auto& d : dirs) searched += (searched.empty() ? "" : ", ") + d;
+    input_error(loc, "file not found: '{}' (searched {})", filename, searched);
+}
+
+}  // namespace delight::scene::xml

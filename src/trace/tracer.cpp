@@ -1,0 +1,267 @@
+// The one translation unit that includes Embree (DESIGN.md: trace module).
+#include "delight/trace/tracer.h"
+
+#include <algorithm>
+#include <atomic>
+#include <bit>
+#include <cstring>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <embree3/rtcore.h>
+
+#include "delight/core/error.h"
+
+namespace delight::trace {
+
+namespace {
+
+/// Embree reports errors through a C callback that must not throw; the first message is kept
+/// here and turned into an exception by the caller once the Embree call has returned.
+struct ErrorSink {
+    std::mutex mutex;
+    RTCError code = RTC_ERROR_NONE;
+    std::string message;
+};
+
+void embree_error_callback(void* user, RTCError code, const char* str) {
+    auto* sink = static_cast<ErrorSink*>(user);
+    std::lock_guard<std::mutex> lock(sink->mutex);
+    if (sink->code != RTC_ERROR_NONE) return;  // keep the first, it is the cause
+    sink->code = code;
+    sink->message = str ? str : "";
+}
+
+const char* error_name(RTCError code) {
+    switch (code) {
+        case RTC_ERROR_NONE: return "none";
+        case RTC_ERROR_INVALID_ARGUMENT: return "invalid argument";
+        case RTC_ERROR_INVALID_OPERATION: return "invalid operation";
+        case RTC_ERROR_OUT_OF_MEMORY: return "out of memory";
+        case RTC_ERROR_UNSUPPORTED_CPU: return "unsupported CPU";
+        case RTC_ERROR_CANCELLED: return "cancelled";
+        default: return "unknown error";
+    }
+}
+
+/// Fills the Embree ray fields from a TRay (hit fields reset so the result is unambiguous).
+inline void to_embree(const TRay& r, RTCRay& e) {
+    e.org_x = r.o.x; e.org_y = r.o.y; e.org_z = r.o.z;
+    e.dir_x = r.d.x; e.dir_y = r.d.y; e.dir_z = r.d.z;
+    e.tnear = r.tmin;
+    e.tfar = r.tmax;
+    e.time = 0.0f;
+    e.mask = ~0u;
+    e.id = 0;
+    e.flags = 0;
+}
+
+inline void to_embree(const TRay& r, RTCRayHit& e) {
+    to_embree(r, e.ray);
+    e.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    e.hit.primID = RTC_INVALID_GEOMETRY_ID;
+    e.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+}
+
+/// Rays per Embree stream call: big enough to amortise the call, small enough for the stack.
+constexpr std::size_t kStreamChunk = 256;
+
+}  // namespace
+
+struct Tracer::Impl {
+    ErrorSink errors;
+    RTCDevice device = nullptr;
+    RTCScene scene = nullptr;
+
+    /// Throws when Embree reported an error since the last check (called after every device or
+    /// scene call of the build, never from inside a callback).
+    void check(const char* what) {
+        RTCError code;
+        std::string message;
+        {
+            std::lock_guard<std::mutex> lock(errors.mutex);
+            code = errors.code;
+            message = errors.message;
+        }
+        if (code == RTC_ERROR_NONE && device) code = rtcGetDeviceError(device);
+        if (code == RTC_ERROR_NONE) return;
+        ErrorKind kind = code == RTC_ERROR_OUT_OF_MEMORY ? ErrorKind::IO : ErrorKind::Solver;
+        throw Error(kind, fmt::format("Embree: {} failed: {}{}{}", what, error_name(code),
+                                      message.empty() ? "" : ": ", message));
+    }
+
+    ~Impl() {
+        if (scene) rtcReleaseScene(scene);
+        if (device) rtcReleaseDevice(device);
+    }
+};
+
+Tracer::Tracer(const scene::Scene& scene) : m_impl(std::make_unique<Impl>()), m_scene(scene) {
+    Impl& im = *m_impl;
+    im.device = rtcNewDevice(nullptr);
+    if (!im.device) {
+        RTCError code = rtcGetDeviceError(nullptr);
+        throw Error(ErrorKind::Solver, fmt::format("Embree: cannot create a device: {}", error_name(code)));
+    }
+    rtcSetDeviceErrorFunction(im.device, embree_error_callback, &im.errors);
+    im.check("rtcNewDevice");
+
+    im.scene = rtcNewScene(im.device);
+    im.check("rtcNewScene");
+    // Robust: watertight edges, so that paths do not leak through shared edges of a mesh.
+    rtcSetSceneFlags(im.scene, RTC_SCENE_FLAG_ROBUST);
+    rtcSetSceneBuildQuality(im.scene, RTC_BUILD_QUALITY_HIGH);
+    im.check("scene setup");
+
+    for (std::size_t i = 0; i < scene.meshes.size(); ++i) {
+        const scene::Mesh& mesh = scene.meshes[i];
+        if (mesh.triangles.empty() || mesh.positions.empty()) continue;  // nothing to hit
+        for (const auto& tri : mesh.triangles)
+            for (uint32_t v : tri)
+                if (v >= mesh.positions.size())
+                    throw Error(ErrorKind::Input, mesh.loc,
+                                fmt::format("shape '{}': triangle index {} out of range ({} vertices)", mesh.id, v,
+                                            mesh.positions.size()));
+        RTCGeometry geom = rtcNewGeometry(im.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+        im.check("rtcNewGeometry");
+        // Copied rather than shared: Embree reads 16 bytes past the last vertex, which a
+        // std::vector<Vec3f> does not promise; Embree pads its own buffers.
+        auto* verts = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                                  3 * sizeof(float), mesh.positions.size()));
+        auto* idx = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                                   3 * sizeof(uint32_t), mesh.triangles.size()));
+        if (!verts || !idx) {
+            rtcReleaseGeometry(geom);
+            im.check("rtcSetNewGeometryBuffer");
+            throw Error(ErrorKind::IO, "Embree: cannot allocate geometry buffers");
+        }
+        for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
+            verts[3 * v + 0] = mesh.positions[v].x;
+            verts[3 * v + 1] = mesh.positions[v].y;
+            verts[3 * v + 2] = mesh.positions[v].z;
+        }
+        std::memcpy(idx, mesh.triangles.data(), mesh.triangles.size() * 3 * sizeof(uint32_t));
+        rtcCommitGeometry(geom);
+        rtcAttachGeometryByID(im.scene, geom, unsigned(i));  // geomID = mesh index
+        rtcReleaseGeometry(geom);                           // the scene holds it now
+        im.check("geometry setup");
+    }
+    rtcCommitScene(im.scene);
+    im.check("rtcCommitScene");
+}
+
+Tracer::~Tracer() = default;
+
+void Tracer::complete(Hit& hit) const {
+    const scene::Mesh& mesh = m_scene.meshes[hit.shape];
+    const auto& tri = mesh.triangles[hit.triangle];
+    const Vec3f& p0 = mesh.positions[tri[0]];
+    const Vec3f& p1 = mesh.positions[tri[1]];
+    const Vec3f& p2 = mesh.positions[tri[2]];
+    float b0 = 1.0f - hit.b1 - hit.b2;
+    hit.p = p0 * b0 + p1 * hit.b1 + p2 * hit.b2;
+    Vec3f n = cross(p1 - p0, p2 - p0);
+    float len = length(n);
+    hit.ng = len > 0.0f ? n / len : Vec3f{0.0f, 0.0f, 1.0f};
+    hit.ns = hit.ng;
+    if (!mesh.normals.empty() && !mesh.face_normals) {
+        Vec3f s = mesh.normals[tri[0]] * b0 + mesh.normals[tri[1]] * hit.b1 + mesh.normals[tri[2]] * hit.b2;
+        float sl = length(s);
+        if (sl > 0.0f && std::isfinite(sl)) hit.ns = s / sl;
+    }
+    if (!mesh.uvs.empty()) {
+        hit.uv = mesh.uvs[tri[0]] * b0 + mesh.uvs[tri[1]] * hit.b1 + mesh.uvs[tri[2]] * hit.b2;
+    } else {
+        hit.uv = {0.0f, 0.0f};
+    }
+}
+
+namespace {
+inline void read_hit(const RTCRayHit& e, Hit& hit) {
+    hit = Hit{};
+    if (e.hit.geomID == RTC_INVALID_GEOMETRY_ID) return;
+    hit.valid = true;
+    hit.shape = e.hit.geomID;
+    hit.triangle = e.hit.primID;
+    hit.t = e.ray.tfar;
+    hit.b1 = e.hit.u;
+    hit.b2 = e.hit.v;
+}
+}  // namespace
+
+Hit Tracer::intersect(const TRay& ray) const {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    RTCRayHit rh;
+    to_embree(ray, rh);
+    rtcIntersect1(m_impl->scene, &ctx, &rh);
+    Hit hit;
+    read_hit(rh, hit);
+    if (hit.valid) complete(hit);
+    return hit;
+}
+
+bool Tracer::occluded(const TRay& ray) const {
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    RTCRay r;
+    to_embree(ray, r);
+    rtcOccluded1(m_impl->scene, &ctx, &r);
+    return r.tfar < 0.0f;  // Embree sets tfar to −inf on a hit
+}
+
+void Tracer::intersect(std::span<const TRay> rays, std::span<Hit> hits) const {
+    if (hits.size() != rays.size())
+        throw Error(ErrorKind::Usage, fmt::format("Tracer::intersect: {} rays but {} hits", rays.size(), hits.size()));
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    alignas(64) RTCRayHit buf[kStreamChunk];
+    for (std::size_t base = 0; base < rays.size(); base += kStreamChunk) {
+        std::size_t n = std::min(kStreamChunk, rays.size() - base);
+        for (std::size_t i = 0; i < n; ++i) to_embree(rays[base + i], buf[i]);
+        rtcIntersect1M(m_impl->scene, &ctx, buf, unsigned(n), sizeof(RTCRayHit));
+        for (std::size_t i = 0; i < n; ++i) {
+            Hit& h = hits[base + i];
+            read_hit(buf[i], h);
+            if (h.valid) complete(h);
+        }
+    }
+}
+
+void Tracer::occluded(std::span<const TRay> rays, std::span<uint8_t> result) const {
+    if (result.size() != rays.size())
+        throw Error(ErrorKind::Usage,
+                    fmt::format("Tracer::occluded: {} rays but {} results", rays.size(), result.size()));
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    alignas(64) RTCRay buf[kStreamChunk];
+    for (std::size_t base = 0; base < rays.size(); base += kStreamChunk) {
+        std::size_t n = std::min(kStreamChunk, rays.size() - base);
+        for (std::size_t i = 0; i < n; ++i) to_embree(rays[base + i], buf[i]);
+        rtcOccluded1M(m_impl->scene, &ctx, buf, unsigned(n), sizeof(RTCRay));
+        for (std::size_t i = 0; i < n; ++i) result[base + i] = buf[i].tfar < 0.0f ? 1 : 0;
+    }
+}
+
+Vec3f Tracer::offset_origin(const Vec3f& p, const Vec3f& ng, const Vec3f& dir) {
+    // Wächter & Binder, "A Fast and Robust Method for Avoiding Self-Intersection" (Ray Tracing
+    // Gems, ch. 6): move p a fixed number of float ULPs along the normal on the side of `dir`, so
+    // the offset scales with the rounding error of p whatever its magnitude; near the origin,
+    // where ULPs are tiny, fall back to a small absolute offset.
+    constexpr float kOrigin = 1.0f / 32.0f;
+    constexpr float kFloatScale = 1.0f / 65536.0f;
+    constexpr float kIntScale = 256.0f;
+    Vec3f n = dot(ng, dir) < 0.0f ? -ng : ng;
+    Vec3f out;
+    for (int a = 0; a < 3; ++a) {
+        float pa = p[a], na = n[a];
+        int32_t of = int32_t(kIntScale * na);
+        int32_t bits = std::bit_cast<int32_t>(pa);
+        float pi = std::bit_cast<float>(bits + (pa < 0.0f ? -of : of));
+        out[a] = std::abs(pa) < kOrigin ? pa + kFloatScale * na : pi;
+    }
+    return out;
+}
+
+}  // namespace delight::trace
