@@ -28,6 +28,10 @@ find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(CLI11 QUIET)
 
+set(DELIGHT_PYTHON "${PROJECT_SOURCE_DIR}/.venv/bin/python" CACHE FILEPATH "Python with mitsuba and numpy (tools/setup.sh)")
+set(DELIGHT_PIP "${PROJECT_SOURCE_DIR}/.venv/bin/pip" CACHE FILEPATH "pip used to fetch xatlas's source")
+include(cmake/xatlas.cmake)
+
 # One library per module; a module links only the modules to its left (DESIGN.md).
 function(delight_module name)
   cmake_parse_arguments(M "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
@@ -44,6 +48,7 @@ delight_module(scene SOURCES src/scene/camera.cpp src/scene/texture.cpp src/scen
                src/scene/scene.cpp src/scene/xml.cpp src/scene/builder.cpp src/scene/shapes.cpp src/scene/mesh_io.cpp
                PUBLIC delight_image PRIVATE pugixml::pugixml tinyobjloader::tinyobjloader assimp::assimp)
 delight_module(trace SOURCES src/trace/tracer.cpp PUBLIC delight_scene PRIVATE embree)
+delight_module(atlas SOURCES src/atlas/atlas.cpp src/atlas/texel_map.cpp PUBLIC delight_scene PRIVATE xatlas)
 delight_module(render SOURCES src/render/render.cpp src/render/emitters.cpp PUBLIC delight_trace)
 
 add_executable(delight apps/delight/main.cpp)

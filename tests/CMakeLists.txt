@@ -4,14 +4,13 @@ include(GoogleTest)
 # Unit tests: every tests/unit/*.cpp in one executable.
 file(GLOB DELIGHT_UNIT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
 add_executable(delight_unit ${DELIGHT_UNIT_SOURCES})
-target_link_libraries(delight_unit PRIVATE delight_render GTest::gtest GTest::gtest_main)
+target_link_libraries(delight_unit PRIVATE delight_render delight_atlas GTest::gtest GTest::gtest_main)
 target_compile_definitions(delight_unit PRIVATE
   DELIGHT_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   DELIGHT_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 gtest_discover_tests(delight_unit DISCOVERY_TIMEOUT 60)
 
 # Command-line and conformance tests are Python scripts run with the project's venv.
-set(DELIGHT_PYTHON "${PROJECT_SOURCE_DIR}/.venv/bin/python" CACHE FILEPATH "Python with mitsuba and numpy")
 file(GLOB DELIGHT_PY_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/e2e/test_*.py
      ${CMAKE_CURRENT_SOURCE_DIR}/conformance/test_*.py)
 foreach(script ${DELIGHT_PY_TESTS})

@@ -22,10 +22,10 @@ if ((${#missing[@]})); then
 fi
 
 venv="$root/.venv"
-stamp="$venv/.delight-ok-1"
+stamp="$venv/.delight-ok-2"
 if [ ! -f "$stamp" ]; then
-  echo "setup: creating Python venv in $venv (mitsuba, numpy)"
+  echo "setup: creating Python venv in $venv (mitsuba, numpy; scikit-build-core lets pip fetch xatlas's source)"
   /usr/bin/python3 -m venv "$venv"
-  "$venv/bin/pip" install -q --disable-pip-version-check "mitsuba==3.9.1" "numpy<3"
+  "$venv/bin/pip" install -q --disable-pip-version-check "mitsuba==3.9.1" "numpy<3" "scikit-build-core"
   "$venv/bin/python" -c "import mitsuba, numpy" && touch "$stamp"
 fi

@@ -5,6 +5,57 @@
 
 namespace delight::render {
 
+namespace {
+
+/// Below this solid angle (sr) a triangle is sampled by area: the integrand barely varies over
+/// it, and spherical sampling loses precision as the triangle shrinks.
+constexpr double kMinSolidAngle = 1e-3;
+
+/// Solid angle of the triangle with vertices a, b, c seen from the origin (Van Oosterom and
+/// Strackee 1983; stable for small triangles).
+double solid_angle(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
+    double la = length(a), lb = length(b), lc = length(c);
+    double num = std::abs(dot(a, cross(b, c)));
+    double den = la * lb * lc + dot(a, b) * lc + dot(a, c) * lb + dot(b, c) * la;
+    double omega = 2.0 * std::atan2(num, den);
+    return omega < 0.0 ? omega + 2.0 * kPi : omega;
+}
+
+/// Lights with at most this many triangles choose one by solid angle rather than by area.
+constexpr uint32_t kSmallLight = 8;
+
+/// Unit vector orthogonal to `v` in the plane of (v, w), pointing towards w.
+Vec3d ortho_towards(const Vec3d& v, const Vec3d& w) {
+    Vec3d o = w - v * dot(w, v);
+    double l = length(o);
+    return l > 0.0 ? o / l : Vec3d{0.0, 0.0, 0.0};
+}
+
+/// A direction uniform in the spherical triangle (a, b, c) (unit vectors) of area `area`, from
+/// Arvo's "Stratified sampling of spherical triangles" (SIGGRAPH 1995): u1 picks the
+/// sub-triangle area, u2 the position along the arc from b. Only the angle at a is needed; its
+/// sine and cosine come from the edge-plane normals, so one sincos is the only transcendental.
+Vec3d sample_spherical_triangle(const Vec3d& a, const Vec3d& b, const Vec3d& c, double area, double u1, double u2) {
+    Vec3d n1 = cross(a, b), n2 = cross(a, c);
+    double l12 = length(n1) * length(n2);
+    if (!(l12 > 0.0)) return b;
+    double ca = std::clamp(dot(n1, n2) / l12, -1.0, 1.0);  // cos α, α in [0, π]
+    double sa = std::sqrt(std::max(0.0, 1.0 - ca * ca));
+    double sh = std::sin(u1 * area), ch = std::cos(u1 * area);
+    double s = sh * ca - ch * sa;  // sin(Â − α)
+    double t = ch * ca + sh * sa;  // cos(Â − α)
+    double u = t - ca, v = s + sa * dot(a, b);
+    double den = (v * s + u * t) * sa;
+    double q = den != 0.0 ? ((v * t - u * s) * ca - v) / den : 1.0;
+    q = std::clamp(q, -1.0, 1.0);
+    // c_hat: the third vertex of the sub-triangle of area Â, on the arc from a to c.
+    Vec3d c_hat = a * q + ortho_towards(a, c) * std::sqrt(std::max(0.0, 1.0 - q * q));
+    double z = std::clamp(1.0 - u2 * (1.0 - dot(c_hat, b)), -1.0, 1.0);
+    return b * z + ortho_towards(b, c_hat) * std::sqrt(std::max(0.0, 1.0 - z * z));
+}
+
+}  // namespace
+
 EmitterSampler::EmitterSampler(const scene::Scene& scene) : m_mesh_light(scene.meshes.size(), -1) {
     using Type = scene::Emitter::Type;
     // Area lights are found through the meshes (Mesh::emitter), so a light is exactly the
@@ -25,7 +76,7 @@ EmitterSampler::EmitterSampler(const scene::Scene& scene) : m_mesh_light(scene.m
             Vec3f p0 = mesh.positions[tri[0]], p1 = mesh.positions[tri[1]], p2 = mesh.positions[tri[2]];
             Vec3f e1 = p1 - p0, e2 = p2 - p0, c = cross(e1, e2);
             float len = length(c);
-            Triangle t{p0, e1, e2, len > 0.0f ? c / len : Vec3f{0.0f, 0.0f, 1.0f}};
+            Triangle t{p0, e1, e2, len > 0.0f ? c / len : Vec3f{0.0f, 0.0f, 1.0f}, 0.5f * len};
             m_triangles.push_back(t);
             total += 0.5 * double(len);
             running.push_back(total);
@@ -60,6 +111,12 @@ EmitterSampler::EmitterSampler(const scene::Scene& scene) : m_mesh_light(scene.m
     m_select_pdf = m_lights.empty() ? 0.0f : 1.0f / float(m_lights.size());
 }
 
+double EmitterSampler::front_solid_angle(const Triangle& t, const Vec3d& p) {
+    Vec3d a = Vec3d(t.p0) - p;
+    if (!(dot(a, Vec3d(t.n)) < 0.0)) return 0.0;  // p behind (or in) the emitting plane
+    return solid_angle(a, a + Vec3d(t.e1), a + Vec3d(t.e2));
+}
+
 LightSample EmitterSampler::sample(const Vec3f& p, float u0, float u1, float u2) const {
     LightSample s;
     if (m_lights.empty()) return s;
@@ -67,27 +124,67 @@ LightSample EmitterSampler::sample(const Vec3f& p, float u0, float u1, float u2)
     std::size_t k = std::min(n - 1, std::size_t(u0 * float(n)));
     const Light& light = m_lights[k];
     if (light.type == scene::Emitter::Type::Area) {
-        // Triangle by area (u1 is reused inside the chosen CDF bin, so the pair stays uniform).
-        const float* cdf = m_cdf.data() + light.first;
-        std::size_t i = std::size_t(std::upper_bound(cdf, cdf + light.count, u1) - cdf);
-        i = std::min<std::size_t>(i, light.count - 1);
-        float lo = i == 0 ? 0.0f : cdf[i - 1], hi = cdf[i];
-        float v1 = hi > lo ? std::clamp((u1 - lo) / (hi - lo), 0.0f, 1.0f) : 0.5f;
+        const Vec3d P(p);
+        std::size_t i = 0;
+        double v1 = 0.5, select = 0.0, omega = 0.0;
+        if (light.count <= kSmallLight) {
+            // Few triangles (rectangles, cube faces): choose by solid angle seen from p, so the
+            // light as a whole is sampled uniformly in solid angle.
+            double omegas[kSmallLight], total = 0.0;
+            for (uint32_t j = 0; j < light.count; ++j) {
+                omegas[j] = front_solid_angle(m_triangles[light.first + j], P);
+                total += omegas[j];
+            }
+            if (!(total > 0.0)) return s;
+            double target = double(u1) * total, run = 0.0;
+            for (i = 0; i + 1 < light.count && run + omegas[i] <= target; ++i) run += omegas[i];
+            if (!(omegas[i] > 0.0)) return s;
+            v1 = std::clamp((target - run) / omegas[i], 0.0, 1.0);
+            select = omegas[i] / total;
+            omega = omegas[i];
+        } else {
+            // Triangle by area (u1 is reused inside the chosen CDF bin, so the pair stays uniform).
+            const float* cdf = m_cdf.data() + light.first;
+            i = std::size_t(std::upper_bound(cdf, cdf + light.count, u1) - cdf);
+            i = std::min<std::size_t>(i, light.count - 1);
+            float lo = i == 0 ? 0.0f : cdf[i - 1], hi = cdf[i];
+            v1 = hi > lo ? std::clamp(double(u1 - lo) / double(hi - lo), 0.0, 1.0) : 0.5;
+            const Triangle& t = m_triangles[light.first + i];
+            select = double(t.area) * double(light.inv_area);
+            omega = front_solid_angle(t, P);
+        }
         const Triangle& t = m_triangles[light.first + i];
-        // Uniform point in the triangle (square-root parameterisation).
-        float su = std::sqrt(v1);
-        float b1 = su * (1.0f - u2), b2 = su * u2;
-        s.q = t.p0 + t.e1 * b1 + t.e2 * b2;
+        const Vec3d p0(t.p0), e1(t.e1), e2(t.e2), n(t.n);
+        if (!(dot(P - p0, n) > 0.0)) return s;  // behind the triangle: it emits away from p
+        const Vec3d a = p0 - P, b = a + e1, c = a + e2;
+        Vec3d q;
+        if (omega >= kMinSolidAngle) {
+            // Uniform in the triangle's solid angle (Arvo 1995): the integrand left is only the
+            // receiver's cosine, which matters for big lights close by.
+            Vec3d w = sample_spherical_triangle(normalize(a), normalize(b), normalize(c), omega, v1, u2);
+            double dn = dot(w, n);
+            if (!(dn < 0.0)) return s;
+            double tq = dot(a, n) / dn;
+            if (!(tq > 0.0) || !std::isfinite(tq)) return s;
+            q = P + w * tq;
+        } else {
+            // Small or grazing: uniform by area (square-root parameterisation) is as good.
+            double su = std::sqrt(v1);
+            q = p0 + e1 * (su * (1.0 - u2)) + e2 * (su * u2);
+        }
+        s.q = Vec3f(q);
         s.nq = t.n;
-        Vec3f d = s.q - p;
-        float d2 = dot(d, d);
-        if (!(d2 > 0.0f)) return s;
-        s.dist = std::sqrt(d2);
-        s.wi = d / s.dist;
-        float cos_l = -dot(s.wi, t.n);
-        if (!(cos_l > 0.0f)) return s;  // the light's back: emits nothing
+        Vec3d d = q - P;
+        double d2 = dot(d, d);
+        if (!(d2 > 0.0)) return s;
+        double dist = std::sqrt(d2);
+        s.dist = float(dist);
+        s.wi = Vec3f(d / dist);
+        double cos_l = -dot(d, n) / dist;
+        if (!(cos_l > 0.0)) return s;
+        double tri_pdf = omega >= kMinSolidAngle ? 1.0 / omega : d2 / (double(t.area) * cos_l);
         s.value = light.radiance;
-        s.pdf = m_select_pdf * light.inv_area * d2 / cos_l;
+        s.pdf = float(double(m_select_pdf) * select * tri_pdf);
         return s;
     }
     s.delta = true;
@@ -110,13 +207,32 @@ LightSample EmitterSampler::sample(const Vec3f& p, float u0, float u1, float u2)
     return s;
 }
 
-float EmitterSampler::pdf_area(int light, const Vec3f& p, const Vec3f& q, const Vec3f& nq) const {
+float EmitterSampler::pdf_area(int light, uint32_t triangle, const Vec3f& p, const Vec3f& q, const Vec3f& nq) const {
     const Light& l = m_lights[std::size_t(light)];
-    Vec3f d = q - p;
-    float d2 = dot(d, d);
-    float cos_l = std::abs(dot(d, nq)) / std::sqrt(d2);
-    if (!(cos_l > 0.0f)) return 0.0f;
-    return m_select_pdf * l.inv_area * d2 / cos_l;
+    if (triangle >= l.count) return 0.0f;
+    const Triangle& t = m_triangles[l.first + triangle];
+    const Vec3d P(p);
+    double omega = front_solid_angle(t, P);
+    if (!(omega > 0.0)) return 0.0f;
+    double select;
+    if (l.count <= kSmallLight) {  // as `sample`: chosen by solid angle
+        double total = 0.0;
+        for (uint32_t j = 0; j < l.count; ++j) total += front_solid_angle(m_triangles[l.first + j], P);
+        select = omega / total;
+    } else {
+        select = double(t.area) * double(l.inv_area);
+    }
+    double tri_pdf;
+    if (omega >= kMinSolidAngle) {
+        tri_pdf = 1.0 / omega;
+    } else {
+        Vec3d d = Vec3d(q) - P;
+        double d2 = dot(d, d);
+        double cos_l = std::abs(dot(d, Vec3d(nq))) / std::sqrt(d2);
+        if (!(cos_l > 0.0) || !(t.area > 0.0f)) return 0.0f;
+        tri_pdf = d2 / (double(t.area) * cos_l);
+    }
+    return float(double(m_select_pdf) * select * tri_pdf);
 }
 
 }  // namespace delight::render

@@ -1,7 +1,7 @@
 #pragma once
-/// Internal to the render module: next-event estimation over a scene's emitters (area lights by
-/// area-weighted triangle choice, point and spot lights), and the matching solid-angle pdf for
-/// BSDF-sampled hits on area lights (needed by MIS).
+/// Internal to the render module: next-event estimation over a scene's emitters (area lights: a
+/// triangle chosen by area, then a direction uniform in its solid angle; point and spot lights),
+/// and the matching solid-angle pdf for BSDF-sampled hits on area lights (needed by MIS).
 #include <cstdint>
 #include <vector>
 
@@ -38,8 +38,8 @@ public:
     /// Emitted radiance of area light `light` (front side only; the caller checks the side).
     const Color& radiance(int light) const { return m_lights[std::size_t(light)].radiance; }
     /// Solid-angle pdf (× selection probability) with which `sample` would pick point q with
-    /// geometric normal nq on area light `light`, seen from p.
-    float pdf_area(int light, const Vec3f& p, const Vec3f& q, const Vec3f& nq) const;
+    /// geometric normal nq on triangle `triangle` of area light `light`, seen from p.
+    float pdf_area(int light, uint32_t triangle, const Vec3f& p, const Vec3f& q, const Vec3f& nq) const;
     /// Sum of the constant (environment) emitters' radiance.
     const Color& environment() const { return m_environment; }
     /// True when the scene has a constant emitter.
@@ -48,7 +48,11 @@ public:
 private:
     struct Triangle {
         Vec3f p0, e1, e2, n;  // vertex, edges, unit geometric normal
+        float area = 0;
     };
+    /// Density, per unit solid angle, of the point sampled on triangle t once t is chosen.
+    /// Solid angle of t seen from p when p is on its emitting side, else 0.
+    static double front_solid_angle(const Triangle& t, const Vec3d& p);
     struct Light {
         scene::Emitter::Type type;
         Color radiance{0.f};    // area

@@ -253,6 +253,9 @@ private:
             static const std::set<std::string> objects = {"shape", "bsdf", "texture", "emitter", "sensor", "film",
                                                           "rfilter", "sampler", "integrator", "medium", "phase", "volume"};
             if (objects.count(r.tag) && !r.attr("type")) input_error(r.loc, "<{}> needs a 'type' attribute", r.tag);
+            // Values and transform steps are leaves; anything nested in them would be silently lost.
+            if (!objects.count(r.tag) && r.tag != "transform" && !r.children.empty())
+                input_error(r.children.front().loc, "<{}> cannot contain <{}>", r.tag, r.children.front().tag);
             out.push_back(std::move(r));
         }
     }

@@ -1,0 +1,187 @@
+// The one place that includes xatlas: per-shape charts and packing, and the texture size rule.
+#include "delight/atlas/atlas.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include <fmt/format.h>
+#include <xatlas.h>
+
+#include "delight/core/error.h"
+#include "delight/core/log.h"
+
+namespace delight::atlas {
+
+int choose_texture_size(const scene::Mesh& mesh, const std::vector<scene::Sensor>& sensors, const AtlasOptions& o,
+                        std::string* reason) {
+    if (o.texture_size > 0) {
+        if (reason) *reason = fmt::format("fixed by --texture-size {}", o.texture_size);
+        return o.texture_size;
+    }
+    double area = mesh.area();
+    Vec3d c = Vec3d(mesh.bounds().center());
+    double best_density = 0.0;
+    std::string best_sensor;
+    for (std::size_t i = 0; i < sensors.size(); ++i) {
+        const auto& cam = sensors[i].camera;
+        double d = length(cam.position() - c);
+        // Footprint of one pixel at distance d: s = 2 d tan(x_fov/2) / W (square pixels).
+        double s = d * cam.pixel_angle();
+        if (!(s > 0)) continue;
+        double density = 1.0 / (s * s);
+        if (density > best_density) {
+            best_density = density;
+            best_sensor = sensors[i].id.empty() ? fmt::format("#{}", i) : sensors[i].id;
+        }
+    }
+    double raw = std::sqrt(area * best_density);
+    int size = int(std::lround(std::clamp(raw, double(o.min_size), double(o.max_size))));
+    if (reason) {
+        if (best_density == 0.0)
+            *reason = fmt::format("no sensor: smallest size {}", size);
+        else
+            *reason = fmt::format("sqrt(area {:.4g} × density {:.4g}/unit² from sensor {}) = {:.0f}{}", area, best_density,
+                                  best_sensor, raw,
+                                  raw < o.min_size ? fmt::format(", raised to {}", o.min_size)
+                                  : raw > o.max_size ? fmt::format(", lowered to {}", o.max_size)
+                                                     : std::string());
+    }
+    return size;
+}
+
+namespace {
+
+double uv_signed_area(const Vec2f& a, const Vec2f& b, const Vec2f& c) {
+    return 0.5 * (double(b.x - a.x) * double(c.y - a.y) - double(c.x - a.x) * double(b.y - a.y));
+}
+
+/// Keeps the mesh's uvs after checking that every texel centre is claimed by at most one triangle.
+Atlas keep_own_uvs(const scene::Mesh& mesh, int size) {
+    if (mesh.uvs.size() != mesh.positions.size())
+        throw Error(ErrorKind::Input, mesh.loc, fmt::format("shape '{}' has no uvs to keep", mesh.id));
+    for (const Vec2f& uv : mesh.uvs)
+        if (!(uv.x >= -1e-6f && uv.x <= 1 + 1e-6f && uv.y >= -1e-6f && uv.y <= 1 + 1e-6f))
+            throw Error(ErrorKind::Input, mesh.loc,
+                        fmt::format("shape '{}': its uvs leave [0,1]² (e.g. ({}, {})), so they cannot be kept", mesh.id, uv.x, uv.y));
+    std::vector<int32_t> owner(std::size_t(size) * size, -1);
+    for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+        const auto& tri = mesh.triangles[t];
+        Vec2f a = mesh.uvs[tri[0]] * float(size), b = mesh.uvs[tri[1]] * float(size), c = mesh.uvs[tri[2]] * float(size);
+        double area2 = 2.0 * uv_signed_area(a, b, c);
+        if (std::abs(area2) < 1e-12) {
+            if (mesh.triangle_area(t) > 0)
+                throw Error(ErrorKind::Input, mesh.loc,
+                            fmt::format("shape '{}': triangle {} has degenerate uvs, so they cannot be kept", mesh.id, t));
+            continue;
+        }
+        int x0 = std::max(0, int(std::floor(std::min({a.x, b.x, c.x})))), x1 = std::min(size - 1, int(std::ceil(std::max({a.x, b.x, c.x}))));
+        int y0 = std::max(0, int(std::floor(std::min({a.y, b.y, c.y})))), y1 = std::min(size - 1, int(std::ceil(std::max({a.y, b.y, c.y}))));
+        for (int y = y0; y <= y1; ++y)
+            for (int x = x0; x <= x1; ++x) {
+                Vec2f p{x + 0.5f, y + 0.5f};
+                double w0 = uv_signed_area(b, c, p) * 2 / area2, w1 = uv_signed_area(c, a, p) * 2 / area2, w2 = 1 - w0 - w1;
+                const double eps = 1e-4;  // centres on a shared edge belong to both: not an overlap
+                if (w0 > eps && w1 > eps && w2 > eps) {
+                    int32_t& o = owner[std::size_t(y) * size + x];
+                    if (o >= 0)
+                        throw Error(ErrorKind::Input, mesh.loc,
+                                    fmt::format("shape '{}': its uvs overlap (triangles {} and {} share texel ({}, {}) at size {}), "
+                                                "so they cannot be kept; let delight unwrap it instead",
+                                                mesh.id, o, t, x, y, size));
+                    o = int32_t(t);
+                }
+            }
+    }
+    Atlas at;
+    at.size = size;
+    at.uvs = mesh.uvs;
+    at.xref.resize(mesh.positions.size());
+    for (std::size_t i = 0; i < at.xref.size(); ++i) at.xref[i] = uint32_t(i);
+    at.triangles = mesh.triangles;
+    at.chart_count = 0;
+    at.kept_own_uvs = true;
+    return at;
+}
+
+struct XatlasHandle {
+    xatlas::Atlas* a = xatlas::Create();
+    ~XatlasHandle() { xatlas::Destroy(a); }
+};
+
+}  // namespace
+
+Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
+    if (size < 8 || size > 32768)
+        throw Error(ErrorKind::Usage, fmt::format("texture size {} for shape '{}' is outside 8..32768", size, mesh.id));
+    if (o.keep_uvs) return keep_own_uvs(mesh, size);
+    Atlas out;
+    out.size = size;
+    if (mesh.triangles.empty()) return out;
+
+    XatlasHandle h;
+    xatlas::MeshDecl decl;
+    decl.vertexPositionData = mesh.positions.data();
+    decl.vertexPositionStride = sizeof(Vec3f);
+    decl.vertexCount = uint32_t(mesh.positions.size());
+    if (mesh.normals.size() == mesh.positions.size()) {
+        decl.vertexNormalData = mesh.normals.data();
+        decl.vertexNormalStride = sizeof(Vec3f);
+    }
+    decl.indexData = mesh.triangles.data();
+    decl.indexCount = uint32_t(mesh.triangles.size() * 3);
+    decl.indexFormat = xatlas::IndexFormat::UInt32;
+    xatlas::AddMeshError err = xatlas::AddMesh(h.a, decl, 1);
+    if (err != xatlas::AddMeshError::Success)
+        throw Error(ErrorKind::Input, mesh.loc, fmt::format("shape '{}': xatlas cannot unwrap it: {}", mesh.id, xatlas::StringForEnum(err)));
+
+    xatlas::ChartOptions co;
+    co.maxChartArea = o.max_chart_area;
+    co.maxCost = o.max_cost;
+    co.normalDeviationWeight = o.normal_deviation_weight;
+    co.maxIterations = uint32_t(std::max(1, o.max_iterations));
+    xatlas::ComputeCharts(h.a, co);
+
+    // Charts are scaled (texelsPerUnit) so that the packed atlas fills, but fits, size × size:
+    // start from an estimate of the packing efficiency and correct from the measured extent.
+    xatlas::PackOptions po;
+    po.padding = uint32_t(std::max(0, o.padding));
+    po.bilinear = true;
+    po.bruteForce = o.brute_force;
+    po.resolution = 0;
+    double area = std::max(mesh.area(), 1e-30);
+    double tpu = std::sqrt(0.55 * double(size) * size / area);
+    double best_fit = 0.0;
+    for (int iter = 0; iter < 10; ++iter) {
+        po.texelsPerUnit = float(tpu);
+        xatlas::PackCharts(h.a, po);
+        double extent = double(std::max(h.a->width, h.a->height));
+        if (extent <= size && tpu > best_fit) best_fit = tpu;
+        if (extent <= size && extent >= 0.97 * size) break;
+        double next = tpu * std::pow(double(size) / std::max(extent, 1.0), extent > size ? 1.02 : 0.98);
+        if (best_fit > 0 && next < best_fit) next = 0.5 * (best_fit + tpu);
+        tpu = next;
+    }
+    if (best_fit == 0.0) throw Error(ErrorKind::Solver, fmt::format("shape '{}': charts do not fit a {}² atlas", mesh.id, size));
+    if (double(po.texelsPerUnit) != best_fit) {
+        po.texelsPerUnit = float(best_fit);
+        xatlas::PackCharts(h.a, po);
+    }
+    if (std::max(h.a->width, h.a->height) > uint32_t(size))
+        throw Error(ErrorKind::Solver, fmt::format("shape '{}': charts do not fit a {}² atlas", mesh.id, size));
+
+    const xatlas::Mesh& xm = h.a->meshes[0];
+    out.chart_count = int(h.a->chartCount);
+    out.uvs.resize(xm.vertexCount);
+    out.xref.resize(xm.vertexCount);
+    for (uint32_t i = 0; i < xm.vertexCount; ++i) {
+        out.uvs[i] = {xm.vertexArray[i].uv[0] / float(size), xm.vertexArray[i].uv[1] / float(size)};
+        out.xref[i] = xm.vertexArray[i].xref;
+    }
+    out.triangles.resize(xm.indexCount / 3);
+    for (uint32_t t = 0; t < xm.indexCount / 3; ++t)
+        out.triangles[t] = {xm.indexArray[3 * t], xm.indexArray[3 * t + 1], xm.indexArray[3 * t + 2]};
+    return out;
+}
+
+}  // namespace delight::atlas

@@ -1,0 +1,759 @@
+// The "build" half: xml records → Scene. Every plugin reads its properties through Props, which
+// remembers what was read, so that anything left over is reported as Mitsuba reports it.
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <optional>
+#include <set>
+
+#include "delight/core/log.h"
+#include "delight/image/image.h"
+#include "shapes.h"
+#include "xml.h"
+
+namespace delight::scene {
+
+namespace {
+
+using xml::Document;
+using xml::Record;
+
+// ---------------------------------------------------------------------------------------------
+// Value parsing: locale-independent, whole-string, never throwing anything but Error.
+
+std::string trim(const std::string& s) {
+    std::size_t a = s.find_first_not_of(" \t\r\n"), b = s.find_last_not_of(" \t\r\n");
+    return a == std::string::npos ? std::string() : s.substr(a, b - a + 1);
+}
+
+std::optional<double> to_double(const std::string& text) {
+    std::string s = trim(text);
+    if (!s.empty() && s[0] == '+') s.erase(0, 1);
+    double v = 0;
+    auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+    if (s.empty() || ec != std::errc() || end != s.data() + s.size() || !std::isfinite(v)) return std::nullopt;
+    return v;
+}
+
+double parse_double(const std::string& text, const Location& loc, const std::string& what) {
+    auto v = to_double(text);
+    if (!v) input_error(loc, "{}: '{}' is not a finite number", what, text);
+    return *v;
+}
+
+std::vector<double> parse_list(const std::string& text, const Location& loc, const std::string& what) {
+    std::vector<double> out;
+    std::string cur;
+    auto flush = [&] {
+        if (!cur.empty()) out.push_back(parse_double(cur, loc, what));
+        cur.clear();
+    };
+    for (char c : text) {
+        if (c == ',' || std::isspace(static_cast<unsigned char>(c))) flush();
+        else cur += c;
+    }
+    flush();
+    return out;
+}
+
+Vec3d parse_vec3(const std::string& text, const Location& loc, const std::string& what) {
+    auto v = parse_list(text, loc, what);
+    if (v.size() == 1) return Vec3d{v[0]};
+    if (v.size() != 3) input_error(loc, "{}: expected 3 values, got {} in '{}'", what, v.size(), text);
+    return {v[0], v[1], v[2]};
+}
+
+/// A vector from `value="x, y, z"` or x/y/z attributes (missing components take `fill`).
+Vec3d vec3_of(const Record& r, const std::string& what, double fill) {
+    const std::string* value = r.attr("value");
+    bool xyz = r.attr("x") || r.attr("y") || r.attr("z");
+    if (value && xyz) input_error(r.loc, "{}: give either 'value' or x/y/z, not both", what);
+    if (value) return parse_vec3(*value, r.loc, what);
+    Vec3d out{fill};
+    const char* keys[3] = {"x", "y", "z"};
+    for (int i = 0; i < 3; ++i)
+        if (const std::string* s = r.attr(keys[i])) out[i] = parse_double(*s, r.loc, what + "." + keys[i]);
+    return out;
+}
+
+Color parse_color(const Record& r, const std::string& what) {
+    const std::string& value = *r.attr("value");
+    if (r.tag == "rgb") {
+        auto v = parse_list(value, r.loc, what);
+        if (v.size() == 1) return Color(float(v[0]));
+        if (v.size() != 3) input_error(r.loc, "{}: <rgb> needs 1 or 3 values, got {}", what, v.size());
+        return Color(float(v[0]), float(v[1]), float(v[2]));
+    }
+    if (r.tag == "spectrum") {
+        if (r.attr("filename") || !r.type.empty())
+            input_error(r.loc, "{}: spectra from files or plugins are not supported; use <rgb>", what);
+        if (!r.attr("value")) input_error(r.loc, "{}: <spectrum> needs a 'value'", what);
+        if (value.find(':') == std::string::npos) {
+            auto v = parse_list(value, r.loc, what);
+            if (v.size() != 1) input_error(r.loc, "{}: <spectrum> takes one value (or wavelength:value pairs)", what);
+            return Color(float(v[0]));
+        }
+        // wavelength:value pairs: only a flat spectrum has an unambiguous RGB equivalent.
+        std::string s = value;
+        for (char& c : s)
+            if (c == ':') c = ' ';
+        auto v = parse_list(s, r.loc, what);
+        if (v.size() < 2 || v.size() % 2) input_error(r.loc, "{}: malformed wavelength:value list", what);
+        for (std::size_t i = 3; i < v.size(); i += 2)
+            if (v[i] != v[1])
+                input_error(r.loc, "{}: spectral data (wavelength:value pairs) is not supported; use <rgb>", what);
+        return Color(float(v[1]));
+    }
+    if (r.tag == "float" || r.tag == "integer") return Color(float(parse_double(value, r.loc, what)));
+    input_error(r.loc, "{}: expected a colour (<rgb>, <spectrum> or <float>), got <{}>", what, r.tag);
+}
+
+Transform checked(const Transform& t, const Location& loc, const std::string& what) {
+    bool ok = false;
+    if (!t.matrix.finite()) input_error(loc, "{}: transform is not finite", what);
+    t.matrix.inverse(&ok);
+    if (!ok) input_error(loc, "{}: degenerate (singular) transform", what);
+    return t;
+}
+
+Transform parse_transform(const Record& rec, const std::string& what) {
+    Transform acc;
+    for (const Record& op : rec.children) {
+        Transform t;
+        std::string w = what + " <" + op.tag + ">";
+        if (op.tag == "translate") {
+            t = Transform::translate(vec3_of(op, w, 0.0));
+        } else if (op.tag == "scale") {
+            t = Transform::scale(vec3_of(op, w, 1.0));
+        } else if (op.tag == "rotate") {
+            Vec3d axis = vec3_of(op, w, 0.0);
+            if (!(length(axis) > 0)) input_error(op.loc, "{}: the rotation axis is zero", w);
+            const std::string* angle = op.attr("angle");
+            t = Transform::rotate(axis, angle ? parse_double(*angle, op.loc, w + " angle") : 0.0);
+        } else if (op.tag == "matrix") {
+            auto v = parse_list(*op.attr("value"), op.loc, w);
+            Mat4 m = Mat4::identity();
+            if (v.size() == 16) {
+                for (int i = 0; i < 16; ++i) m.m[i / 4][i % 4] = v[i];
+            } else if (v.size() == 9) {
+                for (int i = 0; i < 9; ++i) m.m[i / 3][i % 3] = v[i];
+            } else {
+                input_error(op.loc, "{}: expected 16 or 9 values, got {}", w, v.size());
+            }
+            t = checked(Transform(m), op.loc, w);
+        } else if (op.tag == "lookat") {
+            Vec3d o = parse_vec3(*op.attr("origin"), op.loc, w + " origin");
+            Vec3d target = parse_vec3(*op.attr("target"), op.loc, w + " target");
+            Vec3d dir = target - o;
+            if (!(length(dir) > 0)) input_error(op.loc, "{}: origin and target coincide", w);
+            Vec3d up;
+            if (const std::string* u = op.attr("up")) {
+                up = parse_vec3(*u, op.loc, w + " up");
+            } else {  // Mitsuba picks any up perpendicular to the view direction
+                Frame f(Vec3f(normalize(dir)));
+                up = Vec3d(f.s);
+            }
+            if (!(length(cross(up, normalize(dir))) > 1e-12 * length(up)))
+                input_error(op.loc, "{}: 'up' is zero or parallel to the viewing direction", w);
+            t = Transform::look_at(o, target, up);
+        } else {
+            input_error(op.loc, "unexpected <{}> inside <transform>", op.tag);
+        }
+        if (!t.matrix.finite()) input_error(op.loc, "{}: transform is not finite", w);
+        acc = t * acc;  // each child multiplies from the left: the first listed is applied first
+    }
+    return checked(acc, rec.loc, what);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Props: the children of one plugin element, with a record of what the plugin read.
+
+const std::set<std::string>& property_tags() {
+    static const std::set<std::string> s = {"float", "integer", "boolean", "string", "point",
+                                            "vector", "rgb", "spectrum", "transform"};
+    return s;
+}
+
+class Props {
+public:
+    struct Entry {
+        const Record* site;    ///< the element in the plugin (a property, an object, or a <ref>)
+        const Record* target;  ///< what it stands for (the referenced record for a <ref>)
+        bool used = false;
+    };
+
+    Props(const Record& rec, const Document& doc, std::string what) : m_rec(rec), m_what(std::move(what)) {
+        for (const Record& c : rec.children) {
+            const Record* target = &c;
+            if (c.tag == "ref") target = doc.ids.at(c.id);
+            if (property_tags().count(c.tag) && c.name.empty())
+                input_error(c.loc, "<{}> inside {} needs a 'name' attribute", c.tag, m_what);
+            if (c.name.empty()) {
+                m_objects.push_back({&c, target});
+                continue;
+            }
+            auto [it, fresh] = m_named.emplace(c.name, Entry{&c, target});
+            if (!fresh) input_error(c.loc, "property '{}' of {} is given twice", c.name, m_what);
+        }
+    }
+
+    const std::string& what() const { return m_what; }
+    const Record& record() const { return m_rec; }
+    bool has(const std::string& name) const { return m_named.count(name) != 0; }
+
+    /// The element bound to `name` (refs resolved), marked as read; nullptr when absent.
+    const Entry* find(const std::string& name) {
+        auto it = m_named.find(name);
+        if (it == m_named.end()) return nullptr;
+        it->second.used = true;
+        return &it->second;
+    }
+
+    std::optional<double> opt_float(const std::string& name) {
+        const Entry* e = find(name);
+        if (!e) return std::nullopt;
+        expect(*e, name, {"float", "integer"}, "float");
+        return parse_double(*e->target->attr("value"), e->site->loc, prop(name));
+    }
+    double get_float(const std::string& name, double def) { return opt_float(name).value_or(def); }
+
+    std::optional<long long> opt_int(const std::string& name) {
+        const Entry* e = find(name);
+        if (!e) return std::nullopt;
+        expect(*e, name, {"integer"}, "integer");
+        std::string s = trim(*e->target->attr("value"));
+        long long v = 0;
+        auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+        if (s.empty() || ec != std::errc() || end != s.data() + s.size())
+            input_error(e->site->loc, "{}: '{}' is not an integer", prop(name), s);
+        return v;
+    }
+    long long get_int(const std::string& name, long long def) { return opt_int(name).value_or(def); }
+    int get_int_range(const std::string& name, long long def, long long lo, long long hi) {
+        long long v = get_int(name, def);
+        if (v < lo || v > hi) input_error(find(name)->site->loc, "{}: {} is out of range [{}, {}]", prop(name), v, lo, hi);
+        return int(v);
+    }
+
+    bool get_bool(const std::string& name, bool def) {
+        const Entry* e = find(name);
+        if (!e) return def;
+        expect(*e, name, {"boolean"}, "boolean");
+        std::string s = trim(*e->target->attr("value"));
+        std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+        if (s == "true" || s == "1") return true;
+        if (s == "false" || s == "0") return false;
+        input_error(e->site->loc, "{}: '{}' is not a boolean (true or false)", prop(name), s);
+    }
+
+    std::optional<std::string> opt_string(const std::string& name) {
+        const Entry* e = find(name);
+        if (!e) return std::nullopt;
+        expect(*e, name, {"string"}, "string");
+        return *e->target->attr("value");
+    }
+    std::string get_string(const std::string& name, const std::string& def) { return opt_string(name).value_or(def); }
+    /// A string that must be one of `choices`.
+    std::string get_choice(const std::string& name, const std::string& def, std::initializer_list<const char*> choices) {
+        std::string v = get_string(name, def), list;
+        for (const char* c : choices) {
+            if (v == c) return v;
+            list += (list.empty() ? "" : ", ") + std::string(c);
+        }
+        input_error(find(name)->site->loc, "{}: '{}' is not one of {}", prop(name), v, list);
+    }
+
+    std::optional<Vec3d> opt_point(const std::string& name) {
+        const Entry* e = find(name);
+        if (!e) return std::nullopt;
+        expect(*e, name, {"point", "vector"}, "point");
+        return vec3_of(*e->target, prop(name), 0.0);
+    }
+
+    std::optional<Transform> opt_transform(const std::string& name) {
+        const Entry* e = find(name);
+        if (!e) return std::nullopt;
+        expect(*e, name, {"transform"}, "transform");
+        return parse_transform(*e->target, prop(name));
+    }
+    Transform get_transform(const std::string& name) { return opt_transform(name).value_or(Transform{}); }
+
+    /// Unnamed object children (refs resolved) with the given tag, marked as read.
+    std::vector<const Entry*> objects(const std::string& tag) {
+        std::vector<const Entry*> out;
+        for (auto& e : m_objects)
+            if (e.target->tag == tag) {
+                e.used = true;
+                out.push_back(&e);
+            }
+        return out;
+    }
+    /// At most one unnamed object of `tag`.
+    const Entry* one_object(const std::string& tag) {
+        auto v = objects(tag);
+        if (v.size() > 1) input_error(v[1]->site->loc, "{} has more than one <{}>", m_what, tag);
+        return v.empty() ? nullptr : v.front();
+    }
+
+    /// Marks properties as read that delight accepts but does not use.
+    void accept(std::initializer_list<const char*> names) {
+        for (const char* n : names) find(n);
+    }
+    void accept_all() {
+        for (auto& [k, e] : m_named) e.used = true;
+        for (auto& e : m_objects) e.used = true;
+    }
+
+    /// Throws at the first element nothing read.
+    void check() const {
+        const Entry* first = nullptr;
+        auto consider = [&](const Entry& e) {
+            if (!e.used && (!first || e.site->loc.line < first->site->loc.line ||
+                            (e.site->loc.line == first->site->loc.line && e.site->loc.col < first->site->loc.col)))
+                first = &e;
+        };
+        for (const auto& [k, e] : m_named) consider(e);
+        for (const auto& e : m_objects) consider(e);
+        if (!first) return;
+        if (first->site->name.empty())
+            input_error(first->site->loc, "unexpected <{}> inside {}", first->target->tag, m_what);
+        input_error(first->site->loc, "unused property '{}' in {} (not a parameter of this plugin)", first->site->name, m_what);
+    }
+
+private:
+    std::string prop(const std::string& name) const { return "property '" + name + "' of " + m_what; }
+    void expect(const Entry& e, const std::string& name, std::initializer_list<const char*> tags, const char* want) const {
+        for (const char* t : tags)
+            if (e.target->tag == t) return;
+        input_error(e.site->loc, "{} has the wrong type: expected <{}>, got <{}>", prop(name), want, e.target->tag);
+    }
+
+    const Record& m_rec;
+    std::string m_what;
+    std::map<std::string, Entry> m_named;
+    std::vector<Entry> m_objects;
+};
+
+std::string describe(const Record& r) { return r.tag + " '" + (r.id.empty() ? r.type : r.id) + "'"; }
+
+// ---------------------------------------------------------------------------------------------
+
+class Builder {
+public:
+    Builder(const Document& doc, const LoadOptions& opt, const std::string& path) : m_doc(doc), m_opt(opt) {
+        m_scene.path = path;
+    }
+
+    Scene build() {
+        Props scene(m_doc.root, m_doc, "the scene");
+        std::vector<const Record*> top_area;
+        for (const Record& c : m_doc.root.children) {
+            if (!c.name.empty() || c.tag == "ref") continue;  // reported by check() below
+            if (c.tag == "bsdf") {
+                bsdf_index(c);
+            } else if (c.tag == "texture") {
+                build_texture(c);  // validated even when unused, as Mitsuba instantiates it
+            } else if (c.tag == "shape") {
+                build_shape(c);
+            } else if (c.tag == "emitter") {
+                if (c.type == "area") top_area.push_back(&c);
+                else m_scene.emitters.push_back(build_emitter(c));
+            } else if (c.tag == "sensor") {
+                m_scene.sensors.push_back(build_sensor(c));
+            } else if (c.tag == "integrator") {
+                if (m_scene.integrator.present) input_error(c.loc, "the scene has more than one <integrator>");
+                m_scene.integrator = build_integrator(c);
+                m_scene.integrator.present = true;
+            } else if (c.tag == "medium" || c.tag == "phase" || c.tag == "volume") {
+                input_error(c.loc, "<{}> is not supported (delight handles surfaces only)", c.tag);
+            } else {
+                continue;  // film, sampler, rfilter at scene level: reported by check()
+            }
+        }
+        for (const char* tag : {"bsdf", "texture", "shape", "emitter", "sensor", "integrator"}) scene.objects(tag);
+        scene.check();
+        for (const Record* a : top_area)
+            if (!m_used_area.count(a)) input_error(a->loc, "an area emitter must be attached to a shape");
+        return std::move(m_scene);
+    }
+
+private:
+    // --- textures and BSDFs ------------------------------------------------------------------
+    /// A texture referenced from several places is read once.
+    Texture build_texture(const Record& r) {
+        auto it = m_texture_cache.find(&r);
+        if (it != m_texture_cache.end()) return it->second;
+        Texture t = read_texture(r);
+        m_texture_cache.emplace(&r, t);
+        return t;
+    }
+
+    Texture read_texture(const Record& r) {
+        if (r.type != "bitmap") input_error(r.loc, "unsupported texture type '{}' (only 'bitmap')", r.type);
+        Props p(r, m_doc, "texture '" + (r.id.empty() ? r.type : r.id) + "'");
+        Texture t;
+        t.is_bitmap = true;
+        t.loc = r.loc;
+        auto filename = p.opt_string("filename");
+        if (!filename) input_error(r.loc, "bitmap texture needs a 'filename'");
+        t.filename = xml::resolve_file(m_doc, *filename, p.find("filename")->site->loc);
+        std::string filter = p.get_choice("filter_type", "bilinear", {"bilinear", "nearest"});
+        t.filter = filter == "nearest" ? FilterType::Nearest : FilterType::Bilinear;
+        std::string wrap = p.get_choice("wrap_mode", "repeat", {"repeat", "mirror", "clamp"});
+        t.wrap = wrap == "mirror" ? WrapMode::Mirror : wrap == "clamp" ? WrapMode::Clamp : WrapMode::Repeat;
+        t.raw = p.get_bool("raw", false);
+        t.to_uv = p.get_transform("to_uv");
+        p.accept({"format", "accel"});  // storage details of Mitsuba's, no effect on values
+        p.check();
+
+        image::ImageInfo info;
+        image::Image img;
+        try {
+            img = image::read(t.filename, &info);
+        } catch (const Error& e) {
+            input_error(r.loc, "cannot read texture '{}': {}", t.filename, e.what());
+        }
+        if (img.empty() || img.channels() < 1) input_error(r.loc, "texture '{}' is empty", t.filename);
+        // Keep RGB only: grey is replicated, alpha dropped (Mitsuba's reflectance ignores alpha).
+        image::Image rgb(img.width(), img.height(), 3);
+        for (int y = 0; y < img.height(); ++y)
+            for (int x = 0; x < img.width(); ++x) {
+                int c = img.channels();
+                Color v = c >= 3 ? Color{img.at(x, y, 0), img.at(x, y, 1), img.at(x, y, 2)} : Color{img.at(x, y, 0)};
+                rgb.set_rgb(x, y, v);
+            }
+        if (!t.raw && info.srgb_encoded) image::srgb_to_linear(rgb);
+        t.bitmap = std::make_shared<const image::Image>(std::move(rgb));
+        return t;
+    }
+
+    /// A colour or a texture bound to `name` (default `def`).
+    Texture texture_or_color(Props& p, const std::string& name, const Color& def) {
+        const Props::Entry* e = p.find(name);
+        if (!e) return Texture::constant(def);
+        if (e->target->tag == "texture") return build_texture(*e->target);
+        Texture t = Texture::constant(parse_color(*e->target, "property '" + name + "' of " + p.what()));
+        t.loc = e->site->loc;
+        return t;
+    }
+
+    Color color(Props& p, const std::string& name, const Color& def) {
+        const Props::Entry* e = p.find(name);
+        if (!e) return def;
+        if (e->target->tag == "texture")
+            input_error(e->site->loc, "property '{}' of {}: a texture is not supported here", name, p.what());
+        return parse_color(*e->target, "property '" + name + "' of " + p.what());
+    }
+
+    Bsdf build_bsdf(const Record& r) {
+        Bsdf b;
+        b.id = r.id;
+        b.loc = r.loc;
+        b.type = r.type;
+        Props p(r, m_doc, "bsdf '" + (r.id.empty() ? r.type : r.id) + "'");
+        static const std::set<std::string> others = {
+            "conductor", "roughconductor", "plastic", "roughplastic", "dielectric", "thindielectric",
+            "roughdielectric", "principled", "principledthin", "blendbsdf", "mask", "bumpmap", "normalmap",
+            "measured", "pplastic", "hair", "polarizer", "retarder", "circular", "null", "measured_polarized"};
+        if (r.type == "diffuse") {
+            b.reflectance = texture_or_color(p, "reflectance", Color{0.5f});
+        } else if (r.type == "twosided") {
+            auto inner = p.objects("bsdf");
+            if (inner.empty()) input_error(r.loc, "twosided needs a nested <bsdf>");
+            if (inner.size() > 2) input_error(inner[2]->site->loc, "twosided takes one or two <bsdf>");
+            Bsdf in = build_bsdf(*inner[0]->target);
+            if (inner.size() == 2) {
+                // Different front and back materials: not a diffuse model delight can recover.
+                b.type = "twosided";
+            } else {
+                if (in.twosided) input_error(inner[0]->site->loc, "twosided inside twosided");
+                b.type = in.type;
+                b.reflectance = in.reflectance;
+            }
+            b.twosided = true;
+        } else if (others.count(r.type)) {
+            p.accept_all();  // parsed leniently: require_diffuse() reports the type where it matters
+        } else {
+            input_error(r.loc, "unknown bsdf type '{}'", r.type);
+        }
+        p.check();
+        return b;
+    }
+
+    int bsdf_index(const Record& r) {
+        auto it = m_bsdf_cache.find(&r);
+        if (it != m_bsdf_cache.end()) return it->second;
+        Bsdf b = build_bsdf(r);
+        m_scene.bsdfs.push_back(std::move(b));
+        int idx = int(m_scene.bsdfs.size()) - 1;
+        m_bsdf_cache[&r] = idx;
+        return idx;
+    }
+
+    int default_bsdf(bool emitter) {
+        int& slot = emitter ? m_default_black : m_default_grey;
+        if (slot < 0) {
+            Bsdf b;  // Mitsuba: diffuse 0.5, or 0 when the shape is an emitter
+            b.reflectance = Texture::constant(Color{emitter ? 0.0f : 0.5f});
+            m_scene.bsdfs.push_back(b);
+            slot = int(m_scene.bsdfs.size()) - 1;
+        }
+        return slot;
+    }
+
+    // --- shapes -------------------------------------------------------------------------------
+    void build_shape(const Record& r) {
+        std::size_t index = m_scene.meshes.size();
+        Props p(r, m_doc, describe(r));
+        Mesh mesh;
+        Transform to_world = p.get_transform("to_world");
+        bool flip_normals = p.get_bool("flip_normals", false);
+        bool face_normals = false;
+        std::string what = "shape '" + (r.id.empty() ? r.type : r.id) + "'";
+        if (r.type == "obj" || r.type == "ply") {
+            auto filename = p.opt_string("filename");
+            if (!filename) input_error(r.loc, "{} needs a 'filename'", what);
+            std::string path = xml::resolve_file(m_doc, *filename, p.find("filename")->site->loc);
+            face_normals = p.get_bool("face_normals", false);
+            bool flip_tc = p.get_bool("flip_tex_coords", r.type == "obj");
+            mesh = r.type == "obj" ? shapes::load_obj(path, flip_tc, face_normals, r.loc)
+                                   : shapes::load_ply(path, flip_tc, face_normals, r.loc);
+            mesh.filename = path;
+            what = "mesh '" + path + "'";
+        } else if (r.type == "rectangle") {
+            mesh = shapes::make_rectangle();
+        } else if (r.type == "cube") {
+            mesh = shapes::make_cube();
+        } else if (r.type == "disk") {
+            mesh = shapes::make_disk(m_opt.disk_segments);
+        } else if (r.type == "sphere") {
+            Vec3d center = p.opt_point("center").value_or(Vec3d{0, 0, 0});
+            double radius = p.get_float("radius", 1.0);
+            if (!(radius > 0)) input_error(p.find("radius")->site->loc, "sphere radius must be positive");
+            to_world = to_world * Transform::translate(center) * Transform::scale(Vec3d{radius});
+            mesh = shapes::make_sphere(m_opt.sphere_segments);
+        } else {
+            input_error(r.loc, "unsupported shape type '{}' (obj, ply, rectangle, cube, disk, sphere)", r.type);
+        }
+        mesh.type = r.type;
+        mesh.loc = r.loc;
+        mesh.has_id = !r.id.empty();
+        mesh.id = mesh.has_id ? r.id : r.type + "_" + std::to_string(index);
+
+        const Props::Entry* bsdf = p.one_object("bsdf");
+        const Props::Entry* em = p.one_object("emitter");
+        int emitter = -1;
+        if (em) {
+            const Record& er = *em->target;
+            if (er.type != "area")
+                input_error(em->site->loc, "a shape can only carry an 'area' emitter, not '{}'", er.type);
+            m_used_area.insert(&er);
+            Emitter e = build_emitter(er);
+            e.shape = int(index);
+            m_scene.emitters.push_back(std::move(e));
+            emitter = int(m_scene.emitters.size()) - 1;
+        }
+        p.check();
+        shapes::finish_mesh(mesh, to_world, flip_normals, face_normals, what, r.loc);
+        mesh.bsdf = bsdf ? bsdf_index(*bsdf->target) : default_bsdf(emitter >= 0);
+        mesh.emitter = emitter;
+        m_scene.meshes.push_back(std::move(mesh));
+    }
+
+    // --- emitters -----------------------------------------------------------------------------
+    Emitter build_emitter(const Record& r) {
+        Emitter e;
+        e.id = r.id;
+        e.loc = r.loc;
+        Props p(r, m_doc, describe(r));
+        if (r.type == "area") {
+            e.type = Emitter::Type::Area;
+            e.radiance = color(p, "radiance", Color{1.0f});
+        } else if (r.type == "constant") {
+            e.type = Emitter::Type::Constant;
+            e.radiance = color(p, "radiance", Color{1.0f});
+        } else if (r.type == "point" || r.type == "spot") {
+            e.type = r.type == "point" ? Emitter::Type::Point : Emitter::Type::Spot;
+            e.intensity = color(p, "intensity", Color{1.0f});
+            auto pos = p.opt_point("position");
+            auto tw = p.opt_transform("to_world");
+            if (pos && tw) input_error(r.loc, "{}: give either 'position' or 'to_world', not both", describe(r));
+            e.to_world = pos ? Transform::translate(*pos) : tw.value_or(Transform{});
+            if (r.type == "spot") {
+                e.cutoff_angle = p.get_float("cutoff_angle", 20.0);
+                e.beam_width = p.get_float("beam_width", 0.75 * e.cutoff_angle);
+                if (!(e.cutoff_angle > 0 && e.cutoff_angle <= 180))
+                    input_error(r.loc, "spot: cutoff_angle must lie in (0, 180] degrees");
+                if (!(e.beam_width >= 0 && e.beam_width <= e.cutoff_angle))
+                    input_error(r.loc, "spot: beam_width must lie in [0, cutoff_angle]");
+                if (const Props::Entry* t = p.find("texture")) {
+                    if (t->target->tag != "texture")
+                        input_error(t->site->loc, "spot: 'texture' must be a <texture>, got <{}>", t->target->tag);
+                    e.texture = build_texture(*t->target);
+                }
+            }
+        } else {
+            input_error(r.loc, "unsupported emitter type '{}' (area, point, spot, constant)", r.type);
+        }
+        p.check();
+        return e;
+    }
+
+    // --- sensors ------------------------------------------------------------------------------
+    ReconstructionFilter build_rfilter(const Record& r) {
+        Props p(r, m_doc, describe(r));
+        ReconstructionFilter f;
+        if (r.type == "box") {
+            f.type = ReconstructionFilter::Type::Box;
+            f.radius = 0.5;
+        } else if (r.type == "tent") {
+            f.type = ReconstructionFilter::Type::Tent;
+            f.radius = p.get_float("radius", 1.0);
+            if (!(f.radius > 0)) input_error(r.loc, "tent radius must be positive");
+        } else if (r.type == "gaussian") {
+            f.type = ReconstructionFilter::Type::Gaussian;
+            f.stddev = p.get_float("stddev", 0.5);
+            if (!(f.stddev > 0)) input_error(r.loc, "gaussian stddev must be positive");
+            f.radius = 4.0 * f.stddev;
+        } else {
+            input_error(r.loc, "unsupported rfilter type '{}' (box, tent, gaussian)", r.type);
+        }
+        p.check();
+        return f;
+    }
+
+    Sensor build_sensor(const Record& r) {
+        if (r.type == "thinlens")
+            log::warn("{}: thinlens sensor treated as a pinhole perspective camera", r.loc.str());
+        else if (r.type != "perspective")
+            input_error(r.loc, "unsupported sensor type '{}' (perspective only)", r.type);
+        Props p(r, m_doc, describe(r));
+        Sensor s;
+        s.id = r.id;
+        s.loc = r.loc;
+
+        FilmRect film;
+        film.width = 768;
+        film.height = 576;
+        if (const Props::Entry* fe = p.one_object("film")) {
+            const Record& fr = *fe->target;
+            if (fr.type != "hdrfilm") input_error(fr.loc, "unsupported film type '{}' (hdrfilm only)", fr.type);
+            Props fp(fr, m_doc, describe(fr));
+            film.width = fp.get_int_range("width", 768, 1, 1 << 20);
+            film.height = fp.get_int_range("height", 576, 1, 1 << 20);
+            film.crop_x = fp.get_int_range("crop_offset_x", 0, 0, film.width - 1);
+            film.crop_y = fp.get_int_range("crop_offset_y", 0, 0, film.height - 1);
+            film.crop_w = fp.get_int_range("crop_width", film.width - film.crop_x, 1, film.width - film.crop_x);
+            film.crop_h = fp.get_int_range("crop_height", film.height - film.crop_y, 1, film.height - film.crop_y);
+            s.sample_border = fp.get_bool("sample_border", false);
+            fp.accept({"pixel_format", "component_format", "file_format", "banner", "high_quality_edges", "compensate"});
+            if (const Props::Entry* rf = fp.one_object("rfilter")) s.rfilter = build_rfilter(*rf->target);
+            fp.check();
+        } else {
+            film.crop_w = film.width;
+            film.crop_h = film.height;
+        }
+        if (const Props::Entry* se = p.one_object("sampler")) {
+            const Record& sr = *se->target;
+            static const std::set<std::string> samplers = {"independent", "stratified", "multijitter", "ldsampler", "orthogonal"};
+            if (!samplers.count(sr.type)) input_error(sr.loc, "unknown sampler type '{}'", sr.type);
+            Props sp(sr, m_doc, describe(sr));
+            s.sample_count = sp.get_int_range("sample_count", 4, 1, (1LL << 31) - 1);
+            sp.accept({"seed", "jitter", "strength"});
+            sp.check();
+        }
+
+        Transform to_world = p.get_transform("to_world");
+        if (p.has("fov") && p.has("focal_length"))
+            input_error(r.loc, "{}: give either 'fov' or 'focal_length', not both", describe(r));
+        double fov = 0;
+        FovAxis axis = FovAxis::X;
+        if (p.has("fov")) {
+            fov = p.get_float("fov", 0);
+            std::string a = p.get_choice("fov_axis", "x", {"x", "y", "diagonal", "smaller", "larger"});
+            axis = a == "y" ? FovAxis::Y : a == "diagonal" ? FovAxis::Diagonal : a == "smaller" ? FovAxis::Smaller
+                 : a == "larger" ? FovAxis::Larger : FovAxis::X;
+            if (!(fov > 0 && fov < 180)) input_error(p.find("fov")->site->loc, "fov must lie in (0, 180) degrees");
+        } else {
+            double f = 50.0;
+            if (const Props::Entry* fe = p.find("focal_length")) {
+                const Location& loc = fe->site->loc;
+                if (fe->target->tag == "string") {
+                    std::string v = trim(*fe->target->attr("value"));
+                    if (v.size() > 2 && v.substr(v.size() - 2) == "mm") v = v.substr(0, v.size() - 2);
+                    auto d = to_double(v);
+                    if (!d) input_error(loc, "focal_length '{}' does not parse (expected e.g. \"50mm\")", *fe->target->attr("value"));
+                    f = *d;
+                } else {
+                    f = p.get_float("focal_length", 50.0);
+                }
+                if (!(f > 0)) input_error(loc, "focal_length must be positive");
+            }
+            fov = PerspectiveCamera::fov_from_focal_length(f);
+            axis = FovAxis::Diagonal;
+        }
+        double near_clip = p.get_float("near_clip", 0.01), far_clip = p.get_float("far_clip", 1e4);
+        if (!(near_clip > 0)) input_error(r.loc, "near_clip must be greater than zero");
+        if (!(near_clip < far_clip)) input_error(r.loc, "near_clip must be smaller than far_clip");
+        double ppo_x = p.get_float("principal_point_offset_x", 0.0), ppo_y = p.get_float("principal_point_offset_y", 0.0);
+        p.accept({"focus_distance", "aperture_radius", "shutter_open", "shutter_close", "srf"});
+        p.check();
+        s.camera = PerspectiveCamera(to_world, fov, axis, film, near_clip, far_clip, ppo_x, ppo_y);
+        return s;
+    }
+
+    // --- integrator ---------------------------------------------------------------------------
+    IntegratorSettings build_integrator(const Record& r) {
+        static const std::set<std::string> known = {
+            "path", "direct", "ptracer", "prb", "prb_basic", "prbvolpath", "volpath", "volpathmis", "aov",
+            "moment", "depth", "stokes", "direct_projective", "prb_projective", "prb_reparam", "volprim_rf"};
+        if (!known.count(r.type)) input_error(r.loc, "unknown integrator type '{}'", r.type);
+        Props p(r, m_doc, describe(r));
+        IntegratorSettings s;
+        s.type = r.type;
+        // Wrappers (moment, aov, …) render with their nested integrator: take the innermost.
+        std::vector<const Record*> nested;
+        for (const Props::Entry* e : p.objects("integrator")) nested.push_back(e->target);
+        for (const Record& c : r.children)
+            if (!c.name.empty() && c.tag == "integrator") {
+                p.find(c.name);
+                nested.push_back(&c);
+            }
+        if (!nested.empty()) {
+            s = build_integrator(*nested.front());
+            for (std::size_t i = 1; i < nested.size(); ++i) build_integrator(*nested[i]);  // validated
+            p.accept({"aovs"});
+            p.check();
+            return s;
+        }
+        if (r.type == "direct") {
+            s.max_depth = 2;
+            p.accept({"emitter_samples", "bsdf_samples", "shading_samples"});
+        } else {
+            s.max_depth = p.get_int_range("max_depth", -1, -1, 1LL << 30);
+        }
+        s.hide_emitters = p.get_bool("hide_emitters", false);
+        p.accept({"rr_depth", "samples_per_pass", "timeout", "aovs", "sppc", "sppp", "sppi", "guiding",
+                  "guiding_proj", "guiding_rounds", "proj_seed_spp", "reparam_rays", "reparam_kappa",
+                  "reparam_exp", "reparam_antithetic", "reparam_unroll", "emitter_samples", "bsdf_samples"});
+        p.check();
+        return s;
+    }
+
+    const Document& m_doc;
+    const LoadOptions& m_opt;
+    Scene m_scene;
+    std::map<const Record*, int> m_bsdf_cache;
+    std::map<const Record*, Texture> m_texture_cache;
+    std::set<const Record*> m_used_area;
+    int m_default_grey = -1, m_default_black = -1;
+};
+
+}  // namespace
+
+Scene load_scene(const std::string& path, const LoadOptions& options) {
+    Document doc = xml::parse_file(path, options.defines);
+    return Builder(doc, options, path).build();
+}
+
+}  // namespace delight::scene

@@ -1,0 +1,146 @@
+// Mesh files (obj through tinyobjloader, ply through assimp), read with Mitsuba 3's conventions.
+#include <map>
+#include <tuple>
+
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <tiny_obj_loader.h>
+
+#include "shapes.h"
+
+namespace delight::scene::shapes {
+
+namespace {
+
+std::string first_line(const std::string& s) {
+    std::string out = s.substr(0, s.find('\n'));
+    while (!out.empty() && (out.back() == '\r' || out.back() == ' ')) out.pop_back();
+    return out;
+}
+
+}  // namespace
+
+Mesh load_obj(const std::string& path, bool flip_tex_coords, bool face_normals, const Location& loc) {
+    tinyobj::ObjReaderConfig config;
+    config.triangulate = false;  // fan-triangulated below, as Mitsuba does
+    config.vertex_color = false;
+    config.mtl_search_path = "";
+    tinyobj::ObjReader reader;
+    if (!reader.ParseFromFile(path, config)) {
+        std::string err = first_line(reader.Error());
+        input_error(loc, "cannot read mesh '{}': {}", path, err.empty() ? "parse error" : err);
+    }
+    const auto& attrib = reader.GetAttrib();
+    const std::size_t nv = attrib.vertices.size() / 3, nt = attrib.texcoords.size() / 2, nn = attrib.normals.size() / 3;
+
+    Mesh mesh;
+    bool any_uv = false, all_n = true;
+    std::map<std::tuple<int, int, int>, uint32_t> dedup;
+    std::vector<int> uv_of, n_of;  // per output vertex: source indices (−1 = none)
+    auto vertex = [&](const tinyobj::index_t& idx, std::size_t face) -> uint32_t {
+        if (idx.vertex_index < 0 || std::size_t(idx.vertex_index) >= nv)
+            input_error(loc, "mesh '{}': face {} refers to vertex {}, but the file has {} vertices", path, face,
+                        idx.vertex_index + 1, nv);
+        if (idx.texcoord_index >= 0 && std::size_t(idx.texcoord_index) >= nt)
+            input_error(loc, "mesh '{}': face {} refers to texture coordinate {}, but the file has {}", path, face,
+                        idx.texcoord_index + 1, nt);
+        if (idx.normal_index >= 0 && std::size_t(idx.normal_index) >= nn)
+            input_error(loc, "mesh '{}': face {} refers to normal {}, but the file has {}", path, face,
+                        idx.normal_index + 1, nn);
+        auto key = std::make_tuple(idx.vertex_index, idx.texcoord_index, idx.normal_index);
+        auto [it, fresh] = dedup.emplace(key, uint32_t(mesh.positions.size()));
+        if (fresh) {
+            const float* p = &attrib.vertices[3 * std::size_t(idx.vertex_index)];
+            mesh.positions.push_back({p[0], p[1], p[2]});
+            uv_of.push_back(idx.texcoord_index);
+            n_of.push_back(idx.normal_index);
+            any_uv |= idx.texcoord_index >= 0;
+            all_n &= idx.normal_index >= 0;
+        }
+        return it->second;
+    };
+
+    std::size_t face_no = 0;
+    for (const auto& shape : reader.GetShapes()) {
+        std::size_t offset = 0;
+        for (std::size_t f = 0; f < shape.mesh.num_face_vertices.size(); ++f, ++face_no) {
+            std::size_t k = shape.mesh.num_face_vertices[f];
+            if (offset + k > shape.mesh.indices.size()) input_error(loc, "mesh '{}': truncated face list", path);
+            const tinyobj::index_t* idx = &shape.mesh.indices[offset];
+            offset += k;
+            if (k < 3) continue;  // points and lines are not surfaces
+            uint32_t v0 = vertex(idx[0], face_no + 1);
+            uint32_t prev = vertex(idx[1], face_no + 1);
+            for (std::size_t i = 2; i < k; ++i) {
+                uint32_t cur = vertex(idx[i], face_no + 1);
+                mesh.triangles.push_back({v0, prev, cur});
+                prev = cur;
+            }
+        }
+    }
+    if (any_uv) {
+        mesh.uvs.resize(mesh.positions.size(), Vec2f{0, 0});
+        for (std::size_t i = 0; i < uv_of.size(); ++i) {
+            if (uv_of[i] < 0) continue;
+            const float* t = &attrib.texcoords[2 * std::size_t(uv_of[i])];
+            mesh.uvs[i] = {t[0], flip_tex_coords ? 1.0f - t[1] : t[1]};
+        }
+    }
+    // Normals from the file only when every vertex has one; otherwise they are recomputed.
+    if (!face_normals && all_n && !mesh.positions.empty()) {
+        mesh.normals.resize(mesh.positions.size());
+        for (std::size_t i = 0; i < n_of.size(); ++i) {
+            const float* n = &attrib.normals[3 * std::size_t(n_of[i])];
+            mesh.normals[i] = {n[0], n[1], n[2]};
+        }
+    }
+    if (mesh.triangles.empty()) input_error(loc, "mesh '{}' has no faces", path);
+    return mesh;
+}
+
+Mesh load_ply(const std::string& path, bool flip_tex_coords, bool face_normals, const Location& loc) {
+    Assimp::Importer importer;
+    // Only the file's own data: no triangulation (fanned below), no vertex joining, no generated normals.
+    const aiScene* sc = importer.ReadFile(path, 0);
+    if (!sc || !sc->mRootNode) input_error(loc, "cannot read mesh '{}': {}", path, first_line(importer.GetErrorString()));
+    Mesh mesh;
+    bool any_uv = false, all_n = true;
+    for (unsigned mi = 0; mi < sc->mNumMeshes; ++mi) {
+        const aiMesh* am = sc->mMeshes[mi];
+        any_uv |= am->HasTextureCoords(0);
+        all_n &= am->HasNormals();
+    }
+    std::size_t face_no = 0;
+    for (unsigned mi = 0; mi < sc->mNumMeshes; ++mi) {
+        const aiMesh* am = sc->mMeshes[mi];
+        uint32_t base = uint32_t(mesh.positions.size());
+        for (unsigned v = 0; v < am->mNumVertices; ++v) {
+            const aiVector3D& p = am->mVertices[v];
+            mesh.positions.push_back({p.x, p.y, p.z});
+            if (any_uv) {
+                Vec2f uv{0, 0};
+                if (am->HasTextureCoords(0)) uv = {am->mTextureCoords[0][v].x, am->mTextureCoords[0][v].y};
+                if (flip_tex_coords) uv.y = 1.0f - uv.y;
+                mesh.uvs.push_back(uv);
+            }
+            if (all_n && !face_normals) {
+                const aiVector3D& n = am->mNormals[v];
+                mesh.normals.push_back({n.x, n.y, n.z});
+            }
+        }
+        for (unsigned f = 0; f < am->mNumFaces; ++f, ++face_no) {
+            const aiFace& face = am->mFaces[f];
+            for (unsigned i = 0; i < face.mNumIndices; ++i)
+                if (face.mIndices[i] >= am->mNumVertices)
+                    input_error(loc, "mesh '{}': face {} refers to vertex {}, but the file has {} vertices", path,
+                                face_no + 1, face.mIndices[i], am->mNumVertices);
+            for (unsigned i = 2; i < face.mNumIndices; ++i)
+                mesh.triangles.push_back({base + face.mIndices[0], base + face.mIndices[i - 1], base + face.mIndices[i]});
+        }
+    }
+    if (mesh.triangles.empty()) input_error(loc, "mesh '{}' has no faces", path);
+    return mesh;
+}
+
+}  // namespace delight::scene::shapes

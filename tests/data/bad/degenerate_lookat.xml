@@ -1,0 +1,7 @@
+<scene version="3.0.0">
+    <sensor type="perspective">
+        <transform name="to_world">
+            <lookat origin="0, 0, 1" target="0, 0, 0" up="0, 0, 1"/>
+        </transform>
+    </sensor>
+</scene>

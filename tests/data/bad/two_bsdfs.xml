@@ -1,0 +1,6 @@
+<scene version="3.0.0">
+    <shape type="rectangle">
+        <bsdf type="diffuse"/>
+        <bsdf type="diffuse"/>
+    </shape>
+</scene>

@@ -1,0 +1,8 @@
+<scene version="3.0.0">
+    <default name="spp" value="16"/>
+    <sensor type="perspective">
+        <sampler type="independent">
+            <integer name="sample_count" value="$sppp"/>
+        </sampler>
+    </sensor>
+</scene>

@@ -1,0 +1,5 @@
+<scene version="3.0.0">
+    <emitter type="envmap">
+        <string name="filename" value="sky.exr"/>
+    </emitter>
+</scene>

@@ -1,0 +1,32 @@
+<scene version="3.0.0">
+    <shape type="rectangle" id="rect">
+        <transform name="to_world"><scale x="2" y="3"/></transform>
+    </shape>
+    <shape type="cube" id="cube"/>
+    <shape type="disk" id="disk"/>
+    <shape type="sphere" id="sphere">
+        <point name="center" x="1" y="2" z="3"/>
+        <float name="radius" value="0.5"/>
+    </shape>
+    <shape type="rectangle" id="flipped">
+        <boolean name="flip_normals" value="true"/>
+    </shape>
+    <shape type="obj" id="qp">
+        <string name="filename" value="assets/quad_pentagon.obj"/>
+    </shape>
+    <shape type="obj" id="qp_noflip">
+        <string name="filename" value="assets/quad_pentagon.obj"/>
+        <boolean name="flip_tex_coords" value="false"/>
+        <boolean name="face_normals" value="true"/>
+    </shape>
+    <shape type="obj" id="tri">
+        <string name="filename" value="assets/tri_normals.obj"/>
+        <transform name="to_world"><rotate x="1" angle="90"/></transform>
+    </shape>
+    <shape type="ply" id="ply">
+        <string name="filename" value="assets/tetra.ply"/>
+    </shape>
+    <shape type="rectangle">
+        <emitter type="area"><rgb name="radiance" value="1, 2, 3"/></emitter>
+    </shape>
+</scene>

@@ -1,0 +1,40 @@
+"""Every scene in tests/data/bad/ must fail `delight info` with exit code 2 and exactly one line
+on stderr, "FILE:LINE:COL: message" (FILE being the file that holds the mistake)."""
+import os
+import re
+import subprocess
+import sys
+import unittest
+from pathlib import Path
+
+BAD_DIR = Path(__file__).resolve().parent.parent / "data" / "bad"
+# Mistakes inside an included file are reported in that file.
+REPORTED_FILE = {"include_error.xml": BAD_DIR / "fragments" / "bad_fragment.xml"}
+LINE_RE = re.compile(r"^(?P<file>.+?):(?P<line>\d+):(?P<col>\d+): \S")
+
+
+class BadInputs(unittest.TestCase):
+    def test_bad_scenes(self):
+        files = sorted(BAD_DIR.glob("*.xml"))
+        self.assertTrue(files, f"no bad scenes in {BAD_DIR}")
+        for scene in files:
+            with self.subTest(scene=scene.name):
+                proc = subprocess.run([os.environ["DELIGHT_BIN"], "info", str(scene)],
+                                      capture_output=True, text=True, timeout=120)
+                self.assertEqual(proc.returncode, 2, f"exit code; stderr: {proc.stderr!r}")
+                lines = proc.stderr.splitlines()
+                self.assertEqual(len(lines), 1, f"expected one line on stderr, got {lines!r}")
+                m = LINE_RE.match(lines[0])
+                self.assertIsNotNone(m, f"not 'FILE:LINE:COL: message': {lines[0]!r}")
+                expected = REPORTED_FILE.get(scene.name, scene)
+                self.assertEqual(Path(m["file"]).resolve(), expected.resolve(), lines[0])
+                self.assertGreater(int(m["line"]), 0, lines[0])
+                self.assertGreater(int(m["col"]), 0, lines[0])
+
+
+if __name__ == "__main__":
+    if not os.environ.get("DELIGHT_BIN") or not os.path.exists(os.environ["DELIGHT_BIN"]):
+        print("DELIGHT_BIN not set or missing: skipped")
+        sys.exit(77)
+    result = unittest.main(exit=False).result
+    sys.exit(0 if result.wasSuccessful() else 1)

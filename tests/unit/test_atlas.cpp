@@ -1,0 +1,128 @@
+// Atlases (xatlas) and texel maps on meshes built by hand.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "delight/atlas/atlas.h"
+
+using namespace delight;
+using namespace delight::atlas;
+
+namespace {
+
+scene::Mesh unit_cube(float half = 1.0f) {
+    scene::Mesh m;
+    m.id = "cube";
+    // 6 faces, 4 vertices each, outward winding.
+    const int faces[6][4][3] = {
+        {{1, -1, -1}, {1, 1, -1}, {1, 1, 1}, {1, -1, 1}},     {{-1, -1, 1}, {-1, 1, 1}, {-1, 1, -1}, {-1, -1, -1}},
+        {{-1, 1, -1}, {-1, 1, 1}, {1, 1, 1}, {1, 1, -1}},     {{-1, -1, 1}, {-1, -1, -1}, {1, -1, -1}, {1, -1, 1}},
+        {{-1, -1, 1}, {1, -1, 1}, {1, 1, 1}, {-1, 1, 1}},     {{1, -1, -1}, {-1, -1, -1}, {-1, 1, -1}, {1, 1, -1}}};
+    for (const auto& f : faces) {
+        uint32_t base = uint32_t(m.positions.size());
+        for (const auto& v : f) m.positions.push_back(Vec3f{float(v[0]), float(v[1]), float(v[2])} * half);
+        m.triangles.push_back({base, base + 1, base + 2});
+        m.triangles.push_back({base, base + 2, base + 3});
+    }
+    return m;
+}
+
+scene::Sensor sensor_at(double distance, double fov = 90, int res = 100) {
+    scene::Sensor s;
+    s.id = "cam";
+    s.camera = scene::PerspectiveCamera(Transform::look_at({0, 0, distance}, {0, 0, 0}, {0, 1, 0}), fov, scene::FovAxis::X,
+                                        scene::FilmRect{res, res, 0, 0, res, res});
+    return s;
+}
+
+}  // namespace
+
+TEST(Atlas, TextureSizeRule) {
+    scene::Mesh cube = unit_cube(0.5f);  // area 6, bounding-box centre at the origin
+    AtlasOptions o;
+    o.min_size = 8;
+    // d = 2: pixel footprint s = 2·2·tan(45°)/100 = 0.04, density 625 → sqrt(6·625) = 61.2.
+    std::string why;
+    EXPECT_EQ(choose_texture_size(cube, {sensor_at(4), sensor_at(2)}, o, &why), 61);
+    EXPECT_NE(why.find("cam"), std::string::npos);
+    o.min_size = 256;
+    EXPECT_EQ(choose_texture_size(cube, {sensor_at(2)}, o), 256);
+    o.max_size = 40;
+    o.min_size = 8;
+    EXPECT_EQ(choose_texture_size(cube, {sensor_at(2)}, o), 40);
+    o.texture_size = 512;
+    EXPECT_EQ(choose_texture_size(cube, {sensor_at(2)}, o), 512);
+}
+
+TEST(Atlas, CubeUnwrapsIntoOneSquare) {
+    scene::Mesh cube = unit_cube();
+    AtlasOptions o;
+    Atlas a = build_atlas(cube, 128, o);
+    ASSERT_EQ(a.triangles.size(), cube.triangles.size());
+    EXPECT_GE(a.chart_count, 1);
+    for (const Vec2f& uv : a.uvs) {
+        EXPECT_GE(uv.x, 0.0f);
+        EXPECT_LE(uv.x, 1.0f);
+        EXPECT_GE(uv.y, 0.0f);
+        EXPECT_LE(uv.y, 1.0f);
+    }
+    // Same triangle order: new vertices map back to the original corners.
+    for (std::size_t t = 0; t < cube.triangles.size(); ++t)
+        for (int k = 0; k < 3; ++k) EXPECT_EQ(cube.positions[a.xref[a.triangles[t][k]]], cube.positions[cube.triangles[t][k]]);
+    // Deterministic.
+    Atlas b = build_atlas(cube, 128, o);
+    ASSERT_EQ(a.uvs.size(), b.uvs.size());
+    for (std::size_t i = 0; i < a.uvs.size(); ++i) EXPECT_EQ(a.uvs[i], b.uvs[i]);
+}
+
+TEST(Atlas, TexelMapCoversTheSurface) {
+    scene::Mesh cube = unit_cube();
+    Atlas a = build_atlas(cube, 128, AtlasOptions{});
+    TexelMap m = build_texel_map(cube, a, 4);
+    double area = 0.0;
+    for (float x : m.area) area += x;
+    EXPECT_NEAR(area, 24.0, 24.0 * 1e-4);  // exact clipped coverage: the areas add up
+    EXPECT_GT(m.count(TexelKind::Inside), 0u);
+    EXPECT_GT(m.count(TexelKind::Border), 0u);
+    EXPECT_GT(m.count(TexelKind::Gutter), 0u);
+    for (std::size_t i = 0; i < m.kind.size(); ++i) {
+        if (m.kind[i] != TexelKind::Inside && m.kind[i] != TexelKind::Border) {
+            EXPECT_EQ(m.triangle[i], -1);
+            continue;
+        }
+        // Every point lies on the cube's surface with an outward axis normal.
+        Vec3f p = m.position[i], n = m.normal[i];
+        EXPECT_NEAR(std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)}), 1.0f, 1e-4f);
+        EXPECT_NEAR(length(n), 1.0f, 1e-5f);
+        EXPECT_GT(dot(n, p), 0.99f);
+        EXPECT_GE(m.bary[i].x, -1e-6f);
+        EXPECT_GE(m.bary[i].y, -1e-6f);
+        EXPECT_LE(m.bary[i].x + m.bary[i].y, 1.0f + 1e-5f);
+    }
+}
+
+TEST(Atlas, KeepsOwnUvsOnlyWithoutOverlap) {
+    scene::Mesh quad;
+    quad.id = "quad";
+    quad.positions = {{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}};
+    quad.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+    quad.triangles = {{0, 1, 2}, {0, 2, 3}};
+    AtlasOptions o;
+    o.keep_uvs = true;
+    Atlas a = build_atlas(quad, 64, o);
+    EXPECT_TRUE(a.kept_own_uvs);
+    TexelMap m = build_texel_map(quad, a, 2);
+    EXPECT_EQ(m.count(TexelKind::Inside), 64u * 64u);
+    double area = 0.0;
+    for (float x : m.area) area += x;
+    EXPECT_NEAR(area, 4.0, 1e-3);
+    // Both triangles mapped onto the same half of the texture: refused, naming the shape.
+    quad.uvs[3] = {0.9f, 0.1f};  // the second triangle now lies inside the first one's half
+    try {
+        build_atlas(quad, 64, o);
+        FAIL() << "overlap not detected";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("'quad'"), std::string::npos);
+        EXPECT_NE(std::string(e.what()).find("overlap"), std::string::npos);
+    }
+}

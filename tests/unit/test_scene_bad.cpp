@@ -1,0 +1,78 @@
+// One test per bad input in tests/data/bad: the error is Input, one line, "file:line:col: what".
+#include <gtest/gtest.h>
+
+#include "delight/scene/scene.h"
+
+using namespace delight;
+using namespace delight::scene;
+
+namespace {
+
+std::string bad(const std::string& rel) { return std::string(DELIGHT_TEST_DATA) + "/bad/" + rel; }
+
+void expect_error(const std::string& file, const std::string& reported_file, int line, int col,
+                  const std::string& substring) {
+    try {
+        Scene s = load_scene(bad(file));
+        FAIL() << file << ": loaded without an error";
+    } catch (const Error& e) {
+        std::string what = e.what();
+        EXPECT_EQ(e.kind(), ErrorKind::Input) << what;
+        EXPECT_EQ(e.location().file, bad(reported_file)) << what;
+        EXPECT_EQ(e.location().line, line) << what;
+        EXPECT_EQ(e.location().col, col) << what;
+        std::string prefix = bad(reported_file) + ":" + std::to_string(line) + ":" + std::to_string(col) + ": ";
+        EXPECT_EQ(what.rfind(prefix, 0), 0u) << what;
+        EXPECT_NE(what.find(substring), std::string::npos) << "'" << substring << "' not in: " << what;
+        EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+    } catch (const std::exception& e) {
+        FAIL() << file << ": not a delight::Error: " << e.what();
+    }
+}
+
+}  // namespace
+
+#define BAD_CASE(name, line, col, substring) \
+    TEST(SceneBad, name) { expect_error(#name ".xml", #name ".xml", line, col, substring); }
+
+BAD_CASE(malformed_xml, 4, 7, "malformed XML")
+BAD_CASE(unknown_tag, 3, 5, "unknown tag <shap>")
+BAD_CASE(unknown_shape_type, 2, 5, "unsupported shape type 'cylinder'")
+BAD_CASE(unknown_bsdf_type, 3, 9, "unknown bsdf type 'difuse'")
+BAD_CASE(unused_property, 3, 9, "unused property 'radius'")
+BAD_CASE(mistyped_property, 3, 9, "property 'fov' of sensor 'perspective' has the wrong type")
+BAD_CASE(bad_float, 3, 9, "'4five' is not a finite number")
+BAD_CASE(bad_integer, 3, 9, "'1.5' is not an integer")
+BAD_CASE(bad_boolean, 3, 9, "'yes' is not a boolean")
+BAD_CASE(missing_mesh, 3, 9, "file not found: 'meshes/does_not_exist.obj'")
+BAD_CASE(missing_texture, 5, 17, "file not found: 'textures/no_such_texture.png'")
+BAD_CASE(dangling_ref, 4, 9, "reference to undefined id 'whit'")
+BAD_CASE(duplicate_id, 3, 5, "duplicate id 'white'")
+BAD_CASE(singular_transform, 3, 9, "degenerate (singular) transform")
+BAD_CASE(nan_transform, 4, 13, "'nan' is not a finite number")
+BAD_CASE(obj_bad_index, 2, 5, "refers to vertex 9, but the file has 3 vertices")
+BAD_CASE(obj_inf_vertex, 2, 5, "vertex 1 is not finite")
+BAD_CASE(ply_bad_index, 2, 5, "refers to vertex 7")
+BAD_CASE(undefined_parameter, 5, 13, "undefined parameter '$sppp'")
+BAD_CASE(unsupported_emitter, 2, 5, "unsupported emitter type 'envmap'")
+BAD_CASE(missing_include, 3, 5, "included file not found")
+BAD_CASE(include_cycle, 2, 5, "includes itself")
+BAD_CASE(spectral_data, 3, 9, "spectral data (wavelength:value pairs) is not supported")
+BAD_CASE(unexpected_attribute, 3, 9, "unexpected attribute 'vaule' in <float>")
+BAD_CASE(fov_and_focal_length, 2, 5, "either 'fov' or 'focal_length'")
+BAD_CASE(area_emitter_alone, 2, 5, "area emitter must be attached to a shape")
+BAD_CASE(unknown_integrator, 2, 5, "unknown integrator type 'bdpt'")
+BAD_CASE(rgb_count, 3, 9, "needs 1 or 3 values")
+BAD_CASE(two_bsdfs, 4, 9, "more than one <bsdf>")
+BAD_CASE(bad_wrap_mode, 6, 17, "'wrap' is not one of repeat, mirror, clamp")
+BAD_CASE(degenerate_lookat, 4, 13, "parallel to the viewing direction")
+BAD_CASE(crop_outside, 7, 13, "out of range")
+BAD_CASE(not_scene_root, 1, 1, "root element must be a single <scene>")
+
+// An error inside an included file names that file, not the includer.
+TEST(SceneBad, include_error) {
+    expect_error("include_error.xml", "fragments/bad_fragment.xml", 4, 9, "sphere radius must be positive");
+}
+
+BAD_CASE(nested_in_value, 5, 17, "<translate> cannot contain <scale>")
+BAD_CASE(ref_wrong_type, 6, 9, "unexpected <texture> inside shape 'rectangle'")

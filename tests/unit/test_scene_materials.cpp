@@ -1,0 +1,175 @@
+// BSDFs, textures, emitters, sensors and integrators.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "delight/image/image.h"
+#include "delight/scene/scene.h"
+
+using namespace delight;
+using namespace delight::scene;
+
+namespace {
+
+std::string data(const std::string& rel) { return std::string(DELIGHT_TEST_DATA) + "/scenes/" + rel; }
+
+const Mesh& mesh_by_id(const Scene& s, const std::string& id) {
+    for (const auto& m : s.meshes)
+        if (m.id == id) return m;
+    throw std::runtime_error("no mesh " + id);
+}
+
+const Emitter& emitter_by_id(const Scene& s, const std::string& id) {
+    for (const auto& e : s.emitters)
+        if (e.id == id) return e;
+    throw std::runtime_error("no emitter " + id);
+}
+
+}  // namespace
+
+TEST(SceneMaterials, TwosidedDiffuse) {
+    Scene s = load_scene(data("materials.xml"));
+    const Bsdf& b = s.bsdfs[std::size_t(mesh_by_id(s, "two_sided").bsdf)];
+    EXPECT_EQ(b.id, "two");
+    EXPECT_TRUE(b.twosided);
+    EXPECT_TRUE(b.is_diffuse());
+    EXPECT_EQ(b.reflectance.value, (Color{0.1f, 0.2f, 0.3f}));
+}
+
+TEST(SceneMaterials, BitmapDecodedToLinear) {
+    Scene s = load_scene(data("materials.xml"));
+    const Texture& t = s.bsdfs[std::size_t(mesh_by_id(s, "textured").bsdf)].reflectance;
+    ASSERT_TRUE(t.is_bitmap);
+    ASSERT_TRUE(t.bitmap);
+    EXPECT_EQ(t.bitmap->width(), 2);
+    EXPECT_EQ(t.bitmap->height(), 2);
+    EXPECT_EQ(t.bitmap->channels(), 3);
+    EXPECT_EQ(t.filter, FilterType::Nearest);
+    EXPECT_EQ(t.wrap, WrapMode::Clamp);
+    EXPECT_FALSE(t.raw);
+    EXPECT_NE(t.filename.find("checker.png"), std::string::npos);
+    EXPECT_NEAR(t.to_uv.matrix(0, 0), 2.0, 1e-12);
+    // Row 0 of the file is row 0 of the image: red, white; row 1: black, sRGB 128.
+    EXPECT_NEAR(t.bitmap->at(0, 0, 0), 1.0f, 1e-6f);
+    EXPECT_NEAR(t.bitmap->at(0, 0, 1), 0.0f, 1e-6f);
+    EXPECT_NEAR(t.bitmap->at(1, 1, 0), image::srgb_to_linear(128.0f / 255.0f), 1e-5f);
+    EXPECT_NEAR(t.bitmap->at(1, 1, 0), 0.2158605f, 1e-4f);
+}
+
+TEST(SceneMaterials, BitmapRawKeepsValues) {
+    Scene s = load_scene(data("materials.xml"));
+    const Texture& t = s.bsdfs[std::size_t(mesh_by_id(s, "raw").bsdf)].reflectance;
+    EXPECT_TRUE(t.raw);
+    EXPECT_NEAR(t.bitmap->at(1, 1, 2), 128.0f / 255.0f, 1e-5f);
+    EXPECT_EQ(t.filter, FilterType::Bilinear);
+    EXPECT_EQ(t.wrap, WrapMode::Repeat);
+}
+
+TEST(SceneMaterials, GreyAlphaBitmapBecomesRgb) {
+    Scene s = load_scene(data("materials.xml"));
+    const Texture& t = s.bsdfs[std::size_t(mesh_by_id(s, "grey_alpha").bsdf)].reflectance;
+    ASSERT_EQ(t.bitmap->channels(), 3);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(t.bitmap->at(0, 0, c), 0.2158605f, 1e-4f);  // sRGB 128, replicated
+    EXPECT_NEAR(t.bitmap->at(1, 0, 0), 0.0f, 1e-6f);
+}
+
+TEST(SceneMaterials, RequireDiffuseNamesTheShape) {
+    Scene s = load_scene(data("materials.xml"));
+    const Mesh& metal = mesh_by_id(s, "metal");
+    EXPECT_EQ(s.bsdfs[std::size_t(metal.bsdf)].type, "roughconductor");
+    try {
+        s.require_diffuse();
+        FAIL() << "expected an error";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.kind(), ErrorKind::Input);
+        EXPECT_EQ(std::string(e.what()),
+                  data("materials.xml") + ":32:5: shape 'metal' has a 'roughconductor' BSDF; delight recovers diffuse surfaces only");
+    }
+}
+
+TEST(SceneMaterials, RequireDiffuseAcceptsDiffuseScenes) {
+    Scene s = load_scene(data("shapes.xml"));
+    EXPECT_NO_THROW(s.require_diffuse());
+}
+
+TEST(SceneMaterials, PointSpotConstantEmitters) {
+    Scene s = load_scene(data("materials.xml"));
+    const Emitter& spot = emitter_by_id(s, "spot");
+    EXPECT_EQ(spot.type, Emitter::Type::Spot);
+    EXPECT_EQ(spot.intensity, Color{5.0f});
+    EXPECT_DOUBLE_EQ(spot.cutoff_angle, 30.0);
+    EXPECT_DOUBLE_EQ(spot.beam_width, 22.5);  // 0.75 · cutoff by default
+    EXPECT_FALSE(spot.texture.has_value());
+    EXPECT_NEAR(spot.position().z, 2.0, 1e-12);
+    const Emitter& point = emitter_by_id(s, "point");
+    EXPECT_EQ(point.type, Emitter::Type::Point);
+    EXPECT_EQ(point.intensity, Color{7.0f});  // a single-valued spectrum is grey
+    EXPECT_NEAR(point.position().y, 2.0, 1e-12);
+    int constants = 0;
+    for (const auto& e : s.emitters)
+        if (e.type == Emitter::Type::Constant) {
+            ++constants;
+            EXPECT_EQ(e.radiance, Color{1.0f});
+        }
+    EXPECT_EQ(constants, 1);
+}
+
+TEST(SceneMaterials, WrappedIntegratorIsUnwrapped) {
+    Scene s = load_scene(data("materials.xml"));
+    EXPECT_TRUE(s.integrator.present);
+    EXPECT_EQ(s.integrator.type, "direct");
+    EXPECT_EQ(s.integrator.max_depth, 2);
+}
+
+TEST(SceneSensors, FocalLengthAndCrop) {
+    Scene s = load_scene(data("sensors.xml"));
+    ASSERT_EQ(s.sensors.size(), 2u);
+    const Sensor& a = s.sensors[0];
+    EXPECT_EQ(a.id, "focal");
+    EXPECT_EQ(a.camera.film().width, 64);
+    EXPECT_EQ(a.camera.film().height, 48);
+    EXPECT_EQ(a.camera.film().crop_x, 8);
+    EXPECT_EQ(a.width(), 16);
+    EXPECT_EQ(a.height(), 48);
+    // 35 mm → diagonal fov on 36×24 mm, then the diagonal rule for a 4:3 film.
+    double diag = 2 * std::atan(std::sqrt(36.0 * 36 + 24 * 24) / 70.0);
+    double x_fov = 2 * std::atan(std::tan(diag / 2) / std::sqrt(1 + 1 / (4.0 / 3 * 4.0 / 3)));
+    EXPECT_NEAR(a.camera.x_fov_deg(), rad_to_deg(x_fov), 1e-6);
+    EXPECT_EQ(a.rfilter.type, ReconstructionFilter::Type::Gaussian);
+    EXPECT_DOUBLE_EQ(a.rfilter.stddev, 0.25);
+    EXPECT_DOUBLE_EQ(a.rfilter.radius, 1.0);
+    EXPECT_EQ(a.sample_count, 4);
+}
+
+TEST(SceneSensors, FovAxisYClipsAndDefaults) {
+    Scene s = load_scene(data("sensors.xml"));
+    const Sensor& b = s.sensors[1];
+    EXPECT_EQ(b.width(), 768);  // no film: Mitsuba's 768 × 576
+    EXPECT_EQ(b.height(), 576);
+    EXPECT_NEAR(b.camera.x_fov_deg(), rad_to_deg(2 * std::atan(std::tan(deg_to_rad(30)) * 4.0 / 3.0)), 1e-6);
+    EXPECT_DOUBLE_EQ(b.camera.near_clip(), 0.5);
+    EXPECT_DOUBLE_EQ(b.camera.far_clip(), 50.0);
+    EXPECT_NEAR(b.camera.position().z, 4.0, 1e-12);
+    EXPECT_NEAR(b.camera.forward().z, -1.0, 1e-12);
+    EXPECT_EQ(b.rfilter.type, ReconstructionFilter::Type::Gaussian);
+    EXPECT_DOUBLE_EQ(b.rfilter.radius, 2.0);
+    EXPECT_TRUE(s.integrator.present);
+    EXPECT_EQ(s.integrator.type, "path");
+    EXPECT_EQ(s.integrator.max_depth, 3);
+    EXPECT_TRUE(s.integrator.hide_emitters);
+}
+
+TEST(SceneSensors, FindSensor) {
+    Scene s = load_scene(data("sensors.xml"));
+    EXPECT_EQ(s.find_sensor("focal"), 0u);
+    EXPECT_EQ(s.find_sensor("1"), 1u);
+    EXPECT_EQ(s.find_sensor("0"), 0u);
+    try {
+        s.find_sensor("nope");
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_EQ(e.kind(), ErrorKind::Usage);
+    }
+    EXPECT_THROW(s.find_sensor("2"), Error);
+    EXPECT_THROW(s.find_sensor("-1"), Error);
+}

@@ -1,0 +1,211 @@
+// Tracer: hit records, occlusion, batched = single, self-intersection avoidance, empty scenes.
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "delight/core/random.h"
+#include "delight/trace/tracer.h"
+#include "test_render_scenes.h"
+
+using namespace delight;
+using delight::testing::make_quad;
+using delight::testing::make_sphere;
+using delight::testing::make_square_z;
+
+namespace {
+
+scene::Scene two_triangle_scene() {
+    scene::Scene sc;
+    sc.meshes.push_back(make_square_z({0, 0, -5}, 10, true, "floor"));
+    // Mesh 1: one triangle at z = 1 with normals and uvs; winding gives ng = +z.
+    scene::Mesh t;
+    t.id = "tri";
+    t.positions = {{0, 0, 1}, {1, 0, 1}, {0, 1, 1}};
+    t.normals = {normalize(Vec3f{0, 0, 1}), normalize(Vec3f{1, 0, 1}), normalize(Vec3f{0, 1, 1})};
+    t.uvs = {{0, 0}, {1, 0}, {0, 1}};
+    t.triangles = {{0, 1, 2}};
+    sc.meshes.push_back(t);
+    return sc;
+}
+
+void expect_near(const Vec3f& a, const Vec3f& b, float tol) {
+    EXPECT_NEAR(a.x, b.x, tol);
+    EXPECT_NEAR(a.y, b.y, tol);
+    EXPECT_NEAR(a.z, b.z, tol);
+}
+
+}  // namespace
+
+TEST(TraceTracer, IntersectReportsShapeTriangleBarycentricsNormalsUv) {
+    scene::Scene sc = two_triangle_scene();
+    trace::Tracer tr(sc);
+    trace::TRay ray{{0.25f, 0.5f, 3.0f}, {0, 0, -1}};
+    trace::Hit h = tr.intersect(ray);
+    ASSERT_TRUE(h.valid);
+    EXPECT_EQ(h.shape, 1u);
+    EXPECT_EQ(h.triangle, 0u);
+    EXPECT_NEAR(h.t, 2.0f, 1e-5f);
+    EXPECT_NEAR(h.b1, 0.25f, 1e-5f);
+    EXPECT_NEAR(h.b2, 0.5f, 1e-5f);
+    expect_near(h.p, {0.25f, 0.5f, 1.0f}, 1e-5f);
+    expect_near(h.ng, {0, 0, 1}, 1e-6f);  // from the winding, not Embree's Ng
+    Vec3f ns = normalize(Vec3f{0, 0, 1} * 0.25f + normalize(Vec3f{1, 0, 1}) * 0.25f + normalize(Vec3f{0, 1, 1}) * 0.5f);
+    expect_near(h.ns, ns, 1e-5f);
+    EXPECT_NEAR(h.uv.x, 0.25f, 1e-5f);
+    EXPECT_NEAR(h.uv.y, 0.5f, 1e-5f);
+
+    // From below the same triangle is hit; ng still follows the winding.
+    trace::Hit hb = tr.intersect({{0.25f, 0.5f, 0.0f}, {0, 0, 1}});
+    ASSERT_TRUE(hb.valid);
+    EXPECT_EQ(hb.shape, 1u);
+    expect_near(hb.ng, {0, 0, 1}, 1e-6f);
+
+    // Beside the triangle the floor (mesh 0: no normals → ns = ng).
+    trace::Hit hf = tr.intersect({{5.0f, 5.0f, 3.0f}, {0, 0, -1}});
+    ASSERT_TRUE(hf.valid);
+    EXPECT_EQ(hf.shape, 0u);
+    EXPECT_NEAR(hf.t, 8.0f, 1e-4f);
+    expect_near(hf.ng, {0, 0, 1}, 1e-6f);
+    expect_near(hf.ns, hf.ng, 0.0f);
+    EXPECT_NEAR(hf.uv.x, 0.75f, 1e-5f);
+    EXPECT_NEAR(hf.uv.y, 0.75f, 1e-5f);
+}
+
+TEST(TraceTracer, DirectionNeedNotBeUnitAndIntervalIsRespected) {
+    scene::Scene sc = two_triangle_scene();
+    trace::Tracer tr(sc);
+    trace::Hit h = tr.intersect({{0.25f, 0.5f, 3.0f}, {0, 0, -2}});
+    ASSERT_TRUE(h.valid);
+    EXPECT_NEAR(h.t, 1.0f, 1e-5f);
+    // tmax before the triangle: nothing.
+    EXPECT_FALSE(tr.intersect({{0.25f, 0.5f, 3.0f}, {0, 0, -1}, 0.0f, 1.9f}).valid);
+    // tmin beyond the triangle: the floor.
+    trace::Hit f = tr.intersect({{0.25f, 0.5f, 3.0f}, {0, 0, -1}, 2.1f, INFINITY});
+    ASSERT_TRUE(f.valid);
+    EXPECT_EQ(f.shape, 0u);
+}
+
+TEST(TraceTracer, Occlusion) {
+    scene::Scene sc = two_triangle_scene();
+    trace::Tracer tr(sc);
+    EXPECT_TRUE(tr.occluded({{0.25f, 0.5f, 3.0f}, {0, 0, -1}}));
+    EXPECT_FALSE(tr.occluded({{0.25f, 0.5f, 3.0f}, {0, 0, -1}, 0.0f, 1.5f}));
+    EXPECT_FALSE(tr.occluded({{0.25f, 0.5f, 3.0f}, {0, 0, 1}}));
+    EXPECT_TRUE(tr.occluded({{0.25f, 0.5f, 3.0f}, {0, 0, -1}, 2.5f, 9.0f}));  // the floor
+}
+
+TEST(TraceTracer, EmptySceneHasNoHits) {
+    scene::Scene sc;
+    sc.meshes.push_back(scene::Mesh{});  // a mesh without triangles is allowed too
+    trace::Tracer tr(sc);
+    trace::TRay r{{0, 0, 0}, {0, 0, 1}};
+    EXPECT_FALSE(tr.intersect(r).valid);
+    EXPECT_FALSE(tr.occluded(r));
+    std::vector<trace::TRay> rays(3, r);
+    std::vector<trace::Hit> hits(3);
+    std::vector<uint8_t> occ(3, 7);
+    tr.intersect(rays, hits);
+    tr.occluded(rays, occ);
+    for (int i = 0; i < 3; ++i) {
+        EXPECT_FALSE(hits[i].valid);
+        EXPECT_EQ(occ[i], 0);
+    }
+}
+
+TEST(TraceTracer, BatchedEqualsSingle) {
+    scene::Scene sc;
+    sc.meshes.push_back(make_sphere({0, 0, 0}, 1.0f, 48));
+    sc.meshes.push_back(make_square_z({0, 0, -1.5f}, 4, true));
+    trace::Tracer tr(sc);
+    Pcg32 rng(7, 3);
+    std::vector<trace::TRay> rays(1000);  // not a multiple of the stream chunk
+    for (auto& r : rays) {
+        r.o = {rng.next_float() * 6 - 3, rng.next_float() * 6 - 3, 3.0f};
+        r.d = Vec3f{rng.next_float() - 0.5f, rng.next_float() - 0.5f, -1.0f};
+        r.tmax = rng.next_float() < 0.2f ? 3.0f : INFINITY;
+    }
+    std::vector<trace::Hit> hits(rays.size());
+    std::vector<uint8_t> occ(rays.size());
+    tr.intersect(rays, hits);
+    tr.occluded(rays, occ);
+    int n_hits = 0;
+    for (std::size_t i = 0; i < rays.size(); ++i) {
+        trace::Hit s = tr.intersect(rays[i]);
+        ASSERT_EQ(s.valid, hits[i].valid) << i;
+        EXPECT_EQ(occ[i] != 0, tr.occluded(rays[i])) << i;
+        EXPECT_EQ(occ[i] != 0, s.valid) << i;
+        if (!s.valid) continue;
+        ++n_hits;
+        EXPECT_EQ(s.shape, hits[i].shape);
+        EXPECT_EQ(s.triangle, hits[i].triangle);
+        EXPECT_EQ(s.t, hits[i].t);
+        EXPECT_EQ(s.b1, hits[i].b1);
+        EXPECT_EQ(s.b2, hits[i].b2);
+    }
+    EXPECT_GT(n_hits, 300);
+    std::vector<trace::Hit> wrong(3);
+    EXPECT_THROW(tr.intersect(rays, wrong), Error);
+}
+
+TEST(TraceTracer, SphereNormalsAreOutwardAndSmooth) {
+    scene::Scene sc;
+    sc.meshes.push_back(make_sphere({1, 2, 3}, 2.0f, 64));
+    trace::Tracer tr(sc);
+    Pcg32 rng(1, 1);
+    for (int i = 0; i < 200; ++i) {
+        Vec3f d = normalize(Vec3f{rng.next_float() - 0.5f, rng.next_float() - 0.5f, rng.next_float() - 0.5f});
+        trace::Hit h = tr.intersect({Vec3f{1, 2, 3} + d * 10.0f, -d});
+        ASSERT_TRUE(h.valid);
+        Vec3f radial = normalize(h.p - Vec3f{1, 2, 3});
+        EXPECT_GT(dot(h.ng, radial), 0.99f);
+        EXPECT_GT(dot(h.ns, radial), 0.9999f);  // interpolated normals are closer than facets
+        EXPECT_NEAR(length(h.ns), 1.0f, 1e-5f);
+    }
+}
+
+// Rays leaving a surface point through the offset origin never hit their own surface, at small
+// and large coordinates and grazing angles, towards either side.
+TEST(TraceTracer, OffsetOriginAvoidsSelfIntersection) {
+    for (float base : {0.0f, 0.01f, 1.0f, 100.0f, 3000.0f}) {
+        scene::Scene sc;
+        Vec3f p0{base, -base, base * 0.5f};
+        Vec3f e1 = normalize(Vec3f{1, 0.3f, 0.2f}) * 7.0f, e2 = normalize(Vec3f{-0.2f, 1, 0.5f}) * 5.0f;
+        sc.meshes.push_back(make_quad(p0, e1, e2));
+        trace::Tracer tr(sc);
+        Pcg32 rng(11, uint64_t(base));
+        int self_hits = 0, lost = 0;
+        for (int i = 0; i < 4000; ++i) {
+            // A point on the quad, found by tracing (so it carries the tracer's rounding).
+            float a = 0.05f + 0.9f * rng.next_float(), b = 0.05f + 0.9f * rng.next_float();
+            Vec3f target = p0 + e1 * a + e2 * b;
+            Vec3f n = normalize(cross(e1, e2));
+            bool above = rng.next_float() < 0.5f;
+            Vec3f from = target + (above ? n : -n) * 2.0f + e1 * 0.01f;
+            trace::Hit h = tr.intersect({from, target - from});
+            if (!h.valid) { ++lost; continue; }
+            // Leave towards a random direction on either side, some of them grazing.
+            Vec3f d = normalize(Vec3f{rng.next_float() - 0.5f, rng.next_float() - 0.5f, rng.next_float() - 0.5f});
+            if (i % 4 == 0) d = normalize(d - n * dot(d, n) + n * (1e-3f * (rng.next_float() - 0.5f)));
+            Vec3f o = trace::Tracer::offset_origin(h.p, h.ng, d);
+            if (tr.intersect({o, d}).valid) ++self_hits;
+        }
+        EXPECT_EQ(lost, 0) << base;
+        EXPECT_EQ(self_hits, 0) << base;
+    }
+}
+
+// A shadow ray between two offset points on facing surfaces reaches its target unblocked.
+TEST(TraceTracer, OffsetShadowRaysBetweenSurfacesAreUnblocked) {
+    scene::Scene sc;
+    sc.meshes.push_back(make_square_z({0, 0, 0}, 5, true));
+    sc.meshes.push_back(make_square_z({0, 0, 2}, 5, false));
+    trace::Tracer tr(sc);
+    Pcg32 rng(5, 5);
+    for (int i = 0; i < 1000; ++i) {
+        Vec3f p{rng.next_float() * 8 - 4, rng.next_float() * 8 - 4, 0};
+        Vec3f q{rng.next_float() * 8 - 4, rng.next_float() * 8 - 4, 2};
+        Vec3f o = trace::Tracer::offset_origin(p, {0, 0, 1}, q - p);
+        Vec3f t = trace::Tracer::offset_origin(q, {0, 0, -1}, p - q);
+        EXPECT_FALSE(tr.occluded({o, t - o, 0.0f, 1.0f - 1e-4f}));
+    }
+}
