@@ -27,6 +27,7 @@ find_package(assimp REQUIRED)
 find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(CLI11 QUIET)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc photo)
 
 set(DELIGHT_PYTHON "${PROJECT_SOURCE_DIR}/.venv/bin/python" CACHE FILEPATH "Python with mitsuba and numpy (tools/setup.sh)")
 set(DELIGHT_PIP "${PROJECT_SOURCE_DIR}/.venv/bin/pip" CACHE FILEPATH "pip used to fetch xatlas's source")
@@ -42,17 +43,20 @@ endfunction()
 
 delight_module(core SOURCES src/core/math.cpp src/core/error.cpp src/core/log.cpp src/core/parallel.cpp
                PUBLIC fmt::fmt spdlog::spdlog TBB::tbb)
-delight_module(image SOURCES src/image/image.cpp PUBLIC delight_core PRIVATE OpenImageIO::OpenImageIO)
+delight_module(image SOURCES src/image/image.cpp src/image/filters.cpp PUBLIC delight_core PRIVATE OpenImageIO::OpenImageIO ${OpenCV_LIBS})
+target_include_directories(delight_image SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 delight_module(scene SOURCES src/scene/camera.cpp src/scene/texture.cpp src/scene/lights.cpp
                # parser, builder, shapes, mesh files:
                src/scene/scene.cpp src/scene/xml.cpp src/scene/builder.cpp src/scene/shapes.cpp src/scene/mesh_io.cpp
                PUBLIC delight_image PRIVATE pugixml::pugixml tinyobjloader::tinyobjloader assimp::assimp)
 delight_module(trace SOURCES src/trace/tracer.cpp PUBLIC delight_scene PRIVATE embree)
 delight_module(atlas SOURCES src/atlas/atlas.cpp src/atlas/texel_map.cpp PUBLIC delight_scene PRIVATE xatlas)
+delight_module(bake SOURCES src/bake/captures.cpp src/bake/bake.cpp PUBLIC delight_atlas delight_trace)
+delight_module(export SOURCES src/export/obj.cpp PUBLIC delight_atlas)
 delight_module(render SOURCES src/render/render.cpp src/render/emitters.cpp PUBLIC delight_trace)
 
 add_executable(delight apps/delight/main.cpp)
-target_link_libraries(delight PRIVATE delight_render)
+target_link_libraries(delight PRIVATE delight_render delight_bake delight_export)
 target_compile_definitions(delight PRIVATE DELIGHT_VERSION="${PROJECT_VERSION}")
 if(TARGET CLI11::CLI11)
   target_link_libraries(delight PRIVATE CLI11::CLI11)

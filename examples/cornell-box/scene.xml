@@ -139,6 +139,16 @@
             <string name="pixel_format" value="rgb"/>
         </film>
     </sensor>
+    <sensor type="perspective" id="view_right_mid">
+        <float name="fov" value="80"/>
+        <transform name="to_world"><lookat origin="5, 250, 5" target="200, 60, 200" up="0, 1, 0"/></transform>
+        <sampler type="independent"><integer name="sample_count" value="$spp"/></sampler>
+        <film type="hdrfilm">
+            <integer name="width" value="$res"/><integer name="height" value="$res"/>
+            <rfilter type="box"/>
+            <string name="pixel_format" value="rgb"/>
+        </film>
+    </sensor>
 
     <bsdf type="diffuse" id="bsdf_white"><rgb name="reflectance" value="0.73, 0.73, 0.73"/></bsdf>
     <bsdf type="diffuse" id="bsdf_red"><rgb name="reflectance" value="0.63, 0.065, 0.05"/></bsdf>

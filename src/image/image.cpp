@@ -13,7 +13,10 @@ namespace fs = std::filesystem;
 
 Image read(const std::string& path, ImageInfo* info) {
     if (!fs::exists(path)) throw Error(ErrorKind::IO, Location{path}, "file not found");
-    auto in = OIIO::ImageInput::open(path);
+    // Mitsuba reads colour and alpha as stored: ask OIIO not to premultiply (PNG, TIFF…).
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1);
+    auto in = OIIO::ImageInput::open(path, &config);
     if (!in) throw Error(ErrorKind::IO, Location{path}, "cannot read image: " + OIIO::geterror());
     const OIIO::ImageSpec& spec = in->spec();
     if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)

@@ -7,9 +7,12 @@ namespace delight::render {
 
 namespace {
 
-/// Below this solid angle (sr) a triangle is sampled by area: the integrand barely varies over
-/// it, and spherical sampling loses precision as the triangle shrinks.
-constexpr double kMinSolidAngle = 1e-3;
+/// A triangle whose estimated solid angle (area · cos / distance², at its centroid) is below this
+/// is sampled by area: the integrand barely varies over it, and area sampling is several times
+/// cheaper than spherical sampling (which also loses precision as the triangle shrinks).
+constexpr double kSphericalMin = 0.2;
+/// Guard for spherical sampling: its exact solid angle must be at least this.
+constexpr double kMinSolidAngle = 1e-4;
 
 /// Solid angle of the triangle with vertices a, b, c seen from the origin (Van Oosterom and
 /// Strackee 1983; stable for small triangles).
@@ -76,7 +79,10 @@ EmitterSampler::EmitterSampler(const scene::Scene& scene) : m_mesh_light(scene.m
             Vec3f p0 = mesh.positions[tri[0]], p1 = mesh.positions[tri[1]], p2 = mesh.positions[tri[2]];
             Vec3f e1 = p1 - p0, e2 = p2 - p0, c = cross(e1, e2);
             float len = length(c);
-            Triangle t{p0, e1, e2, len > 0.0f ? c / len : Vec3f{0.0f, 0.0f, 1.0f}, 0.5f * len};
+            Vec3f centroid = (p0 + p1 + p2) / 3.0f;
+            float r2 = std::max({dot(p0 - centroid, p0 - centroid), dot(p1 - centroid, p1 - centroid),
+                                 dot(p2 - centroid, p2 - centroid)});
+            Triangle t{p0, e1, e2, len > 0.0f ? c / len : Vec3f{0.0f, 0.0f, 1.0f}, 0.5f * len, centroid, r2};
             m_triangles.push_back(t);
             total += 0.5 * double(len);
             running.push_back(total);
@@ -111,10 +117,28 @@ EmitterSampler::EmitterSampler(const scene::Scene& scene) : m_mesh_light(scene.m
     m_select_pdf = m_lights.empty() ? 0.0f : 1.0f / float(m_lights.size());
 }
 
-double EmitterSampler::front_solid_angle(const Triangle& t, const Vec3d& p) {
-    Vec3d a = Vec3d(t.p0) - p;
-    if (!(dot(a, Vec3d(t.n)) < 0.0)) return 0.0;  // p behind (or in) the emitting plane
-    return solid_angle(a, a + Vec3d(t.e1), a + Vec3d(t.e2));
+EmitterSampler::Strategy EmitterSampler::strategy(const Triangle& t, const Vec3d& p) {
+    Strategy st;
+    const Vec3d n(t.n), a = Vec3d(t.p0) - p;
+    if (!(dot(a, n) < 0.0)) return st;  // p behind (or in) the emitting plane
+    Vec3d d = Vec3d(t.centroid) - p;
+    double d2 = dot(d, d);
+    bool near = d2 < 4.0 * double(t.radius2);  // the centroid estimate is poor: be exact
+    if (!near) {
+        st.weight = std::max(double(t.area) * std::max(-dot(d, n), 0.0) / (d2 * std::sqrt(d2)), 1e-30);
+        if (st.weight < kSphericalMin) return st;
+    }
+    double omega = solid_angle(a, a + Vec3d(t.e1), a + Vec3d(t.e2));
+    if (near) st.weight = std::max(omega, 1e-30);
+    st.omega = omega >= kMinSolidAngle ? omega : 0.0;
+    return st;
+}
+
+double EmitterSampler::select_pdf(const Light& light, uint32_t i, const Vec3d& p, double weight_i) const {
+    if (light.count > kSmallLight) return double(m_triangles[light.first + i].area) * double(light.inv_area);
+    double total = 0.0;
+    for (uint32_t j = 0; j < light.count; ++j) total += strategy(m_triangles[light.first + j], p).weight;
+    return total > 0.0 ? weight_i / total : 0.0;
 }
 
 LightSample EmitterSampler::sample(const Vec3f& p, float u0, float u1, float u2) const {
@@ -126,22 +150,24 @@ LightSample EmitterSampler::sample(const Vec3f& p, float u0, float u1, float u2)
     if (light.type == scene::Emitter::Type::Area) {
         const Vec3d P(p);
         std::size_t i = 0;
-        double v1 = 0.5, select = 0.0, omega = 0.0;
+        double v1 = 0.5, select = 0.0;
+        Strategy st;
         if (light.count <= kSmallLight) {
-            // Few triangles (rectangles, cube faces): choose by solid angle seen from p, so the
-            // light as a whole is sampled uniformly in solid angle.
-            double omegas[kSmallLight], total = 0.0;
+            // Few triangles (rectangles, cube faces): choose one by its (estimated) solid angle
+            // seen from p, so that near and far halves of a big quad are not chosen alike.
+            Strategy all[kSmallLight];
+            double total = 0.0;
             for (uint32_t j = 0; j < light.count; ++j) {
-                omegas[j] = front_solid_angle(m_triangles[light.first + j], P);
-                total += omegas[j];
+                all[j] = strategy(m_triangles[light.first + j], P);
+                total += all[j].weight;
             }
             if (!(total > 0.0)) return s;
             double target = double(u1) * total, run = 0.0;
-            for (i = 0; i + 1 < light.count && run + omegas[i] <= target; ++i) run += omegas[i];
-            if (!(omegas[i] > 0.0)) return s;
-            v1 = std::clamp((target - run) / omegas[i], 0.0, 1.0);
-            select = omegas[i] / total;
-            omega = omegas[i];
+            for (i = 0; i + 1 < light.count && run + all[i].weight <= target; ++i) run += all[i].weight;
+            if (!(all[i].weight > 0.0)) return s;
+            v1 = std::clamp((target - run) / all[i].weight, 0.0, 1.0);
+            select = all[i].weight / total;
+            st = all[i];
         } else {
             // Triangle by area (u1 is reused inside the chosen CDF bin, so the pair stays uniform).
             const float* cdf = m_cdf.data() + light.first;
@@ -149,16 +175,16 @@ LightSample EmitterSampler::sample(const Vec3f& p, float u0, float u1, float u2)
             i = std::min<std::size_t>(i, light.count - 1);
             float lo = i == 0 ? 0.0f : cdf[i - 1], hi = cdf[i];
             v1 = hi > lo ? std::clamp(double(u1 - lo) / double(hi - lo), 0.0, 1.0) : 0.5;
-            const Triangle& t = m_triangles[light.first + i];
-            select = double(t.area) * double(light.inv_area);
-            omega = front_solid_angle(t, P);
+            select = double(m_triangles[light.first + i].area) * double(light.inv_area);
+            st = strategy(m_triangles[light.first + i], P);
+            if (!(st.weight > 0.0)) return s;  // behind the triangle: it emits away from p
         }
         const Triangle& t = m_triangles[light.first + i];
         const Vec3d p0(t.p0), e1(t.e1), e2(t.e2), n(t.n);
-        if (!(dot(P - p0, n) > 0.0)) return s;  // behind the triangle: it emits away from p
         const Vec3d a = p0 - P, b = a + e1, c = a + e2;
+        const double omega = st.omega;
         Vec3d q;
-        if (omega >= kMinSolidAngle) {
+        if (omega > 0.0) {
             // Uniform in the triangle's solid angle (Arvo 1995): the integrand left is only the
             // receiver's cosine, which matters for big lights close by.
             Vec3d w = sample_spherical_triangle(normalize(a), normalize(b), normalize(c), omega, v1, u2);
@@ -168,7 +194,7 @@ LightSample EmitterSampler::sample(const Vec3f& p, float u0, float u1, float u2)
             if (!(tq > 0.0) || !std::isfinite(tq)) return s;
             q = P + w * tq;
         } else {
-            // Small or grazing: uniform by area (square-root parameterisation) is as good.
+            // Small or far: uniform by area (square-root parameterisation).
             double su = std::sqrt(v1);
             q = p0 + e1 * (su * (1.0 - u2)) + e2 * (su * u2);
         }
@@ -182,7 +208,7 @@ LightSample EmitterSampler::sample(const Vec3f& p, float u0, float u1, float u2)
         s.wi = Vec3f(d / dist);
         double cos_l = -dot(d, n) / dist;
         if (!(cos_l > 0.0)) return s;
-        double tri_pdf = omega >= kMinSolidAngle ? 1.0 / omega : d2 / (double(t.area) * cos_l);
+        double tri_pdf = omega > 0.0 ? 1.0 / omega : d2 / (double(t.area) * cos_l);
         s.value = light.radiance;
         s.pdf = float(double(m_select_pdf) * select * tri_pdf);
         return s;
@@ -208,22 +234,17 @@ LightSample EmitterSampler::sample(const Vec3f& p, float u0, float u1, float u2)
 }
 
 float EmitterSampler::pdf_area(int light, uint32_t triangle, const Vec3f& p, const Vec3f& q, const Vec3f& nq) const {
+    // Mirrors `sample`: the same choice of triangle and of strategy within it.
     const Light& l = m_lights[std::size_t(light)];
     if (triangle >= l.count) return 0.0f;
     const Triangle& t = m_triangles[l.first + triangle];
     const Vec3d P(p);
-    double omega = front_solid_angle(t, P);
-    if (!(omega > 0.0)) return 0.0f;
-    double select;
-    if (l.count <= kSmallLight) {  // as `sample`: chosen by solid angle
-        double total = 0.0;
-        for (uint32_t j = 0; j < l.count; ++j) total += front_solid_angle(m_triangles[l.first + j], P);
-        select = omega / total;
-    } else {
-        select = double(t.area) * double(l.inv_area);
-    }
+    Strategy st = strategy(t, P);
+    if (!(st.weight > 0.0)) return 0.0f;
+    double select = select_pdf(l, triangle, P, st.weight);
+    double omega = st.omega;
     double tri_pdf;
-    if (omega >= kMinSolidAngle) {
+    if (omega > 0.0) {
         tri_pdf = 1.0 / omega;
     } else {
         Vec3d d = Vec3d(q) - P;

@@ -49,10 +49,9 @@ private:
     struct Triangle {
         Vec3f p0, e1, e2, n;  // vertex, edges, unit geometric normal
         float area = 0;
+        Vec3f centroid;
+        float radius2 = 0;  // squared distance from the centroid to the farthest vertex
     };
-    /// Density, per unit solid angle, of the point sampled on triangle t once t is chosen.
-    /// Solid angle of t seen from p when p is on its emitting side, else 0.
-    static double front_solid_angle(const Triangle& t, const Vec3d& p);
     struct Light {
         scene::Emitter::Type type;
         Color radiance{0.f};    // area
@@ -63,6 +62,18 @@ private:
         uint32_t first = 0, count = 0;            // area: range in m_triangles / m_cdf
         float inv_area = 0;                       // area: 1 / total area
     };
+    /// How triangle t is sampled from p: `weight` chooses among a small light's triangles (an
+    /// estimate of the solid angle: area · cos / d² at the centroid, or the exact one close by;
+    /// 0 when p is behind t); `omega` > 0 is t's exact solid angle when it is sampled uniformly
+    /// in solid angle, 0 when it is sampled by area. A pure function of (t, p), so that `sample`
+    /// and `pdf_area` agree.
+    struct Strategy {
+        double weight = 0.0, omega = 0.0;
+    };
+    static Strategy strategy(const Triangle& t, const Vec3d& p);
+    /// Probability of choosing triangle i of `light` from p (weight_i: its strategy weight).
+    double select_pdf(const Light& light, uint32_t i, const Vec3d& p, double weight_i) const;
+
     std::vector<Light> m_lights;
     std::vector<Triangle> m_triangles;
     std::vector<float> m_cdf;        // per area light, normalised running sums (last = 1)

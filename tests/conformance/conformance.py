@@ -89,15 +89,15 @@ def write_exr(path, img: np.ndarray):
 
 
 def mitsuba_render(scene_path, spp: int, seeds: int = 16, seed0: int = 1000, sensor: int = 0,
-                   **params):
+                   params: dict = None):
     """Renders with Mitsuba as `seeds` independent renders of spp/seeds samples each and returns
     (mean image, variance of the mean, seconds). The variance comes from the spread of the seeds
     (the `moment` integrator would give it in one render, but it writes its moments in XYZ, whose
-    second moments cannot be brought back to per-channel RGB)."""
+    second moments cannot be brought back to per-channel RGB). params override <default>s."""
     mi = mitsuba()
     per = max(1, spp // seeds)
     t = time.time()
-    scene = mi.load_file(str(scene_path), **{k: v for k, v in params.items()})
+    scene = mi.load_file(str(scene_path), **(params or {}))
     imgs = np.stack([np.array(mi.render(scene, sensor=sensor, spp=per, seed=seed0 + s),
                               dtype=np.float64)[:, :, :3] for s in range(seeds)])
     mean = imgs.mean(0)

@@ -21,10 +21,10 @@ class CornellBox(C.ConformanceCase):
     def test_cbox_rgb(self):
         scene = C.mitsuba_data() / "cbox" / "cbox-rgb.xml"
         params = {"res": RES, "spp": SPP, "max_depth": MAX_DEPTH}
-        ref, var_ref, t_ref = C.mitsuba_render(scene, spp=SPP, seeds=16, **params)
+        ref, var_ref, t_ref = C.mitsuba_render(scene, spp=SPP, seeds=16, params=params)
         C.write_exr(C.work_dir() / "cbox_rgb_mitsuba.exr", ref)
         if os.environ.get("CONFORMANCE_RENDERER") == "mitsuba":
-            img, var, seconds = C.mitsuba_render(scene, spp=SPP, seeds=16, seed0=5000, **params)
+            img, var, seconds = C.mitsuba_render(scene, spp=SPP, seeds=16, seed0=5000, params=params)
         else:
             img, var, seconds = C.render_delight(scene, "cbox_rgb", SPP, max_depth=MAX_DEPTH,
                                                  defines={k: str(v) for k, v in params.items()})

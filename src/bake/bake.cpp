@@ -1,0 +1,259 @@
+// Observed radiance per texel: every camera that sees the texel's surface point contributes the
+// image value there; samples are fused per texel.
+#include "delight/bake/bake.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "delight/core/parallel.h"
+#include "delight/image/filters.h"
+
+namespace delight::bake {
+
+void BakeStats::add(const BakeStats& o) {
+    texels += o.texels; observed += o.observed; holes += o.holes; samples += o.samples;
+    backfacing += o.backfacing; outside += o.outside; occluded += o.occluded; mixed += o.mixed; invalid += o.invalid;
+}
+
+PixelOwners pixel_owners(const scene::Scene& scene, const trace::Tracer& tracer, std::size_t sensor, float crease_cos) {
+    const auto& cam = scene.sensors[sensor].camera;
+    const int w = scene.sensors[sensor].width(), h = scene.sensors[sensor].height();
+    struct Probe { int32_t shape; Vec3f ng; };
+    auto probe = [&](double x, double y) {
+        scene::Ray r = cam.ray({x, y});
+        trace::TRay tr{Vec3f(r.o), Vec3f(r.d), float(r.tmin), float(r.tmax)};
+        trace::Hit hit = tracer.intersect(tr);
+        return hit.valid ? Probe{int32_t(hit.shape), hit.ng} : Probe{-2, Vec3f{0, 0, 0}};
+    };
+    std::vector<Probe> corners(std::size_t(w + 1) * (h + 1));
+    parallel_for(std::size_t(h + 1), 8, [&](std::size_t y0, std::size_t y1) {
+        for (std::size_t y = y0; y < y1; ++y)
+            for (int x = 0; x <= w; ++x) corners[y * (w + 1) + x] = probe(x, double(y));
+    });
+    PixelOwners out;
+    out.width = w;
+    out.height = h;
+    out.shape.assign(std::size_t(w) * h, -2);
+    parallel_for(std::size_t(h), 8, [&](std::size_t y0, std::size_t y1) {
+        for (std::size_t y = y0; y < y1; ++y)
+            for (int x = 0; x < w; ++x) {
+                Probe c = probe(x + 0.5, y + 0.5);
+                int32_t owner = c.shape;
+                for (int k = 0; k < 4 && owner >= 0; ++k) {
+                    const Probe& p = corners[(y + (k >> 1)) * (w + 1) + x + (k & 1)];
+                    if (p.shape != c.shape || dot(p.ng, c.ng) < crease_cos) owner = -1;
+                }
+                out.shape[y * w + x] = owner;
+            }
+    });
+    return out;
+}
+
+namespace {
+
+struct Sample {
+    Color value;
+    float weight;
+};
+
+/// Barycentrics of a point given in texel units of the atlas, clamped into the triangle.
+Vec2f texel_point_bary(const atlas::Atlas& at, std::size_t t, int size, double x, double y) {
+    const auto& tri = at.triangles[t];
+    Vec2d a = Vec2d(at.uvs[tri[0]]) * double(size), b = Vec2d(at.uvs[tri[1]]) * double(size), c = Vec2d(at.uvs[tri[2]]) * double(size);
+    double det = (b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y);
+    if (std::abs(det) < 1e-14) return {1.0f / 3, 1.0f / 3};
+    double b1 = ((x - a.x) * (c.y - a.y) - (c.x - a.x) * (y - a.y)) / det;
+    double b2 = ((b.x - a.x) * (y - a.y) - (x - a.x) * (b.y - a.y)) / det;
+    // Clamp into the triangle (sub-points of border texels may fall outside it).
+    b1 = std::max(0.0, b1);
+    b2 = std::max(0.0, b2);
+    double s = b1 + b2;
+    if (s > 1.0) { b1 /= s; b2 /= s; }
+    return {float(b1), float(b2)};
+}
+
+Color fuse(std::vector<Sample>& s, Fusion mode, float trim, Color* variance) {
+    auto weighted = [&](std::size_t lo, std::size_t hi) {
+        Vec3d sum{0, 0, 0};
+        double wsum = 0;
+        for (std::size_t i = lo; i < hi; ++i) { sum += Vec3d(s[i].value) * double(s[i].weight); wsum += s[i].weight; }
+        Vec3d mean = sum / wsum;
+        Vec3d var{0, 0, 0};
+        for (std::size_t i = lo; i < hi; ++i) {
+            Vec3d d = Vec3d(s[i].value) - mean;
+            var += d * d * double(s[i].weight);
+        }
+        *variance = Color(var / wsum);
+        return Color(mean);
+    };
+    if (mode == Fusion::WeightedMean || s.size() < 3) return weighted(0, s.size());
+    std::sort(s.begin(), s.end(), [](const Sample& a, const Sample& b) { return image::luminance(a.value) < image::luminance(b.value); });
+    if (mode == Fusion::TrimmedMean) {
+        std::size_t drop = std::size_t(std::floor(trim * float(s.size())));
+        if (2 * drop >= s.size()) drop = (s.size() - 1) / 2;
+        return weighted(drop, s.size() - drop);
+    }
+    // Median per channel; the variance stays the spread of all samples.
+    weighted(0, s.size());
+    Color med;
+    std::vector<float> v(s.size());
+    for (int c = 0; c < 3; ++c) {
+        for (std::size_t i = 0; i < s.size(); ++i) v[i] = s[i].value[c];
+        std::nth_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2), v.end());
+        float hi = v[v.size() / 2];
+        if (v.size() % 2 == 0) {
+            float lo = *std::max_element(v.begin(), v.begin() + std::ptrdiff_t(v.size() / 2));
+            med[c] = 0.5f * (lo + hi);
+        } else {
+            med[c] = hi;
+        }
+    }
+    return med;
+}
+
+}  // namespace
+
+RadianceMap bake_radiance(const scene::Scene& scene, const trace::Tracer& tracer, std::size_t shape, const atlas::Atlas& atlas,
+                          const atlas::TexelMap& texels, const std::vector<Capture>& captures,
+                          const std::vector<PixelOwners>& owners, const BakeOptions& o, BakeStats* stats_out) {
+    const scene::Mesh& mesh = scene.meshes[shape];
+    const bool twosided = mesh.bsdf >= 0 && scene.bsdfs[std::size_t(mesh.bsdf)].twosided;
+    const int n = texels.size;
+    RadianceMap map;
+    map.size = n;
+    map.radiance = image::Image(n, n, 3);
+    map.variance = image::Image(n, n, 3);
+    map.count = image::Image(n, n, 1);
+    map.state.assign(std::size_t(n) * n, TexelState::Empty);
+
+    std::vector<BakeStats> row_stats(static_cast<std::size_t>(n));
+    parallel_for(std::size_t(n), 1, [&](std::size_t y0, std::size_t y1) {
+        std::vector<Sample> samples;
+        for (std::size_t y = y0; y < y1; ++y) {
+            BakeStats& st = row_stats[y];
+            for (int x = 0; x < n; ++x) {
+                std::size_t i = texels.index(x, int(y));
+                atlas::TexelKind kind = texels.kind[i];
+                if (kind == atlas::TexelKind::Gutter) map.state[i] = TexelState::Gutter;
+                if (kind != atlas::TexelKind::Inside && kind != atlas::TexelKind::Border) continue;
+                ++st.texels;
+                const std::size_t tri = std::size_t(texels.triangle[i]);
+                const auto& vi = mesh.triangles[tri];
+                Vec3f ng = mesh.face_normal(tri);
+                Vec3f ns = texels.normal[i];
+                Vec3f p = texels.position[i];
+                float side_len = std::sqrt(std::max(texels.area[i], 0.0f));
+                samples.clear();
+                for (std::size_t c = 0; c < captures.size(); ++c) {
+                    const Capture& cap = captures[c];
+                    const auto& cam = scene.sensors[cap.sensor].camera;
+                    Vec3f o_cam = Vec3f(cam.position());
+                    Vec3f to = o_cam - p;
+                    float dist = length(to);
+                    if (!(dist > 0)) continue;
+                    Vec3f wdir = to / dist;
+                    float cos_g = dot(ng, wdir), cos_s = dot(ns, wdir);
+                    if (twosided && cos_g < 0) { cos_g = -cos_g; cos_s = -cos_s; }
+                    if (cos_g <= 0 || cos_s <= 0) { ++st.backfacing; continue; }
+                    // Sub-points so that no pixel the texel covers is skipped (no aliasing).
+                    double footprint = dist * cam.pixel_angle();
+                    int k = std::clamp(int(std::ceil(side_len / footprint)), 1, o.max_supersample);
+                    Vec3d sum{0, 0, 0};
+                    int used = 0, tried = 0;
+                    for (int sy = 0; sy < k; ++sy)
+                        for (int sx = 0; sx < k; ++sx) {
+                            ++tried;
+                            Vec3f q = p;
+                            if (k > 1) {
+                                Vec2f b = texel_point_bary(atlas, tri, n, x + (sx + 0.5) / k, double(y) + (sy + 0.5) / k);
+                                q = mesh.positions[vi[0]] * (1 - b.x - b.y) + mesh.positions[vi[1]] * b.x + mesh.positions[vi[2]] * b.y;
+                            }
+                            Vec2d px;
+                            if (!cam.project(Vec3d(q), &px) || !cam.inside(px)) { ++st.outside; continue; }
+                            int ix = std::min(int(px.x), cap.image.width() - 1), iy = std::min(int(px.y), cap.image.height() - 1);
+                            std::size_t pix = std::size_t(iy) * cap.image.width() + ix;
+                            if (!cap.valid[pix]) { ++st.invalid; continue; }
+                            if (!owners.empty() && owners[c].shape[pix] != int32_t(shape)) {
+                                // Another shape fills the pixel: hidden from this camera; none does: mixed.
+                                ++(owners[c].shape[pix] >= 0 ? st.occluded : st.mixed);
+                                continue;
+                            }
+                            Vec3f qd = o_cam - q;
+                            float qdist = length(qd);
+                            Vec3f dir = qd / qdist;
+                            trace::TRay ray{trace::Tracer::offset_origin(q, ng, dir), dir, 0.0f, qdist * (1.0f - 1e-4f)};
+                            if (tracer.occluded(ray)) { ++st.occluded; continue; }
+                            sum += Vec3d(cap.image.rgb(ix, iy));
+                            ++used;
+                        }
+                    // A camera counts when at least half of the texel's sub-points were usable there.
+                    if (used == 0 || 2 * used < tried) continue;
+                    // Weight: viewing cosine × sharpness of the pixel footprint on the surface.
+                    float weight = cos_g * cos_g / float(footprint * footprint);
+                    samples.push_back({Color(sum / double(used)), weight});
+                    ++st.samples;
+                }
+                if (samples.empty()) { ++st.holes; continue; }
+                Color var;
+                Color mean = fuse(samples, o.fusion, o.trim, &var);
+                map.radiance.set_rgb(x, int(y), mean);
+                map.variance.set_rgb(x, int(y), var);
+                map.count.at(x, int(y), 0) = float(samples.size());
+                map.state[i] = TexelState::Observed;
+                ++st.observed;
+            }
+        }
+    });
+    if (stats_out) {
+        BakeStats total;
+        for (const auto& s : row_stats) total.add(s);
+        *stats_out = total;
+    }
+    return map;
+}
+
+bool next_to_emitter(const scene::Scene& scene, std::size_t shape) {
+    Bounds3 all;
+    for (const auto& m : scene.meshes) {
+        Bounds3 b = m.bounds();
+        if (b.valid()) { all.expand(b.lo); all.expand(b.hi); }
+    }
+    float margin = 0.02f * length(all.extent());
+    Bounds3 b = scene.meshes[shape].bounds();
+    for (const auto& m : scene.meshes) {
+        if (m.emitter < 0 || &m == &scene.meshes[shape]) continue;
+        Bounds3 e = m.bounds();
+        bool apart = false;
+        for (int a = 0; a < 3; ++a)
+            apart |= e.lo[a] > b.hi[a] + margin || b.lo[a] > e.hi[a] + margin;
+        if (!apart) return true;
+    }
+    return false;
+}
+
+void fill_holes(RadianceMap& map, const atlas::TexelMap& texels, const BakeOptions& o, bool near_emitter, int gutter) {
+    const std::size_t count = map.state.size();
+    std::vector<uint8_t> known(count, 0);
+    for (std::size_t i = 0; i < count; ++i) known[i] = map.state[i] == TexelState::Observed;
+    if (o.median_radius > 0 && near_emitter) image::masked_median(map.radiance, known, known, o.median_radius);
+    if (o.hole_fill == HoleFill::Inpaint) {
+        image::inpaint(map.radiance, known, 3.0);
+        for (std::size_t i = 0; i < count; ++i) {
+            auto kind = texels.kind[i];
+            if (!known[i] && (kind == atlas::TexelKind::Inside || kind == atlas::TexelKind::Border))
+                map.state[i] = TexelState::Filled;
+        }
+    } else {
+        // Holes stay black; only the gutters around observed texels are dilated.
+        std::vector<uint8_t> grown = known;
+        image::dilate(map.radiance, grown, gutter);
+        for (std::size_t i = 0; i < count; ++i) {
+            auto kind = texels.kind[i];
+            if (grown[i] && !known[i] && (kind == atlas::TexelKind::Inside || kind == atlas::TexelKind::Border)) {
+                map.radiance.set_rgb(int(i % std::size_t(map.size)), int(i / std::size_t(map.size)), Color{0.0f});
+            }
+        }
+    }
+}
+
+}  // namespace delight::bake

@@ -1,0 +1,117 @@
+#include "delight/bake/captures.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <map>
+
+#include <fmt/format.h>
+
+#include "delight/core/error.h"
+#include "delight/core/log.h"
+
+namespace delight::bake {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string lower_ext(const fs::path& p) {
+    std::string e = p.extension().string();
+    for (auto& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
+    return e;
+}
+
+bool is_linear_ext(const std::string& e) { return e == ".exr" || e == ".hdr" || e == ".pfm"; }
+bool is_ldr_ext(const std::string& e) { return e == ".png" || e == ".jpg" || e == ".jpeg"; }
+
+std::string sensor_name(const scene::Scene& s, std::size_t i) { return s.sensors[i].id.empty() ? std::to_string(i) : s.sensors[i].id; }
+
+Capture read_capture(const scene::Scene& scene, std::size_t sensor, const std::string& file) {
+    Capture c;
+    c.sensor = sensor;
+    c.name = sensor_name(scene, sensor);
+    c.file = file;
+    image::ImageInfo info;
+    image::Image raw = image::read(file, &info);
+    const auto& se = scene.sensors[sensor];
+    if (raw.width() != se.width() || raw.height() != se.height())
+        throw Error(ErrorKind::Input, Location{file},
+                    fmt::format("image is {}x{} but sensor '{}' renders {}x{}{}", raw.width(), raw.height(), c.name, se.width(),
+                                se.height(),
+                                se.width() != se.camera.film().width || se.height() != se.camera.film().height
+                                    ? fmt::format(" (its crop of a {}x{} film)", se.camera.film().width, se.camera.film().height)
+                                    : std::string()));
+    std::string ext = lower_ext(file);
+    if (is_ldr_ext(ext) || info.srgb_encoded) {
+        log::warn("{}: 8/16-bit image decoded from sRGB; delight expects linear HDR (EXR, HDR, PFM) radiance", file);
+        image::srgb_to_linear(raw);
+    }
+    c.image = image::Image(raw.width(), raw.height(), 3);
+    c.valid.assign(std::size_t(raw.width()) * raw.height(), 1);
+    for (int y = 0; y < raw.height(); ++y)
+        for (int x = 0; x < raw.width(); ++x) {
+            Color v = raw.rgb(x, y);
+            bool ok = all_finite(v) && v.x >= 0 && v.y >= 0 && v.z >= 0;
+            if (!ok) {
+                c.valid[std::size_t(y) * raw.width() + x] = 0;
+                ++c.masked;
+                v = Color{0.0f};
+            }
+            c.image.set_rgb(x, y, v);
+        }
+    if (c.masked)
+        log::warn("{}: {} pixel(s) with NaN, Inf or negative values are not used", file, c.masked);
+    return c;
+}
+
+}  // namespace
+
+std::vector<Capture> load_captures(const scene::Scene& scene, const CaptureOptions& o) {
+    std::map<std::string, std::size_t> by_name;
+    for (std::size_t i = 0; i < scene.sensors.size(); ++i) by_name[sensor_name(scene, i)] = i;
+    std::map<std::size_t, std::string> files;
+
+    if (!o.dir.empty()) {
+        if (!fs::is_directory(o.dir)) throw Error(ErrorKind::Input, Location{o.dir}, "image folder not found");
+        std::vector<fs::path> entries;
+        for (const auto& e : fs::directory_iterator(o.dir))
+            if (e.is_regular_file()) entries.push_back(e.path());
+        std::sort(entries.begin(), entries.end());
+        for (const fs::path& p : entries) {
+            std::string ext = lower_ext(p), stem = p.stem().string();
+            if (!is_linear_ext(ext) && !is_ldr_ext(ext)) continue;  // not an image: notes, scripts…
+            if (stem.size() > 9 && stem.ends_with("_variance")) continue;  // `delight render --variance` side files
+            auto it = by_name.find(stem);
+            if (it == by_name.end())
+                throw Error(ErrorKind::Input, Location{p.string()},
+                            fmt::format("image matches no sensor of {} (expected <sensor id>.<ext>, or <index>.<ext> for "
+                                        "sensors without id)", scene.path));
+            auto [prev, fresh] = files.emplace(it->second, p.string());
+            if (!fresh)
+                throw Error(ErrorKind::Input, Location{p.string()},
+                            fmt::format("sensor '{}' already has an image: {}", stem, prev->second));
+        }
+    }
+    for (const auto& [key, file] : o.overrides) {
+        auto it = by_name.find(key);
+        if (it == by_name.end())
+            throw Error(ErrorKind::Usage, fmt::format("--image {}={}: no sensor with id or index '{}'", key, file, key));
+        files[it->second] = file;
+    }
+    if (files.empty())
+        throw Error(ErrorKind::Input, Location{o.dir.empty() ? scene.path : o.dir}, "no images for any sensor");
+
+    std::vector<Capture> out;
+    for (std::size_t i = 0; i < scene.sensors.size(); ++i) {
+        auto it = files.find(i);
+        if (it == files.end()) {
+            log::warn("sensor '{}' has no image: it is not used", sensor_name(scene, i));
+            continue;
+        }
+        out.push_back(read_capture(scene, i, it->second));
+    }
+    return out;
+}
+
+}  // namespace delight::bake
