@@ -234,7 +234,7 @@ int cmd_bake(BakeArgs& a, const Common& c) {
     trace::Tracer tracer(s);
     std::vector<bake::PixelOwners> owners;
     if (a.bake.reject_mixed)
-        for (const auto& cap : captures) owners.push_back(bake::pixel_owners(s, tracer, cap.sensor, a.bake.crease_cos));
+        for (const auto& cap : captures) owners.push_back(bake::pixel_owners(s, tracer, cap.sensor, a.bake.crease_cos, a.bake.mixed_dilation));
     for (std::size_t i = 0; i < s.meshes.size(); ++i) {
         const scene::Mesh& m = s.meshes[i];
         if (m.emitter >= 0) continue;  // emitters are known, not recovered

@@ -15,7 +15,8 @@ void BakeStats::add(const BakeStats& o) {
     backfacing += o.backfacing; outside += o.outside; occluded += o.occluded; mixed += o.mixed; invalid += o.invalid;
 }
 
-PixelOwners pixel_owners(const scene::Scene& scene, const trace::Tracer& tracer, std::size_t sensor, float crease_cos) {
+PixelOwners pixel_owners(const scene::Scene& scene, const trace::Tracer& tracer, std::size_t sensor, float crease_cos,
+                         int dilation) {
     const auto& cam = scene.sensors[sensor].camera;
     const int w = scene.sensors[sensor].width(), h = scene.sensors[sensor].height();
     struct Probe { int32_t shape; Vec3f ng; };
@@ -46,6 +47,23 @@ PixelOwners pixel_owners(const scene::Scene& scene, const trace::Tracer& tracer,
                 out.shape[y * w + x] = owner;
             }
     });
+    // A sliver of another shape (a corner of a bright emitter) can poke into a pixel between its
+    // probes; the neighbouring pixel it comes from is mixed, so mixed pixels grow by `dilation`.
+    for (int step = 0; step < dilation; ++step) {
+        std::vector<int32_t> grown = out.shape;
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                if (out.shape[std::size_t(y) * w + x] < 0) continue;
+                bool near_mixed = false;
+                for (int dy = -1; dy <= 1 && !near_mixed; ++dy)
+                    for (int dx = -1; dx <= 1 && !near_mixed; ++dx) {
+                        int xx = x + dx, yy = y + dy;
+                        near_mixed = xx >= 0 && yy >= 0 && xx < w && yy < h && out.shape[std::size_t(yy) * w + xx] == -1;
+                    }
+                if (near_mixed) grown[std::size_t(y) * w + x] = -1;
+            }
+        out.shape.swap(grown);
+    }
     return out;
 }
 
@@ -170,20 +188,39 @@ RadianceMap bake_radiance(const scene::Scene& scene, const trace::Tracer& tracer
                             }
                             Vec2d px;
                             if (!cam.project(Vec3d(q), &px) || !cam.inside(px)) { ++st.outside; continue; }
-                            int ix = std::min(int(px.x), cap.image.width() - 1), iy = std::min(int(px.y), cap.image.height() - 1);
-                            std::size_t pix = std::size_t(iy) * cap.image.width() + ix;
+                            // Bilinear reconstruction between pixel centres: exact for a radiance that
+                            // varies linearly across the pixels; the nearest pixel where a neighbour is unusable.
+                            const int iw = cap.image.width(), ih = cap.image.height();
+                            int ix = std::min(int(px.x), iw - 1), iy = std::min(int(px.y), ih - 1);
+                            auto usable = [&](int xx, int yy) {
+                                std::size_t pix = std::size_t(yy) * iw + xx;
+                                return cap.valid[pix] && (owners.empty() || owners[c].shape[pix] == int32_t(shape));
+                            };
+                            std::size_t pix = std::size_t(iy) * iw + ix;
                             if (!cap.valid[pix]) { ++st.invalid; continue; }
                             if (!owners.empty() && owners[c].shape[pix] != int32_t(shape)) {
                                 // Another shape fills the pixel: hidden from this camera; none does: mixed.
                                 ++(owners[c].shape[pix] >= 0 ? st.occluded : st.mixed);
                                 continue;
                             }
+                            double fx = px.x - 0.5, fy = px.y - 0.5;
+                            int x0 = int(std::floor(fx)), y0 = int(std::floor(fy));
+                            double wx = fx - x0, wy = fy - y0;
+                            int xa = std::clamp(x0, 0, iw - 1), xb = std::clamp(x0 + 1, 0, iw - 1);
+                            int ya = std::clamp(y0, 0, ih - 1), yb = std::clamp(y0 + 1, 0, ih - 1);
+                            Vec3d value;
+                            if (usable(xa, ya) && usable(xb, ya) && usable(xa, yb) && usable(xb, yb)) {
+                                value = (Vec3d(cap.image.rgb(xa, ya)) * (1 - wx) + Vec3d(cap.image.rgb(xb, ya)) * wx) * (1 - wy) +
+                                        (Vec3d(cap.image.rgb(xa, yb)) * (1 - wx) + Vec3d(cap.image.rgb(xb, yb)) * wx) * wy;
+                            } else {
+                                value = Vec3d(cap.image.rgb(ix, iy));
+                            }
                             Vec3f qd = o_cam - q;
                             float qdist = length(qd);
                             Vec3f dir = qd / qdist;
                             trace::TRay ray{trace::Tracer::offset_origin(q, ng, dir), dir, 0.0f, qdist * (1.0f - 1e-4f)};
                             if (tracer.occluded(ray)) { ++st.occluded; continue; }
-                            sum += Vec3d(cap.image.rgb(ix, iy));
+                            sum += value;
                             ++used;
                         }
                     // A camera counts when at least half of the texel's sub-points were usable there.

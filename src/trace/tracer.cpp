@@ -2,7 +2,6 @@
 #include "delight/trace/tracer.h"
 
 #include <algorithm>
-#include <atomic>
 #include <bit>
 #include <cstring>
 #include <mutex>

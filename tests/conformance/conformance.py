@@ -105,6 +105,22 @@ def mitsuba_render(scene_path, spp: int, seeds: int = 16, seed0: int = 1000, sen
     return mean.astype(np.float32), var.astype(np.float32), time.time() - t
 
 
+def mitsuba_sample_variance(scene_path, name: str, spp: int = 512, seeds: int = 16,
+                            params: dict = None) -> np.ndarray:
+    """Mitsuba's per-sample variance of each pixel (variance of the mean x spp), from `seeds`
+    renders; cached in $DELIGHT_WORK/mitsuba_cache/<name>_sample_variance.exr. It gives the noise
+    of a Mitsuba reference of known sample count: delight's own variance cannot, since its
+    estimator may be less noisy than Mitsuba's (constant emitters, delta lights)."""
+    mi = mitsuba()
+    cache = work_dir("mitsuba_cache") / f"{name}_{mi.__version__}_{spp}_{seeds}_sample_variance.exr"
+    if cache.exists():
+        return read_exr(cache)
+    _, var, _ = mitsuba_render(scene_path, spp=spp, seeds=seeds, params=params)
+    ps = (var.astype(np.float64) * (max(1, spp // seeds) * seeds)).astype(np.float32)
+    write_exr(cache, ps)
+    return ps
+
+
 # --- delight -----------------------------------------------------------------------------------
 class DelightError(RuntimeError):
     pass

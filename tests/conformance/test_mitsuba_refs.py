@@ -25,8 +25,8 @@ class Case:
         self.scene = scene          # relative to the Mitsuba data root
         self.ref = ref
         self.spp = spp
-        # Samples behind the reference: its variance of the mean is estimated as delight's
-        # per-sample variance / ref_spp (same scene, same estimator up to the sampler).
+        # Samples behind the reference: its variance of the mean is estimated as Mitsuba's
+        # per-sample variance (measured here, cached) / ref_spp.
         self.ref_spp = ref_spp
         self.floor_abs = floor_abs
         self.floor_rel = floor_rel
@@ -69,7 +69,10 @@ def _make_test(case: Case):
     def test(self):
         ref = C.read_exr(C.mitsuba_data() / case.ref)
         img, var, seconds = render(case)
-        var_ref = None if case.ref_spp is None else var * (case.spp / case.ref_spp)
+        var_ref = None
+        if case.ref_spp is not None:
+            ps = C.mitsuba_sample_variance(C.mitsuba_data() / case.scene, case.name)
+            var_ref = ps / case.ref_spp
         m = C.compare(img, ref, var, var_ref, case.floor_abs, case.floor_rel)
         row = C.record(case.name, case.spp, m, seconds, test="mitsuba_refs",
                        renderer=os.environ.get("CONFORMANCE_RENDERER", "delight"))

@@ -23,6 +23,7 @@ struct BakeOptions {
     float trim = 0.25f;                    ///< trimmed mean: share dropped at each end (by luminance)
     bool reject_mixed = true;              ///< drop pixels not entirely covered by the texel's shape
     float crease_cos = 0.9f;               ///< a pixel whose corners see faces bent more than this is mixed
+    int mixed_dilation = 1;                ///< pixels next to a mixed pixel count as mixed (slivers between probes)
     int median_radius = 0;                 ///< the paper's median filter on shapes next to emitters (0: off)
     HoleFill hole_fill = HoleFill::Inpaint;
     int max_supersample = 8;               ///< most sub-points per texel axis when a texel spans several pixels
@@ -34,8 +35,10 @@ struct PixelOwners {
     std::vector<int32_t> shape;
 };
 
-/// Casts rays through every pixel's centre and corners (the project's own object ids).
-PixelOwners pixel_owners(const scene::Scene& scene, const trace::Tracer& tracer, std::size_t sensor, float crease_cos);
+/// Casts rays through every pixel's centre and corners (the project's own object ids); a pixel
+/// is mixed when they disagree, or when a pixel within `dilation` pixels is mixed.
+PixelOwners pixel_owners(const scene::Scene& scene, const trace::Tracer& tracer, std::size_t sensor, float crease_cos,
+                         int dilation = 1);
 
 /// State of a texel in a radiance map.
 enum class TexelState : uint8_t { Empty = 0, Observed = 1, Filled = 2, Gutter = 3 };
