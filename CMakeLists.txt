@@ -62,6 +62,8 @@ if(TARGET CLI11::CLI11)
   target_link_libraries(delight PRIVATE CLI11::CLI11)
 endif()
 
+add_subdirectory(bench)
+
 if(DELIGHT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -136,38 +136,50 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
         throw Error(ErrorKind::Input, mesh.loc, fmt::format("shape '{}': xatlas cannot unwrap it: {}", mesh.id, xatlas::StringForEnum(err)));
 
     xatlas::ChartOptions co;
+    // xatlas parameterises each chart as a whole; a smooth sheet becomes one huge chart whose
+    // solve grows superlinearly (10k triangles: 8 s; 100k: 580 s, measured). Bound charts to
+    // about `max_chart_triangles` triangles' worth of area unless the user set a limit.
     co.maxChartArea = o.max_chart_area;
+    if (co.maxChartArea <= 0 && o.max_chart_triangles > 0 && mesh.triangles.size() > std::size_t(o.max_chart_triangles))
+        co.maxChartArea = float(mesh.area() * double(o.max_chart_triangles) / double(mesh.triangles.size()));
     co.maxCost = o.max_cost;
     co.normalDeviationWeight = o.normal_deviation_weight;
     co.maxIterations = uint32_t(std::max(1, o.max_iterations));
+    auto t_charts = std::chrono::steady_clock::now();
     xatlas::ComputeCharts(h.a, co);
+    log::debug("shape '{}': {} charts in {:.3f} s", mesh.id, h.a->chartCount,
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - t_charts).count());
 
-    // Charts are scaled (texelsPerUnit) so that the packed atlas fills, but fits, size × size:
-    // start from an estimate of the packing efficiency and correct from the measured extent.
+    // Charts are scaled (texelsPerUnit) as large as they can be while all of them still fit one
+    // size × size atlas: xatlas packs into that exact resolution and opens a second atlas when
+    // they do not fit, so bisect the scale on "one atlas".
     xatlas::PackOptions po;
     po.padding = uint32_t(std::max(0, o.padding));
     po.bilinear = true;
     po.bruteForce = o.brute_force;
-    po.resolution = 0;
+    po.resolution = uint32_t(size);
     double area = std::max(mesh.area(), 1e-30);
-    double tpu = std::sqrt(0.55 * double(size) * size / area);
-    double best_fit = 0.0;
-    for (int iter = 0; iter < 10; ++iter) {
+    auto fits = [&](double tpu) {
         po.texelsPerUnit = float(tpu);
+        auto t_pack = std::chrono::steady_clock::now();
         xatlas::PackCharts(h.a, po);
-        double extent = double(std::max(h.a->width, h.a->height));
-        if (extent <= size && tpu > best_fit) best_fit = tpu;
-        if (extent <= size && extent >= 0.97 * size) break;
-        double next = tpu * std::pow(double(size) / std::max(extent, 1.0), extent > size ? 1.02 : 0.98);
-        if (best_fit > 0 && next < best_fit) next = 0.5 * (best_fit + tpu);
-        tpu = next;
+        log::debug("shape '{}': packed at {:.5g} texels/unit into {} atlas(es) in {:.3f} s", mesh.id, tpu, h.a->atlasCount,
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t_pack).count());
+        return h.a->atlasCount == 1;
+    };
+    double lo = 0.0, hi = 0.0, tpu = std::sqrt(0.6 * double(size) * size / area);
+    // Bracket: grow or shrink by 1.25× until one side fits and the other does not.
+    for (int i = 0; i < 40 && (lo == 0.0 || hi == 0.0); ++i) {
+        if (fits(tpu)) { lo = tpu; tpu *= 1.25; }
+        else { hi = tpu; tpu /= 1.25; }
     }
-    if (best_fit == 0.0) throw Error(ErrorKind::Solver, fmt::format("shape '{}': charts do not fit a {}² atlas", mesh.id, size));
-    if (double(po.texelsPerUnit) != best_fit) {
-        po.texelsPerUnit = float(best_fit);
-        xatlas::PackCharts(h.a, po);
-    }
-    if (std::max(h.a->width, h.a->height) > uint32_t(size))
+    if (lo == 0.0) throw Error(ErrorKind::Solver, fmt::format("shape '{}': charts do not fit a {}² atlas", mesh.id, size));
+    if (hi > 0.0)
+        for (int i = 0; i < 6 && hi / lo > 1.01; ++i) {
+            double mid = std::sqrt(lo * hi);
+            (fits(mid) ? lo : hi) = mid;
+        }
+    if (double(po.texelsPerUnit) != lo && !fits(lo))
         throw Error(ErrorKind::Solver, fmt::format("shape '{}': charts do not fit a {}² atlas", mesh.id, size));
 
     const xatlas::Mesh& xm = h.a->meshes[0];

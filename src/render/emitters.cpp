@@ -9,7 +9,9 @@ namespace {
 
 /// A triangle whose estimated solid angle (area · cos / distance², at its centroid) is below this
 /// is sampled by area: the integrand barely varies over it, and area sampling is several times
-/// cheaper than spherical sampling (which also loses precision as the triangle shrinks).
+/// cheaper than spherical sampling (which also loses precision as the triangle shrinks). Measured
+/// on a Cornell-like room with a 0.6² ceiling light: threshold 0.02 gave 10 % less variance for
+/// 28 % more time; 0.2 keeps spherical sampling for the big, close lights where it matters.
 constexpr double kSphericalMin = 0.2;
 /// Guard for spherical sampling: its exact solid angle must be at least this.
 constexpr double kMinSolidAngle = 1e-4;

@@ -18,24 +18,27 @@ namespace {
 
 using scene::ReconstructionFilter;
 
+/// Mitsuba splats with a tabulated filter, not the analytic one: MI_FILTER_RESOLUTION values over
+/// [0, radius], each the filter at the bin's inner end, looked up by int(|x| · res / radius).
+/// The steps widen the gaussian noticeably (measured against Mitsuba 3 renders across an edge).
+constexpr int kMitsubaFilterResolution = 31;
+
 /// Importance sampling of one axis of the separable reconstruction filter, so that the plain mean
-/// of the samples of a pixel is ∫w·L / ∫w, which is what Mitsuba's weighted splatting converges to.
-/// The filter is tabulated and sampled as a piecewise-linear density: exact for box and tent,
-/// within the table's resolution for the gaussian.
+/// of the samples of a pixel is ∫w·L / ∫w, which is what Mitsuba's weighted splatting converges
+/// to. w is Mitsuba's step-wise tabulation, so the density is piecewise constant and sampled
+/// exactly.
 class FilterSampler {
 public:
     explicit FilterSampler(const ReconstructionFilter& f) {
         m_radius = float(f.radius > 0 ? f.radius : 0.5);
         if (f.type == ReconstructionFilter::Type::Box) { m_box = true; return; }
-        constexpr int kBins = 1024;
-        m_values.resize(kBins + 1);
-        for (int i = 0; i <= kBins; ++i)
-            m_values[i] = float(std::max(0.0, f.eval(-m_radius + 2.0 * m_radius * i / kBins)));
-        m_cdf.resize(kBins);
+        constexpr int n = kMitsubaFilterResolution;
+        m_cdf.resize(2 * n);
         double sum = 0.0;
-        for (int i = 0; i < kBins; ++i) {
-            sum += 0.5 * (double(m_values[i]) + m_values[i + 1]);
-            m_cdf[i] = sum;
+        for (int k = 0; k < 2 * n; ++k) {  // bins of width radius / n over [−radius, radius]
+            int j = k < n ? n - 1 - k : k - n;  // table index of |x| in this bin
+            sum += std::max(0.0, f.eval(j * double(m_radius) / n));
+            m_cdf[k] = sum;
         }
         if (!(sum > 0.0)) { m_box = true; return; }  // degenerate filter: fall back to the pixel
         for (double& c : m_cdf) c /= sum;
@@ -48,24 +51,15 @@ public:
         std::size_t i = std::size_t(std::upper_bound(m_cdf.begin(), m_cdf.end(), double(u)) - m_cdf.begin());
         i = std::min(i, n - 1);
         double lo = i == 0 ? 0.0 : m_cdf[i - 1], hi = m_cdf[i];
-        double v = hi > lo ? (u - lo) / (hi - lo) : 0.5;
-        // Within the bin the density is linear from f0 to f1; invert its CDF
-        // (f0·t + (f1−f0)·t²/2 = v·(f0+f1)/2) in the form that is stable when f1 ≈ f0.
-        double f0 = m_values[i], f1 = m_values[i + 1];
-        double a = v * 0.5 * (f0 + f1);
-        double den = f0 + std::sqrt(std::max(0.0, f0 * f0 + 2.0 * (f1 - f0) * a));
-        double t = den > 0.0 ? 2.0 * a / den : v;
-        t = std::clamp(t, 0.0, 1.0);
-        double width = 2.0 * m_radius / double(n);
-        return float(-m_radius + (double(i) + t) * width);
+        double t = hi > lo ? std::clamp((u - lo) / (hi - lo), 0.0, 1.0) : 0.5;
+        return float(-double(m_radius) + (double(i) + t) * 2.0 * m_radius / double(n));
     }
     float radius() const { return m_radius; }
 
 private:
     bool m_box = false;
     float m_radius = 0.5f;
-    std::vector<float> m_values;
-    std::vector<double> m_cdf;
+    std::vector<double> m_cdf;  // over the 2 · resolution bins
 };
 
 /// Power heuristic (β = 2) for two one-sample strategies.

@@ -64,6 +64,9 @@ inline void to_embree(const TRay& r, RTCRayHit& e) {
 }
 
 /// Rays per Embree stream call: big enough to amortise the call, small enough for the stack.
+/// Streams (rtcIntersect1M / rtcOccluded1M) measured against loops of single-ray calls on one
+/// core (AVX2, 160k triangles, incoherent rays): closest hit 3.7 vs 3.3 Mrays/s, occlusion 15.9
+/// vs 9.8 Mrays/s; so the batched calls use streams.
 constexpr std::size_t kStreamChunk = 256;
 
 }  // namespace

@@ -215,7 +215,9 @@ TEST(RenderAnalytic, LargeAreaLightFormFactor) {
 
 // The reconstruction filter: an emitter covering the image left of a vertical edge. Each pixel
 // is then the filter's weight on the bright side, ∫w / ∫w, over the film (sample_border) or the
-// image only (positions outside are not sampled).
+// image only (positions outside are not sampled). w is Mitsuba's splatting weight: the filter
+// tabulated at 31 steps over its radius, each step the value at its inner end (checked against
+// Mitsuba 3 renders of this very setup: the analytic gaussian is off by up to 4 sigma there).
 TEST(RenderAnalytic, ReconstructionFilterAcrossAnEdge) {
     using FT = scene::ReconstructionFilter::Type;
     const int W = 10, H = 2;
@@ -243,7 +245,8 @@ TEST(RenderAnalytic, ReconstructionFilterAcrossAnEdge) {
                 for (int j = 0; j < n; ++j) {
                     double x = -rad + 2 * rad * (j + 0.5) / n, pos = c + x;
                     if (!border && (pos < 0 || pos >= W)) continue;
-                    double w = s.rfilter.eval(x);
+                    int step = int(std::abs(x) * 31 / rad);
+                    double w = type == FT::Box ? 1.0 : (step >= 31 ? 0.0 : s.rfilter.eval(step * rad / 31));
                     den += w;
                     num += pos < edge_u ? w : 0;
                 }

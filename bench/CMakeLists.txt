@@ -1,0 +1,2 @@
+add_executable(bench_atlas bench_atlas.cpp)
+target_link_libraries(bench_atlas PRIVATE delight_bake)
