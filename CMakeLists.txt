@@ -53,7 +53,8 @@ delight_module(trace SOURCES src/trace/tracer.cpp PUBLIC delight_scene PRIVATE e
 delight_module(atlas SOURCES src/atlas/atlas.cpp src/atlas/texel_map.cpp PUBLIC delight_scene PRIVATE xatlas)
 delight_module(bake SOURCES src/bake/captures.cpp src/bake/bake.cpp PUBLIC delight_atlas delight_trace)
 delight_module(export SOURCES src/export/obj.cpp PUBLIC delight_atlas)
-delight_module(render SOURCES src/render/render.cpp src/render/emitters.cpp PUBLIC delight_trace)
+delight_module(light SOURCES src/light/emitter_sampler.cpp PUBLIC delight_atlas delight_trace)
+delight_module(render SOURCES src/render/render.cpp PUBLIC delight_light)
 
 add_executable(delight apps/delight/main.cpp)
 target_link_libraries(delight PRIVATE delight_render delight_bake delight_export)

@@ -10,9 +10,12 @@
 #include "delight/core/error.h"
 #include "delight/core/parallel.h"
 #include "delight/core/random.h"
-#include "emitters.h"
+#include "delight/light/emitter_sampler.h"
 
 namespace delight::render {
+
+using light::EmitterSampler;
+using light::LightSample;
 
 namespace {
 

@@ -1,5 +1,5 @@
 #pragma once
-/// Internal to the render module: next-event estimation over a scene's emitters (area lights: a
+/// Next-event estimation over a scene's emitters (area lights: a
 /// triangle chosen by area, then a direction uniform in its solid angle; point and spot lights),
 /// and the matching solid-angle pdf for BSDF-sampled hits on area lights (needed by MIS).
 #include <cstdint>
@@ -8,7 +8,7 @@
 #include "delight/core/math.h"
 #include "delight/scene/scene.h"
 
-namespace delight::render {
+namespace delight::light {
 
 /// One light sample seen from a reference point.
 struct LightSample {
@@ -83,4 +83,4 @@ private:
     bool m_has_environment = false;
 };
 
-}  // namespace delight::render
+}  // namespace delight::light

@@ -1,9 +1,9 @@
-#include "emitters.h"
+#include "delight/light/emitter_sampler.h"
 
 #include <algorithm>
 #include <cmath>
 
-namespace delight::render {
+namespace delight::light {
 
 namespace {
 
@@ -258,4 +258,4 @@ float EmitterSampler::pdf_area(int light, uint32_t triangle, const Vec3f& p, con
     return float(double(m_select_pdf) * select * tri_pdf);
 }
 
-}  // namespace delight::render
+}  // namespace delight::light

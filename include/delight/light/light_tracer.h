@@ -1,0 +1,36 @@
+#pragma once
+/// The paper's secondary illumination: light paths traced from the sources, with the current
+/// albedo at every diffuse bounce; every hit deposits its flux in the texel it lands in.
+#include <cstdint>
+#include <vector>
+
+#include "delight/image/image.h"
+#include "delight/light/texel_targets.h"
+#include "delight/scene/scene.h"
+#include "delight/trace/tracer.h"
+
+namespace delight::light {
+
+/// Options of `trace_light`.
+struct LightTracerOptions {
+    uint64_t photons = 100'000'000;  ///< light paths (the paper: 10⁸ per pass)
+    uint64_t seed = 0;               ///< same seed → same result at any thread count
+    int max_bounces = -1;            ///< diffuse bounces after emission (−1: until Russian roulette ends the path)
+    int rr_bounces = 3;              ///< Russian roulette from this bounce on
+};
+
+/// Irradiance per texel (flux / texel area), the first hits apart from the later ones.
+struct LightTracerResult {
+    std::vector<image::Image> direct;    ///< per shape, RGB size × size (empty image where no target)
+    std::vector<image::Image> indirect;  ///< per shape: after at least one diffuse bounce = E_i(ρ)
+    uint64_t photons = 0, rays = 0;
+    double seconds = 0.0;
+};
+
+/// Traces `options.photons` light paths (emitters chosen in proportion to their power;
+/// per-channel throughput × albedo at each bounce; Russian roulette). targets.size() must equal
+/// scene.meshes.size().
+LightTracerResult trace_light(const scene::Scene& scene, const trace::Tracer& tracer, const std::vector<TexelTarget>& targets,
+                              const LightTracerOptions& options);
+
+}  // namespace delight::light
