@@ -1,2 +1,4 @@
 add_executable(bench_atlas bench_atlas.cpp)
 target_link_libraries(bench_atlas PRIVATE delight_bake)
+add_executable(bench_light bench_light.cpp)
+target_link_libraries(bench_light PRIVATE delight_light)

@@ -1,5 +1,6 @@
 // delight: the command line. Parses arguments with CLI11, calls the library, maps errors to exit
 // codes (usage 1, input 2, I/O 3, solver 4).
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -10,14 +11,11 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
-#include "delight/atlas/atlas.h"
-#include "delight/bake/bake.h"
-#include "delight/bake/captures.h"
 #include "delight/core/error.h"
 #include "delight/core/log.h"
 #include "delight/core/parallel.h"
-#include "delight/export/obj.h"
 #include "delight/image/image.h"
+#include "delight/pipeline/recover.h"
 #include "delight/render/render.h"
 #include "delight/scene/scene.h"
 #include "delight/trace/tracer.h"
@@ -168,100 +166,80 @@ int cmd_render(const RenderArgs& a, const Common& c) {
     return 0;
 }
 
-struct BakeArgs {
-    std::string scene, images, out;
+/// Options shared by `bake` and `recover`.
+struct JobArgs {
+    pipeline::RecoverOptions o;
     std::vector<std::string> image_overrides;  // ID=FILE
-    atlas::AtlasOptions atlas;
-    bake::BakeOptions bake;
-    std::string texture_range, fusion = "mean", hole_fill = "inpaint";
-    bool no_mixed_rejection = false, force = false;
+    std::string texture_range, fusion = "mean", hole_fill = "inpaint", solver = "gather", fixed_point_source = "gather";
+    bool no_mixed_rejection = false;
 };
 
-/// Refuses to write into an existing, non-empty output folder unless --force.
-void prepare_output(const std::string& out, bool force) {
-    if (fs::exists(out) && !fs::is_directory(out)) throw Error(ErrorKind::IO, Location{out}, "output exists and is not a folder");
-    if (fs::exists(out) && !fs::is_empty(out) && !force)
-        throw Error(ErrorKind::Usage, fmt::format("output folder {} exists; use --force to write into it", out));
-    std::error_code ec;
-    fs::create_directories(out, ec);
-    if (ec) throw Error(ErrorKind::IO, Location{out}, "cannot create folder: " + ec.message());
+void add_job_options(CLI::App* cmd, JobArgs& a, bool solving) {
+    auto& o = a.o;
+    cmd->add_option("scene", o.scene, "Mitsuba 3 scene file")->required();
+    cmd->add_option("--images", o.images, "Folder with <sensor id>.<exr|hdr|pfm|png|jpg> (or <index>.<ext>)");
+    cmd->add_option("--image", a.image_overrides, "Add or override one image: ID=FILE")->type_name("ID=FILE");
+    cmd->add_option("-o,--output", o.out, "Output folder")->required();
+    cmd->add_flag("--force", o.force, "Write into an existing, non-empty output folder");
+    cmd->add_option("--texture-size", o.atlas.texture_size, "Fix every texture's side length (default: adaptive, METHOD step 2)");
+    cmd->add_option("--texture-range", a.texture_range, "Clamp of the adaptive size, MIN:MAX (default 256:4096)");
+    cmd->add_option("--padding", o.atlas.padding, "Texels between charts (default 4)");
+    cmd->add_flag("--keep-uvs", o.atlas.keep_uvs, "Keep the shapes' own uvs when they do not overlap");
+    cmd->add_option("--max-chart-area", o.atlas.max_chart_area, "xatlas: largest chart area, world units (0: automatic)");
+    cmd->add_option("--chart-max-cost", o.atlas.max_cost, "xatlas: lower gives more, flatter charts (default 2)");
+    cmd->add_option("--chart-iterations", o.atlas.max_iterations, "xatlas: chart growing iterations (default 1)");
+    cmd->add_flag("--pack-brute-force", o.atlas.brute_force, "xatlas: slower, tighter packing");
+    cmd->add_option("--fusion", a.fusion, "Combine cameras: mean (weighted), median, trimmed (default mean)");
+    cmd->add_flag("--no-mixed-rejection", a.no_mixed_rejection, "Keep pixels that straddle an object edge");
+    cmd->add_option("--median-filter", o.bake.median_radius, "The paper's median filter radius on shapes next to emitters (0: off)");
+    cmd->add_option("--hole-fill", a.hole_fill, "Texels no camera saw: inpaint or none (default inpaint)");
+    if (!solving) return;
+    cmd->add_option("--solver", a.solver, "gather (one pass, default), fixed-point or paper");
+    cmd->add_option("--iterations", o.solve.iterations, "paper / fixed-point: most iterations (default 5)");
+    cmd->add_option("--tolerance", o.solve.tolerance, "Stop below this (paper: max relative L error; fixed-point: albedo change)");
+    cmd->add_option_function<double>(
+        "--photons", [&o](double v) { o.solve.photons = uint64_t(std::max(1.0, v)); }, "Light paths per light-tracing pass (default 1e8)");
+    cmd->add_option("--seed", o.solve.seed, "Random seed (same seed, same result at any thread count)");
+    cmd->add_option("--alpha", o.solve.alpha0, "paper: first correction step alpha_0 (default 2)");
+    cmd->add_flag("!--no-outlier-fences", o.solve.outlier_fences, "paper: do not exclude quartile outliers from the correction");
+    cmd->add_option("--fixed-point-source", a.fixed_point_source, "fixed-point: E_i by gather (default) or trace");
+    cmd->add_option("--gather-samples", o.solve.gather_sampling.max_samples, "Most gather rays per texel (default 1024)");
+    cmd->add_option("--direct-samples", o.solve.direct_sampling.max_samples, "Most light samples per texel for E_d (default 4096)");
 }
 
-void parse_bake_options(BakeArgs& a) {
+void finish_job_options(JobArgs& a, const Common& c) {
+    auto& o = a.o;
+    o.defines = load_options(c).defines;
+    for (const std::string& kv : a.image_overrides) {
+        auto eq = kv.find('=');
+        if (eq == std::string::npos || eq == 0) throw Error(ErrorKind::Usage, fmt::format("--image expects ID=FILE, got '{}'", kv));
+        o.image_overrides.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
+    }
     if (!a.texture_range.empty()) {
         auto colon = a.texture_range.find(':');
         try {
             if (colon == std::string::npos) throw std::invalid_argument("no colon");
-            a.atlas.min_size = std::stoi(a.texture_range.substr(0, colon));
-            a.atlas.max_size = std::stoi(a.texture_range.substr(colon + 1));
+            o.atlas.min_size = std::stoi(a.texture_range.substr(0, colon));
+            o.atlas.max_size = std::stoi(a.texture_range.substr(colon + 1));
         } catch (const std::exception&) {
             throw Error(ErrorKind::Usage, fmt::format("--texture-range expects MIN:MAX, got '{}'", a.texture_range));
         }
-        if (a.atlas.min_size < 8 || a.atlas.max_size < a.atlas.min_size)
+        if (o.atlas.min_size < 8 || o.atlas.max_size < o.atlas.min_size)
             throw Error(ErrorKind::Usage, fmt::format("--texture-range {}: need 8 <= MIN <= MAX", a.texture_range));
     }
-    if (a.fusion == "mean") a.bake.fusion = bake::Fusion::WeightedMean;
-    else if (a.fusion == "median") a.bake.fusion = bake::Fusion::Median;
-    else if (a.fusion == "trimmed") a.bake.fusion = bake::Fusion::TrimmedMean;
+    if (a.fusion == "mean") o.bake.fusion = bake::Fusion::WeightedMean;
+    else if (a.fusion == "median") o.bake.fusion = bake::Fusion::Median;
+    else if (a.fusion == "trimmed") o.bake.fusion = bake::Fusion::TrimmedMean;
     else throw Error(ErrorKind::Usage, fmt::format("--fusion must be mean, median or trimmed, got '{}'", a.fusion));
-    if (a.hole_fill == "inpaint") a.bake.hole_fill = bake::HoleFill::Inpaint;
-    else if (a.hole_fill == "none") a.bake.hole_fill = bake::HoleFill::None;
+    if (a.hole_fill == "inpaint") o.bake.hole_fill = bake::HoleFill::Inpaint;
+    else if (a.hole_fill == "none") o.bake.hole_fill = bake::HoleFill::None;
     else throw Error(ErrorKind::Usage, fmt::format("--hole-fill must be inpaint or none, got '{}'", a.hole_fill));
-    a.bake.reject_mixed = !a.no_mixed_rejection;
-}
-
-image::Image coverage_image(const bake::RadianceMap& m) {
-    image::Image img(m.size, m.size, 1);
-    for (std::size_t i = 0; i < m.state.size(); ++i) img.data()[i] = float(static_cast<uint8_t>(m.state[i]));
-    return img;
-}
-
-int cmd_bake(BakeArgs& a, const Common& c) {
-    parse_bake_options(a);
-    scene::Scene s = scene::load_scene(a.scene, load_options(c));
-    s.require_diffuse();
-    bake::CaptureOptions co;
-    co.dir = a.images;
-    for (const std::string& kv : a.image_overrides) {
-        auto eq = kv.find('=');
-        if (eq == std::string::npos || eq == 0) throw Error(ErrorKind::Usage, fmt::format("--image expects ID=FILE, got '{}'", kv));
-        co.overrides.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
-    }
-    std::vector<bake::Capture> captures = bake::load_captures(s, co);
-    prepare_output(a.out, a.force);
-    fs::create_directories(fs::path(a.out) / "maps");
-    fs::create_directories(fs::path(a.out) / "meshes");
-    trace::Tracer tracer(s);
-    std::vector<bake::PixelOwners> owners;
-    if (a.bake.reject_mixed)
-        for (const auto& cap : captures) owners.push_back(bake::pixel_owners(s, tracer, cap.sensor, a.bake.crease_cos, a.bake.mixed_dilation));
-    for (std::size_t i = 0; i < s.meshes.size(); ++i) {
-        const scene::Mesh& m = s.meshes[i];
-        if (m.emitter >= 0) continue;  // emitters are known, not recovered
-        auto t0 = std::chrono::steady_clock::now();
-        std::string why;
-        int size = atlas::choose_texture_size(m, s.sensors, a.atlas, &why);
-        atlas::Atlas at = atlas::build_atlas(m, size, a.atlas);
-        atlas::TexelMap tm = atlas::build_texel_map(m, at, a.atlas.padding);
-        auto t1 = std::chrono::steady_clock::now();
-        bake::BakeStats st;
-        bake::RadianceMap rm = bake::bake_radiance(s, tracer, i, at, tm, captures, owners, a.bake, &st);
-        bake::fill_holes(rm, tm, a.bake, bake::next_to_emitter(s, i), a.atlas.padding);
-        auto t2 = std::chrono::steady_clock::now();
-        fs::path maps = fs::path(a.out) / "maps";
-        image::write(rm.radiance, (maps / (m.id + "_radiance.exr")).string());
-        image::write(rm.variance, (maps / (m.id + "_variance.exr")).string());
-        image::write(rm.count, (maps / (m.id + "_count.exr")).string());
-        image::write(coverage_image(rm), (maps / (m.id + "_coverage.exr")).string());
-        exporter::write_obj((fs::path(a.out) / "meshes" / (m.id + ".obj")).string(), m, at);
-        log::info("{}: texture {}² ({}), {} charts; {} texels, {} observed, {} holes{}; "
-                  "rejected samples: {} back-facing, {} outside, {} occluded, {} mixed; atlas {:.2f} s, bake {:.2f} s",
-                  m.id, size, why, at.chart_count, st.texels, st.observed, st.holes,
-                  a.bake.hole_fill == bake::HoleFill::Inpaint && st.holes ? " (inpainted)" : "", st.backfacing, st.outside,
-                  st.occluded, st.mixed, std::chrono::duration<double>(t1 - t0).count(),
-                  std::chrono::duration<double>(t2 - t1).count());
-    }
-    return 0;
+    o.bake.reject_mixed = !a.no_mixed_rejection;
+    o.solve.solver = solve::parse_solver(a.solver);
+    if (a.fixed_point_source == "gather") o.solve.fixed_point_source = solve::IndirectSource::Gather;
+    else if (a.fixed_point_source == "trace") o.solve.fixed_point_source = solve::IndirectSource::LightTrace;
+    else throw Error(ErrorKind::Usage, fmt::format("--fixed-point-source must be gather or trace, got '{}'", a.fixed_point_source));
+    if (o.images.empty() && o.image_overrides.empty()) throw Error(ErrorKind::Usage, "give the images with --images DIR or --image ID=FILE");
 }
 
 }  // namespace
@@ -294,28 +272,22 @@ int main(int argc, char** argv) {
     rend->footer("Examples:\n  delight render scene.xml -o view.exr --sensor 0 --spp 256\n"
                  "  delight render scene.xml -o views/ --spp 64 -D res=128");
 
-    BakeArgs ba;
+    JobArgs ba;
     auto* bk = app.add_subcommand("bake", "Bake the observed radiance of every shape into texture maps (METHOD steps 1-4)");
-    bk->add_option("scene", ba.scene, "Mitsuba 3 scene file")->required();
-    bk->add_option("--images", ba.images, "Folder with DIR/<sensor id>.<exr|hdr|pfm|png|jpg> (or <index>.<ext>)");
-    bk->add_option("--image", ba.image_overrides, "Add or override one image: ID=FILE")->type_name("ID=FILE");
-    bk->add_option("-o,--output", ba.out, "Output folder: maps/<shape>_{radiance,variance,count,coverage}.exr, meshes/<shape>.obj")->required();
-    bk->add_option("--texture-size", ba.atlas.texture_size, "Fix every texture's side length (default: adaptive)");
-    bk->add_option("--texture-range", ba.texture_range, "Clamp of the adaptive size, MIN:MAX (default 256:4096)");
-    bk->add_option("--padding", ba.atlas.padding, "Texels between charts (default 4)");
-    bk->add_flag("--keep-uvs", ba.atlas.keep_uvs, "Keep the shapes' own uvs when they do not overlap");
-    bk->add_option("--max-chart-area", ba.atlas.max_chart_area, "xatlas: largest chart area, world units (0: no limit)");
-    bk->add_option("--chart-max-cost", ba.atlas.max_cost, "xatlas: lower gives more, flatter charts (default 2)");
-    bk->add_option("--chart-iterations", ba.atlas.max_iterations, "xatlas: chart growing iterations (default 1)");
-    bk->add_flag("--pack-brute-force", ba.atlas.brute_force, "xatlas: slower, tighter packing");
-    bk->add_option("--fusion", ba.fusion, "Combine cameras: mean (weighted), median, trimmed (default mean)");
-    bk->add_flag("--no-mixed-rejection", ba.no_mixed_rejection, "Keep pixels that straddle an object edge");
-    bk->add_option("--median-filter", ba.bake.median_radius, "The paper's median filter radius on shapes next to emitters (0: off)");
-    bk->add_option("--hole-fill", ba.hole_fill, "Texels no camera saw: inpaint or none (default inpaint)");
-    bk->add_flag("--force", ba.force, "Write into an existing output folder");
+    add_job_options(bk, ba, false);
     add_common(bk, common);
-    bk->footer("Example:\n  delight bake examples/cornell-box/scene.xml --images examples/cornell-box/views -o out/bake");
+    bk->footer("Writes OUT/maps/<shape>_{radiance,variance,count,coverage}.exr and OUT/meshes/<shape>.obj.\n"
+               "coverage: 1 observed, 2 hole filled, 3 gutter, 0 empty.\n"
+               "Example:\n  delight bake examples/cornell-box/scene.xml --images examples/cornell-box/views -o out/bake");
 
+    JobArgs rc;
+    auto* rec = app.add_subcommand("recover", "Recover the albedo texture of every diffuse shape (the whole method)");
+    add_job_options(rec, rc, true);
+    add_common(rec, common);
+    rec->footer("Writes OUT/textures/<shape>.{exr,png}, OUT/maps/<shape>_{radiance,direct,indirect,error,coverage}.exr,\n"
+                "OUT/meshes/<shape>.obj, OUT/scene.xml (Mitsuba 3, textured) and OUT/report.json.\n"
+                "Examples:\n  delight recover examples/cornell-box/scene.xml --images examples/cornell-box/views -o out/recovered\n"
+                "  delight recover scene.xml --images views -o out --solver paper --photons 1e7 --iterations 5");
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -326,7 +298,16 @@ int main(int argc, char** argv) {
         ThreadLimit limit(common.threads);
         if (*info) return cmd_info(info_scene, common);
         if (*rend) return cmd_render(ra, common);
-        if (*bk) return cmd_bake(ba, common);
+        if (*bk) {
+            finish_job_options(ba, common);
+            pipeline::bake(ba.o);
+            return 0;
+        }
+        if (*rec) {
+            finish_job_options(rc, common);
+            pipeline::recover(rc.o);
+            return 0;
+        }
     } catch (const Error& e) {
         std::fprintf(stderr, "%s\n", e.what());
         return e.exit_code();

@@ -129,6 +129,12 @@ TexelMap build_texel_map(const scene::Mesh& mesh, const Atlas& atlas, int gutter
                     best_cover[i] = float(cover);
                     clamp_bary({x + 0.5, y + 0.5}, a, b, c, &b1, &b2);
                 }
+                // Never exactly on an edge (xatlas may put chart edges through texel centres): a
+                // point shared with a neighbouring face, such as a box's edge, sees that face at
+                // t = 0 and shadows itself.
+                constexpr double kInward = 2e-3;
+                b1 = b1 * (1 - kInward) + kInward / 3;
+                b2 = b2 * (1 - kInward) + kInward / 3;
                 m.kind[i] = centre_in ? TexelKind::Inside : TexelKind::Border;
                 m.triangle[i] = int32_t(t);
                 m.bary[i] = {float(b1), float(b2)};

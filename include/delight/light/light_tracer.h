@@ -1,6 +1,7 @@
 #pragma once
 /// The paper's secondary illumination: light paths traced from the sources, with the current
 /// albedo at every diffuse bounce; every hit deposits its flux in the texel it lands in.
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -16,7 +17,10 @@ struct LightTracerOptions {
     uint64_t photons = 100'000'000;  ///< light paths (the paper: 10⁸ per pass)
     uint64_t seed = 0;               ///< same seed → same result at any thread count
     int max_bounces = -1;            ///< diffuse bounces after emission (−1: until Russian roulette ends the path)
-    int rr_bounces = 3;              ///< Russian roulette from this bounce on
+    int rr_bounces = 3;              ///< Russian roulette from this bounce on (0-based: 0 = from the first bounce)
+    bool wavefront = true;           ///< trace each work item bounce by bounce in batches (same bytes as one ray at a time)
+    std::size_t memory_budget = std::size_t(2) << 30;  ///< bytes for per-thread accumulators; beyond, per-item deposit lists
+    std::vector<trace::TRay>* record_rays = nullptr;   ///< benchmarks: when set, receives every ray traced (item order)
 };
 
 /// Irradiance per texel (flux / texel area), the first hits apart from the later ones.

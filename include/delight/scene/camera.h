@@ -50,6 +50,8 @@ public:
     double pixel_angle() const { return 2.0 * m_tan_half / m_film.width; }
     double near_clip() const { return m_near; }
     double far_clip() const { return m_far; }
+    double ppo_x() const { return m_ppo_x; }  ///< principal point offset, fraction of the film width
+    double ppo_y() const { return m_ppo_y; }  ///< principal point offset, fraction of the film height
 
 private:
     Transform m_to_world;

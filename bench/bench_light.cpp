@@ -1,0 +1,188 @@
+// Light tracer throughput (rays/s, photons/s) against plain closest-hit tracing of the very same
+// rays in the same run: the rays the light tracer traced are recorded in a separate run, then
+// traced again through Tracer::intersect, batched (streams) and one at a time.
+//   build/bench/bench_light [--photons N] [--size S] [--repeat R] [--cbox PATH] [--only-wavefront]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+#include <span>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/task_arena.h>
+
+#include "delight/atlas/atlas.h"
+#include "delight/core/log.h"
+#include "delight/core/parallel.h"
+#include "delight/light/light_tracer.h"
+#include "delight/scene/scene.h"
+#include "delight/trace/tracer.h"
+
+using namespace delight;
+using Clock = std::chrono::steady_clock;
+
+static double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+/// Quad p0, p0+e1, p0+e1+e2, p0+e2; normal e1 × e2.
+static scene::Mesh quad(Vec3f p0, Vec3f e1, Vec3f e2, const std::string& id) {
+    scene::Mesh m;
+    m.id = id;
+    m.type = "rectangle";
+    m.positions = {p0, p0 + e1, p0 + e1 + e2, p0 + e2};
+    m.uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};
+    m.triangles = {{0, 1, 2}, {0, 2, 3}};
+    return m;
+}
+
+/// A Cornell-like room [−1,1]³ with inward walls, a ceiling light and a tall block, when the
+/// Mitsuba scene is not there.
+static scene::Scene hand_built_cbox() {
+    scene::Scene sc;
+    scene::Bsdf b;
+    sc.bsdfs.push_back(b);
+    auto add = [&](scene::Mesh m) {
+        m.bsdf = 0;
+        sc.meshes.push_back(std::move(m));
+    };
+    add(quad({-1, -1, -1}, {2, 0, 0}, {0, 2, 0}, "floor"));
+    add(quad({-1, -1, 1}, {0, 2, 0}, {2, 0, 0}, "ceiling"));
+    add(quad({-1, 1, -1}, {2, 0, 0}, {0, 0, 2}, "back"));
+    add(quad({-1, -1, -1}, {0, 2, 0}, {0, 0, 2}, "left"));
+    add(quad({1, -1, -1}, {0, 0, 2}, {0, 2, 0}, "right"));
+    // A block of 5 faces standing on the floor.
+    add(quad({-0.6f, -0.2f, -1}, {0.5f, 0, 0}, {0, 0, 1.2f}, "block_front"));
+    add(quad({-0.6f, 0.3f, -1}, {0, 0, 1.2f}, {0.5f, 0, 0}, "block_back"));
+    add(quad({-0.6f, -0.2f, -1}, {0, 0, 1.2f}, {0, 0.5f, 0}, "block_left"));
+    add(quad({-0.1f, -0.2f, -1}, {0, 0.5f, 0}, {0, 0, 1.2f}, "block_right"));
+    add(quad({-0.6f, -0.2f, 0.2f}, {0.5f, 0, 0}, {0, 0.5f, 0}, "block_top"));
+    scene::Mesh light = quad({-0.25f, -0.25f, 0.99f}, {0.5f, 0, 0}, {0, 0.5f, 0}, "light");
+    std::swap(light.triangles[0][1], light.triangles[0][2]);  // face down
+    std::swap(light.triangles[1][1], light.triangles[1][2]);
+    sc.meshes.push_back(light);
+    scene::Emitter e;
+    e.type = scene::Emitter::Type::Area;
+    e.radiance = Color{10.0f};
+    e.shape = int(sc.meshes.size()) - 1;
+    sc.emitters.push_back(e);
+    sc.meshes.back().emitter = 0;
+    return sc;
+}
+
+static double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+}
+
+int main(int argc, char** argv) {
+    log::set_level(std::getenv("DELIGHT_VERBOSE") ? log::Level::Verbose : log::Level::Quiet);
+    uint64_t photons = 4'000'000;
+    int size = 256, repeat = 3;
+    bool only_wavefront = false;  // profiling: the wavefront light tracer alone
+    std::string cbox = "../shared/data/mitsuba/cbox/cbox-rgb.xml";
+    for (int i = 1; i < argc; ++i) {
+        if (!std::strcmp(argv[i], "--photons") && i + 1 < argc) photons = std::strtoull(argv[++i], nullptr, 10);
+        else if (!std::strcmp(argv[i], "--size") && i + 1 < argc) size = std::atoi(argv[++i]);
+        else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = std::max(1, std::atoi(argv[++i]));
+        else if (!std::strcmp(argv[i], "--cbox") && i + 1 < argc) cbox = argv[++i];
+        else if (!std::strcmp(argv[i], "--only-wavefront")) only_wavefront = true;
+    }
+    std::printf("command:");
+    for (int i = 0; i < argc; ++i) std::printf(" %s", argv[i]);
+    std::printf("\nmachine: nproc %u, TBB threads %d\n", std::thread::hardware_concurrency(),
+                tbb::this_task_arena::max_concurrency());
+
+    scene::Scene sc;
+    if (std::filesystem::exists(cbox)) {
+        sc = scene::load_scene(cbox);
+        std::printf("scene: %s\n", cbox.c_str());
+    } else {
+        sc = hand_built_cbox();
+        std::printf("scene: hand-built Cornell-like room (%s not found)\n", cbox.c_str());
+    }
+    std::printf("scene: %zu shapes, %zu triangles, %zu emitters\n", sc.meshes.size(), sc.triangle_count(), sc.emitters.size());
+    trace::Tracer tracer(sc);
+
+    // Every shape that does not emit gets a size² atlas and albedo 0.5.
+    std::vector<std::unique_ptr<atlas::Atlas>> atlases;
+    std::vector<std::unique_ptr<atlas::TexelMap>> maps;
+    image::Image albedo(size, size, 3, 0.5f);
+    std::vector<light::TexelTarget> targets(sc.meshes.size());
+    for (std::size_t m = 0; m < sc.meshes.size(); ++m) {
+        if (sc.meshes[m].emitter >= 0) continue;
+        atlases.push_back(std::make_unique<atlas::Atlas>(atlas::build_atlas(sc.meshes[m], size, atlas::AtlasOptions{})));
+        maps.push_back(std::make_unique<atlas::TexelMap>(atlas::build_texel_map(sc.meshes[m], *atlases.back(), 4)));
+        targets[m] = {atlases.back().get(), maps.back().get(), &albedo};
+    }
+
+    light::LightTracerOptions o;
+    o.photons = photons;
+    {  // warm-up (thread pool, page faults of the accumulators)
+        light::LightTracerOptions w = o;
+        w.photons = std::min<uint64_t>(photons, 200'000);
+        light::trace_light(sc, tracer, targets, w);
+    }
+    double lt_rays_s[2] = {0, 0}, lt_photons_s[2] = {0, 0};
+    uint64_t lt_rays = 0;
+    for (int wf = 1; wf >= (only_wavefront ? 1 : 0); --wf) {
+        o.wavefront = wf == 1;
+        std::vector<double> rs, ps;
+        for (int r = 0; r < repeat; ++r) {
+            light::LightTracerResult res = light::trace_light(sc, tracer, targets, o);
+            rs.push_back(double(res.rays) / res.seconds);
+            ps.push_back(double(res.photons) / res.seconds);
+            lt_rays = res.rays;
+        }
+        lt_rays_s[wf] = median(rs);
+        lt_photons_s[wf] = median(ps);
+        std::printf("light tracer %-10s: %llu photons, %llu rays (%.2f per photon): %.2f Mrays/s, %.2f Mphotons/s (median of %d)\n",
+                    wf ? "wavefront" : "one-by-one", (unsigned long long)photons, (unsigned long long)lt_rays,
+                    double(lt_rays) / double(photons), lt_rays_s[wf] * 1e-6, lt_photons_s[wf] * 1e-6, repeat);
+    }
+
+    if (only_wavefront) return 0;
+    // The same rays, recorded in a separate run (recording costs time and memory).
+    std::vector<trace::TRay> rays;
+    o.wavefront = true;
+    o.record_rays = &rays;
+    light::trace_light(sc, tracer, targets, o);
+    std::printf("recorded %zu rays (%.0f MB)\n", rays.size(), double(rays.size() * sizeof(trace::TRay)) / 1e6);
+
+    // Plain closest hits: same order, same work-item sized chunks, all threads.
+    constexpr std::size_t kChunk = 1 << 14;
+    const std::size_t chunks = (rays.size() + kChunk - 1) / kChunk;
+    tbb::enumerable_thread_specific<std::vector<trace::Hit>> hits_tls([] { return std::vector<trace::Hit>(kChunk); });
+    std::vector<double> batched, single;
+    for (int r = 0; r < repeat; ++r) {
+        auto t0 = Clock::now();
+        parallel_for(chunks, 1, [&](std::size_t b, std::size_t e) {
+            std::vector<trace::Hit>& hits = hits_tls.local();
+            for (std::size_t c = b; c < e; ++c) {
+                std::size_t lo = c * kChunk, n = std::min(kChunk, rays.size() - lo);
+                tracer.intersect(std::span<const trace::TRay>(rays.data() + lo, n), std::span<trace::Hit>(hits.data(), n));
+            }
+        });
+        batched.push_back(double(rays.size()) / seconds_since(t0));
+        t0 = Clock::now();
+        std::vector<uint32_t> sink(chunks, 0);  // keeps the single hits alive
+        parallel_for(chunks, 1, [&](std::size_t b, std::size_t e) {
+            for (std::size_t c = b; c < e; ++c) {
+                std::size_t lo = c * kChunk, n = std::min(kChunk, rays.size() - lo);
+                uint32_t s = 0;
+                for (std::size_t i = 0; i < n; ++i) s += tracer.intersect(rays[lo + i]).triangle;
+                sink[c] = s;
+            }
+        });
+        single.push_back(double(rays.size()) / seconds_since(t0));
+    }
+    double rb = median(batched), rsgl = median(single), best = std::max(rb, rsgl);
+    std::printf("plain Tracer::intersect, same rays: batched %.2f Mrays/s, single %.2f Mrays/s (median of %d)\n", rb * 1e-6,
+                rsgl * 1e-6, repeat);
+    std::printf("ratio light tracer / best plain: wavefront %.3f, one-by-one %.3f\n", lt_rays_s[1] / best, lt_rays_s[0] / best);
+    return 0;
+}

@@ -1,0 +1,65 @@
+#pragma once
+/// Owen-scrambled Sobol points (3 dimensions), for per-texel integration: randomised QMC whose
+/// error for smooth integrands falls like N^-1.5, and whose independent scramblings give honest
+/// error estimates from the spread of batch means.
+#include <array>
+#include <cstdint>
+
+namespace delight {
+
+/// The first three Sobol dimensions; direction numbers from the primitive polynomials
+/// x+1 (m = 1) and x²+x+1 (m = 1, 3) (the values Joe and Kuo tabulate), dimension 0 is van der Corput.
+class Sobol3 {
+public:
+    Sobol3() {
+        for (int k = 0; k < 32; ++k) m_v[0][k] = 1u << (31 - k);
+        m_v[1][0] = 1u << 31;
+        for (int k = 1; k < 32; ++k) m_v[1][k] = m_v[1][k - 1] ^ (m_v[1][k - 1] >> 1);
+        m_v[2][0] = 1u << 31;
+        m_v[2][1] = 3u << 30;
+        for (int k = 2; k < 32; ++k) m_v[2][k] = m_v[2][k - 1] ^ m_v[2][k - 2] ^ (m_v[2][k - 2] >> 2);
+    }
+    /// Unscrambled coordinate `dim` of point `i`, as 32-bit fixed point.
+    uint32_t raw(uint32_t i, int dim) const {
+        uint32_t x = 0;
+        for (int k = 0; i; ++k, i >>= 1)
+            if (i & 1u) x ^= m_v[dim][k];
+        return x;
+    }
+    /// Point i of the set scrambled by `seed` (index shuffled and every dimension Owen-scrambled,
+    /// after Burley 2020, "Practical hash-based Owen scrambling").
+    void point(uint32_t i, uint32_t seed, float out[3]) const {
+        uint32_t idx = owen(i, hash(seed ^ 0xa511e9b3u));
+        for (int d = 0; d < 3; ++d) {
+            uint32_t x = owen(raw(idx, d), hash(seed + 0x9e3779b9u * uint32_t(d + 1)));
+            out[d] = float(x >> 8) * 0x1p-24f;
+        }
+    }
+
+private:
+    static uint32_t hash(uint32_t x) {
+        x ^= x >> 16; x *= 0x21f0aaadu; x ^= x >> 15; x *= 0xd35a2d97u; x ^= x >> 15;
+        return x;
+    }
+    static uint32_t reverse(uint32_t x) {
+        x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
+        x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
+        x = ((x >> 4) & 0x0f0f0f0fu) | ((x & 0x0f0f0f0fu) << 4);
+        x = ((x >> 8) & 0x00ff00ffu) | ((x & 0x00ff00ffu) << 8);
+        return (x >> 16) | (x << 16);
+    }
+    /// Nested uniform (Owen) scramble: a hash that only mixes bits towards higher positions,
+    /// applied on the bit-reversed value (Laine and Karras's permutation).
+    static uint32_t owen(uint32_t x, uint32_t seed) {
+        x = reverse(x);
+        x += seed;
+        x ^= x * 0x6c50b47cu;
+        x ^= x * 0xb82f1e52u;
+        x ^= x * 0xc7afe638u;
+        x ^= x * 0x8d22f6e6u;
+        return reverse(x);
+    }
+    std::array<std::array<uint32_t, 32>, 3> m_v{};
+};
+
+}  // namespace delight

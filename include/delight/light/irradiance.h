@@ -1,0 +1,59 @@
+#pragma once
+/// Per-texel irradiance estimators: direct irradiance E_d from the known emitters (METHOD step 5)
+/// and the hemisphere gather of indirect irradiance E_i from a radiance per shape (the observed
+/// maps → one pass; the current model → fixed-point iteration).
+#include <cstdint>
+#include <vector>
+
+#include "delight/image/image.h"
+#include "delight/light/emitter_sampler.h"
+#include "delight/light/texel_targets.h"
+#include "delight/scene/scene.h"
+#include "delight/trace/tracer.h"
+
+namespace delight::light {
+
+/// Adaptive sample counts: rounds of `batch` samples until the relative standard error of the
+/// texel's estimate is below `target_noise`, between min and max samples.
+struct SamplingOptions {
+    int batch = 64;
+    int min_samples = 128;
+    int max_samples = 4096;
+    float target_noise = 0.003f;  ///< relative standard error of the estimate (0.3 %)
+    uint64_t seed = 0;
+};
+
+/// Counters of one estimator run.
+struct EstimatorStats {
+    uint64_t rays = 0, samples = 0, texels = 0, capped = 0;  ///< capped: texels that hit max_samples
+    double seconds = 0.0;
+};
+
+/// E_d per texel (RGB, size × size) of shape `shape`: area, point and spot lights by next-event
+/// estimation with shadow rays, the constant environment by cosine-weighted rays that escape.
+image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& tracer, const EmitterSampler& lights,
+                               std::size_t shape, const atlas::TexelMap& texels, const SamplingOptions& options,
+                               EstimatorStats* stats = nullptr);
+
+/// Outgoing radiance of every shape, looked up at a ray hit; what the gather integrates.
+struct RadianceField {
+    /// Per shape: RGB radiance map (bilinear lookups in its atlas), null where the shape
+    /// returns no light. Emitter shapes: the map holds the observed radiance, from which the
+    /// known emission is subtracted.
+    std::vector<const image::Image*> radiance;
+    std::vector<const atlas::Atlas*> atlases;
+};
+
+/// E_i per texel = ∫ L(hit(p, ω)) cos θ dω over the hemisphere of the texel's normal, by
+/// cosine-weighted low-discrepancy rays: π · mean of L at the hits. Hits on back faces of
+/// one-sided surfaces and escaping rays give 0 (the environment is direct light). Sampling stops
+/// when the standard error is below target_noise × (E_i + reference), reference = E_d if given.
+image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tracer, const RadianceField& field,
+                             std::size_t shape, const atlas::TexelMap& texels, const SamplingOptions& options,
+                             const image::Image* reference = nullptr, EstimatorStats* stats = nullptr);
+
+/// Bilinear lookup of a texture-space map at barycentrics of a triangle (texel centres at
+/// (i + 0.5) / size, clamped at the map's edges: the maps are dilated beyond the charts).
+Color lookup_bilinear(const image::Image& map, const atlas::Atlas& atlas, uint32_t triangle, float b1, float b2);
+
+}  // namespace delight::light

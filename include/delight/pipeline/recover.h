@@ -1,0 +1,54 @@
+#pragma once
+/// `recover`: the one entry point the CLI (and later the Python module) shares — scene and
+/// images in, albedo textures, maps, meshes, a Mitsuba scene and a report out.
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "delight/atlas/atlas.h"
+#include "delight/bake/bake.h"
+#include "delight/solve/solve.h"
+
+namespace delight::pipeline {
+
+/// Everything `recover` needs.
+struct RecoverOptions {
+    std::string scene;                                           ///< Mitsuba 3 scene file
+    std::map<std::string, std::string> defines;                  ///< -D name=value
+    std::string images;                                          ///< DIR/<sensor id>.<ext>
+    std::vector<std::pair<std::string, std::string>> image_overrides;  ///< --image ID=FILE
+    std::string out;                                             ///< output folder
+    bool force = false;                                          ///< write into an existing, non-empty folder
+    atlas::AtlasOptions atlas;
+    bake::BakeOptions bake;
+    solve::SolveOptions solve;
+};
+
+/// Per shape, what came out.
+struct ShapeSummary {
+    std::string id;
+    int texture_size = 0;
+    std::string size_reason;
+    std::size_t texels = 0, observed = 0, holes = 0;
+};
+
+/// What `recover` did.
+struct RecoverResult {
+    std::vector<ShapeSummary> shapes;
+    solve::SolveReport report;
+    std::map<std::string, double> timings;  ///< seconds per stage
+};
+
+/// Runs the whole job and writes OUT/{textures,maps,meshes}/…, OUT/scene.xml, OUT/report.json.
+/// Throws delight::Error (input, I/O, usage) before anything is written where it can.
+RecoverResult recover(const RecoverOptions& options);
+
+/// Only METHOD steps 1–4: writes OUT/maps/<shape>_{radiance,variance,count,coverage}.exr and
+/// OUT/meshes/<shape>.obj for every shape that is not an emitter (the solve options are unused).
+std::vector<ShapeSummary> bake(const RecoverOptions& options);
+
+/// Creates OUT and its sub-folders; refuses an existing non-empty OUT unless `force`.
+void prepare_output(const std::string& out, bool force);
+
+}  // namespace delight::pipeline

@@ -1,0 +1,78 @@
+#pragma once
+/// The albedo solvers (METHOD steps 6–8 and the project's one-pass gather): from the observed
+/// radiance maps and the known lights to albedo textures ρ ∈ [0,1]³.
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "delight/atlas/atlas.h"
+#include "delight/bake/bake.h"
+#include "delight/image/image.h"
+#include "delight/light/irradiance.h"
+#include "delight/scene/scene.h"
+#include "delight/trace/tracer.h"
+
+namespace delight::solve {
+
+/// Which solver.
+enum class Solver {
+    Paper,       ///< METHOD step 8 as written: light tracing with the current albedo, error-driven E_i correction
+    Gather,      ///< one pass: E_i gathered from the observed radiance maps
+    FixedPoint,  ///< iterate ρ with E_i gathered (or light-traced) from the current model
+};
+Solver parse_solver(const std::string& name);  ///< "paper" | "gather" | "fixed-point"; throws Usage
+const char* solver_name(Solver s);
+
+/// How fixed-point finds E_i from the current model.
+enum class IndirectSource { Gather, LightTrace };
+
+/// Options of `solve`; defaults as the issue and METHOD give them.
+struct SolveOptions {
+    Solver solver = Solver::Gather;
+    int iterations = 5;              ///< paper, fixed-point: most iterations
+    double tolerance = 1e-3;         ///< stop when the iteration's measure is below this
+    uint64_t photons = 100'000'000;  ///< paper (and fixed-point with light tracing): light paths per pass
+    uint64_t seed = 0;
+    double alpha0 = 2.0;             ///< paper: step α_k = α₀ / (1 + k)
+    double first_guess_share = 0.5;  ///< paper: E_i⁰ = share · E_d (share of the scene mean where E_d = 0)
+    bool outlier_fences = true;      ///< paper: quartile fences exclude outliers from the correction
+    IndirectSource fixed_point_source = IndirectSource::Gather;
+    light::SamplingOptions direct_sampling{};   ///< E_d
+    light::SamplingOptions gather_sampling{.batch = 32, .min_samples = 64, .max_samples = 1024, .target_noise = 0.003f};
+};
+
+/// One shape being solved (or, for emitters, only providing its observed radiance).
+struct ShapeData {
+    std::size_t shape = 0;            ///< index into Scene::meshes
+    bool solved = true;               ///< false for emitter shapes
+    atlas::Atlas atlas;
+    atlas::TexelMap texels;
+    bake::RadianceMap observed;       ///< filled and dilated
+    image::Image direct, indirect;    ///< E_d, E_i (RGB)
+    image::Image albedo;              ///< ρ (RGB), holes filled, gutters dilated
+    image::Image error;               ///< relative error of L_render against L_obs (RGB), observed texels
+};
+
+/// Figures of one iteration (or of the one pass).
+struct IterationStats {
+    int iteration = 0;
+    double mean_rel_error = 0.0;  ///< mean over observed texels of |L_obs − L_render| / L_obs (luminance)
+    double max_rel_error = 0.0;   ///< its maximum (after the outlier fences)
+    double rho_change = 0.0;      ///< mean |ρ_k − ρ_{k−1}| (luminance)
+    double seconds = 0.0;
+    uint64_t rays = 0;
+};
+
+/// What `solve` reports.
+struct SolveReport {
+    std::vector<IterationStats> iterations;
+    double direct_seconds = 0.0, solve_seconds = 0.0;
+    uint64_t direct_rays = 0, rays = 0;
+};
+
+/// Solves the albedo of every `solved` shape in place. `observer` (optional) sees each iteration.
+SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::vector<ShapeData>& shapes,
+                  const SolveOptions& options, const std::function<void(const IterationStats&)>& observer = {});
+
+}  // namespace delight::solve

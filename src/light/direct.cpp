@@ -1,0 +1,120 @@
+// Direct irradiance per texel by next-event estimation, with adaptive, low-discrepancy sampling.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+
+#include "delight/core/parallel.h"
+#include "delight/light/irradiance.h"
+#include "sampling.h"
+
+namespace delight::light {
+
+namespace {
+
+/// Running mean and the spread of batch means (QMC batches: a conservative error estimate).
+struct Convergence {
+    Vec3d sum{0, 0, 0};
+    uint64_t n = 0;
+    double bm_mean = 0, bm_m2 = 0;  // Welford over batch-mean luminance
+    int batches = 0;
+    void add_batch(const Vec3d& batch_sum, int count) {
+        sum += batch_sum;
+        n += uint64_t(count);
+        double y = (0.2126 * batch_sum.x + 0.7152 * batch_sum.y + 0.0722 * batch_sum.z) / count;
+        ++batches;
+        double d = y - bm_mean;
+        bm_mean += d / batches;
+        bm_m2 += d * (y - bm_mean);
+    }
+    Vec3d mean() const { return n ? sum / double(n) : Vec3d{0, 0, 0}; }
+    bool done(const SamplingOptions& o) const {
+        if (n >= uint64_t(o.max_samples)) return true;
+        if (n < uint64_t(o.min_samples) || batches < 2) return false;
+        Vec3d m = mean();
+        double y = 0.2126 * m.x + 0.7152 * m.y + 0.0722 * m.z;
+        if (y <= 0.0) return bm_m2 == 0.0;  // in full shadow: nothing will come
+        double se = std::sqrt(bm_m2 / (batches - 1) / batches);
+        return se <= o.target_noise * y;
+    }
+};
+
+}  // namespace
+
+image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& tracer, const EmitterSampler& lights,
+                               std::size_t shape, const atlas::TexelMap& texels, const SamplingOptions& o,
+                               EstimatorStats* stats) {
+    auto t0 = std::chrono::steady_clock::now();
+    const scene::Mesh& mesh = scene.meshes[shape];
+    const int n = texels.size;
+    image::Image out(n, n, 3);
+    const bool has_lights = !lights.empty(), has_env = lights.has_environment();
+    const Color env = lights.environment();
+    std::atomic<uint64_t> rays{0}, samples{0}, done_texels{0}, capped{0};
+    if (!has_lights && !has_env) return out;
+    const Sobol3 sobol;
+    parallel_for(std::size_t(n), 1, [&](std::size_t y0, std::size_t y1) {
+        uint64_t local_rays = 0, local_samples = 0, local_texels = 0, local_capped = 0;
+        for (std::size_t y = y0; y < y1; ++y)
+            for (int x = 0; x < n; ++x) {
+                std::size_t i = texels.index(x, int(y));
+                if (texels.kind[i] != atlas::TexelKind::Inside && texels.kind[i] != atlas::TexelKind::Border) continue;
+                const Vec3f p = texels.position[i], ns = texels.normal[i];
+                const Vec3f ng = mesh.face_normal(std::size_t(texels.triangle[i]));
+                const Frame frame(ns);
+                const uint64_t key = (uint64_t(shape) << 40) ^ uint64_t(i);
+                detail::TexelPoints seq_light(sobol, o.seed, key * 2 + 0), seq_env(sobol, o.seed, key * 2 + 1);
+                Convergence conv;
+                uint64_t k = 0;
+                for (uint64_t round = 0; !conv.done(o); ++round) {
+                    seq_light.rotate(round);
+                    seq_env.rotate(round);
+                    Vec3d batch{0, 0, 0};
+                    for (int b = 0; b < o.batch; ++b, ++k) {
+                        float u[3];
+                        if (has_lights) {
+                            seq_light.point(uint32_t(b), u);
+                            LightSample ls = lights.sample(p, u[0], u[1], u[2]);
+                            float cos_s = dot(ns, ls.wi), cos_g = dot(ng, ls.wi);
+                            if (ls.pdf > 0.0f && cos_s > 0.0f && cos_g > 0.0f) {
+                                float tmax = ls.delta ? ls.dist * (1.0f - 1e-5f) : ls.dist * (1.0f - 1e-4f);
+                                trace::TRay r{trace::Tracer::offset_origin(p, ng, ls.wi), ls.wi, 0.0f, tmax};
+                                ++local_rays;
+                                if (!tracer.occluded(r)) batch += Vec3d(ls.value) * double(cos_s / ls.pdf);
+                            }
+                        }
+                        if (has_env) {
+                            seq_env.point(uint32_t(b), u);
+                            float lx, ly, lz;
+                            detail::cosine_hemisphere(u[0], u[1], &lx, &ly, &lz);
+                            Vec3f d = frame.to_world({lx, ly, lz});
+                            if (dot(d, ng) > 0.0f) {
+                                trace::TRay r{trace::Tracer::offset_origin(p, ng, d), d, 0.0f, INFINITY};
+                                ++local_rays;
+                                if (!tracer.occluded(r)) batch += Vec3d(env) * kPi;
+                            }
+                        }
+                    }
+                    conv.add_batch(batch, o.batch);
+                }
+                local_samples += k;
+                ++local_texels;
+                if (k >= uint64_t(o.max_samples)) ++local_capped;
+                out.set_rgb(x, int(y), Color(conv.mean()));
+            }
+        rays += local_rays;
+        samples += local_samples;
+        done_texels += local_texels;
+        capped += local_capped;
+    });
+    if (stats) {
+        stats->rays = rays;
+        stats->samples = samples;
+        stats->texels = done_texels;
+        stats->capped = capped;
+        stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    }
+    return out;
+}
+
+}  // namespace delight::light

@@ -1,0 +1,111 @@
+// Hemisphere gather of indirect irradiance from a radiance per shape (observed or modelled).
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+
+#include "delight/core/parallel.h"
+#include "delight/light/irradiance.h"
+#include "sampling.h"
+
+namespace delight::light {
+
+Color lookup_bilinear(const image::Image& map, const atlas::Atlas& at, uint32_t triangle, float b1, float b2) {
+    if (triangle >= at.triangles.size() || map.empty()) return Color{0.0f};
+    const auto& t = at.triangles[triangle];
+    Vec2f uv = at.uvs[t[0]] * (1 - b1 - b2) + at.uvs[t[1]] * b1 + at.uvs[t[2]] * b2;
+    const int w = map.width(), h = map.height();
+    float fx = uv.x * float(w) - 0.5f, fy = uv.y * float(h) - 0.5f;
+    float x0f = std::floor(fx), y0f = std::floor(fy);
+    float wx = fx - x0f, wy = fy - y0f;
+    int x0 = std::clamp(int(x0f), 0, w - 1), x1 = std::clamp(int(x0f) + 1, 0, w - 1);
+    int y0 = std::clamp(int(y0f), 0, h - 1), y1 = std::clamp(int(y0f) + 1, 0, h - 1);
+    return (map.rgb(x0, y0) * (1 - wx) + map.rgb(x1, y0) * wx) * (1 - wy) + (map.rgb(x0, y1) * (1 - wx) + map.rgb(x1, y1) * wx) * wy;
+}
+
+image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tracer, const RadianceField& field,
+                             std::size_t shape, const atlas::TexelMap& texels, const SamplingOptions& o,
+                             const image::Image* reference, EstimatorStats* stats) {
+    auto t0 = std::chrono::steady_clock::now();
+    const scene::Mesh& mesh = scene.meshes[shape];
+    const int n = texels.size;
+    image::Image out(n, n, 3);
+    std::atomic<uint64_t> rays{0}, done_texels{0}, capped{0};
+    const Sobol3 sobol;
+    // Per shape: one-sided?, emitted radiance to subtract.
+    std::vector<uint8_t> twosided(scene.meshes.size(), 0);
+    std::vector<Color> emission(scene.meshes.size(), Color{0.0f});
+    for (std::size_t s = 0; s < scene.meshes.size(); ++s) {
+        const auto& m = scene.meshes[s];
+        twosided[s] = m.bsdf >= 0 && scene.bsdfs[std::size_t(m.bsdf)].twosided;
+        if (m.emitter >= 0) emission[s] = scene.emitters[std::size_t(m.emitter)].radiance;
+    }
+    parallel_for(std::size_t(n), 1, [&](std::size_t y0, std::size_t y1) {
+        uint64_t local_rays = 0, local_texels = 0, local_capped = 0;
+        for (std::size_t y = y0; y < y1; ++y)
+            for (int x = 0; x < n; ++x) {
+                std::size_t i = texels.index(x, int(y));
+                if (texels.kind[i] != atlas::TexelKind::Inside && texels.kind[i] != atlas::TexelKind::Border) continue;
+                const Vec3f p = texels.position[i], ns = texels.normal[i];
+                const Vec3f ng = mesh.face_normal(std::size_t(texels.triangle[i]));
+                const Frame frame(ns);
+                const uint64_t key = (uint64_t(shape) << 40) ^ uint64_t(i) ^ 0x9e3779b97f4a7c15ULL;
+                detail::TexelPoints seq(sobol, o.seed, key);
+                double ref = reference ? double(image::luminance(reference->rgb(x, int(y)))) : 0.0;
+                Vec3d sum{0, 0, 0};
+                double bm_mean = 0, bm_m2 = 0;
+                int batches = 0;
+                uint64_t k = 0;
+                for (uint64_t round = 0;; ++round) {
+                    seq.rotate(round);
+                    Vec3d batch{0, 0, 0};
+                    for (int b = 0; b < o.batch; ++b, ++k) {
+                        float u[3];
+                        seq.point(uint32_t(b), u);
+                        float lx, ly, lz;
+                        detail::cosine_hemisphere(u[0], u[1], &lx, &ly, &lz);
+                        Vec3f d = frame.to_world({lx, ly, lz});
+                        if (dot(d, ng) <= 0.0f) continue;  // below the surface: no light from there
+                        trace::Hit hit = tracer.intersect({trace::Tracer::offset_origin(p, ng, d), d, 0.0f, INFINITY});
+                        ++local_rays;
+                        if (!hit.valid) continue;
+                        const std::size_t s = hit.shape;
+                        bool front = dot(d, hit.ng) < 0.0f;
+                        if (!front && !twosided[s]) continue;  // the back of a one-sided surface is black
+                        const image::Image* map = s < field.radiance.size() ? field.radiance[s] : nullptr;
+                        const atlas::Atlas* at = s < field.atlases.size() ? field.atlases[s] : nullptr;
+                        if (!map || !at) continue;
+                        Color L = lookup_bilinear(*map, *at, hit.triangle, hit.b1, hit.b2);
+                        if (front && scene.meshes[s].emitter >= 0) L = vmax(L - emission[s], Color{0.0f});
+                        batch += Vec3d(L);
+                    }
+                    sum += batch;
+                    double yb = kPi * (0.2126 * batch.x + 0.7152 * batch.y + 0.0722 * batch.z) / o.batch;
+                    ++batches;
+                    double dlt = yb - bm_mean;
+                    bm_mean += dlt / batches;
+                    bm_m2 += dlt * (yb - bm_mean);
+                    if (k >= uint64_t(o.max_samples)) { ++local_capped; break; }
+                    if (k >= uint64_t(o.min_samples) && batches >= 2) {
+                        double se = std::sqrt(bm_m2 / (batches - 1) / batches);
+                        if (se <= o.target_noise * (bm_mean + ref)) break;
+                    }
+                }
+                ++local_texels;
+                out.set_rgb(x, int(y), Color(sum * (kPi / double(k))));
+            }
+        rays += local_rays;
+        done_texels += local_texels;
+        capped += local_capped;
+    });
+    if (stats) {
+        stats->rays = rays;
+        stats->samples = rays;
+        stats->texels = done_texels;
+        stats->capped = capped;
+        stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    }
+    return out;
+}
+
+}  // namespace delight::light

@@ -1,0 +1,211 @@
+#include "delight/pipeline/recover.h"
+
+#include <chrono>
+#include <filesystem>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "delight/bake/captures.h"
+#include "delight/core/error.h"
+#include "delight/core/log.h"
+#include "delight/export/mitsuba_xml.h"
+#include "delight/export/obj.h"
+#include "delight/image/image.h"
+#include "delight/trace/tracer.h"
+
+namespace delight::pipeline {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+image::Image coverage_image(const bake::RadianceMap& m) {
+    image::Image img(m.size, m.size, 1);
+    for (std::size_t i = 0; i < m.state.size(); ++i) img.data()[i] = float(static_cast<uint8_t>(m.state[i]));
+    return img;
+}
+
+nlohmann::json iteration_json(const solve::IterationStats& it) {
+    return {{"iteration", it.iteration},       {"mean_rel_L_error", it.mean_rel_error}, {"max_rel_L_error", it.max_rel_error},
+            {"rho_change", it.rho_change},      {"seconds", it.seconds},                 {"rays", it.rays}};
+}
+
+/// The scene, its images and the tracer: what every job starts from.
+struct Inputs {
+    scene::Scene scene;
+    std::vector<bake::Capture> captures;
+};
+
+Inputs load_inputs(const RecoverOptions& o) {
+    Inputs in;
+    scene::LoadOptions lo;
+    lo.defines = o.defines;
+    in.scene = scene::load_scene(o.scene, lo);
+    in.scene.require_diffuse();
+    in.captures = bake::load_captures(in.scene, bake::CaptureOptions{o.images, o.image_overrides});
+    for (const auto& m : in.scene.meshes)
+        if (!m.has_id && m.emitter < 0) log::info("shape without id ({} from {}) is named '{}'", m.type, m.loc.str(), m.id);
+    return in;
+}
+
+/// Atlas, texel map and filled observed radiance of every shape (emitters too: the gather reads
+/// their observed radiance, but they are not solved).
+std::vector<solve::ShapeData> bake_shapes(const Inputs& in, const trace::Tracer& tracer, const RecoverOptions& o,
+                                          std::vector<ShapeSummary>* summaries, double* atlas_seconds) {
+    const scene::Scene& sc = in.scene;
+    std::vector<bake::PixelOwners> owners;
+    if (o.bake.reject_mixed)
+        for (const auto& cap : in.captures)
+            owners.push_back(bake::pixel_owners(sc, tracer, cap.sensor, o.bake.crease_cos, o.bake.mixed_dilation));
+    std::vector<solve::ShapeData> shapes;
+    for (std::size_t i = 0; i < sc.meshes.size(); ++i) {
+        const scene::Mesh& m = sc.meshes[i];
+        if (m.triangles.empty()) continue;
+        auto ta = Clock::now();
+        solve::ShapeData sd;
+        sd.shape = i;
+        sd.solved = m.emitter < 0;
+        ShapeSummary sum;
+        sum.id = m.id;
+        atlas::AtlasOptions ao = o.atlas;
+        if (!sd.solved) ao.texture_size = std::min(o.atlas.texture_size > 0 ? o.atlas.texture_size : 256, 256);
+        sum.texture_size = atlas::choose_texture_size(m, sc.sensors, ao, &sum.size_reason);
+        sd.atlas = atlas::build_atlas(m, sum.texture_size, ao);
+        sd.texels = atlas::build_texel_map(m, sd.atlas, ao.padding);
+        *atlas_seconds += since(ta);
+        bake::BakeStats st;
+        sd.observed = bake::bake_radiance(sc, tracer, i, sd.atlas, sd.texels, in.captures, owners, o.bake, &st);
+        bake::fill_holes(sd.observed, sd.texels, o.bake, bake::next_to_emitter(sc, i), ao.padding);
+        sum.texels = st.texels;
+        sum.observed = st.observed;
+        sum.holes = st.holes;
+        if (sd.solved) {
+            log::info("{}: texture {}² ({}), {} charts; {} texels, {} observed, {} holes{}; rejected samples: {} back-facing, "
+                      "{} outside, {} occluded, {} mixed",
+                      m.id, sum.texture_size, sum.size_reason, sd.atlas.chart_count, st.texels, st.observed, st.holes,
+                      st.holes && o.bake.hole_fill == bake::HoleFill::Inpaint ? " (inpainted)" : "", st.backfacing, st.outside,
+                      st.occluded, st.mixed);
+            if (st.observed == 0) log::warn("{}: no camera sees it; its albedo is a guess", m.id);
+            if (summaries) summaries->push_back(sum);
+        }
+        shapes.push_back(std::move(sd));
+    }
+    return shapes;
+}
+
+}  // namespace
+
+void prepare_output(const std::string& out, bool force) {
+    if (fs::exists(out) && !fs::is_directory(out)) throw Error(ErrorKind::IO, Location{out}, "output exists and is not a folder");
+    if (fs::exists(out) && !fs::is_empty(out) && !force)
+        throw Error(ErrorKind::Usage, fmt::format("output folder {} exists and is not empty; use --force to write into it", out));
+    std::error_code ec;
+    for (const char* sub : {"", "textures", "maps", "meshes"}) {
+        fs::create_directories(fs::path(out) / sub, ec);
+        if (ec) throw Error(ErrorKind::IO, Location{out}, "cannot create folder: " + ec.message());
+    }
+}
+
+RecoverResult recover(const RecoverOptions& o) {
+    RecoverResult result;
+    auto t_all = Clock::now();
+    auto t0 = Clock::now();
+    Inputs in = load_inputs(o);
+    const scene::Scene& sc = in.scene;
+    prepare_output(o.out, o.force);
+    result.timings["load"] = since(t0);
+
+    t0 = Clock::now();
+    trace::Tracer tracer(sc);
+    result.timings["bvh"] = since(t0);
+
+    t0 = Clock::now();
+    double atlas_seconds = 0;
+    std::vector<solve::ShapeData> shapes = bake_shapes(in, tracer, o, &result.shapes, &atlas_seconds);
+    result.timings["atlas"] = atlas_seconds;
+    result.timings["bake"] = since(t0) - atlas_seconds;
+
+    t0 = Clock::now();
+    result.report = solve::solve(sc, tracer, shapes, o.solve, [&](const solve::IterationStats& it) {
+        log::info("{} iteration {}: L error mean {:.4f} max {:.4f}, albedo change {:.5f}, {:.2f} s, {:.3g} rays",
+                  solve::solver_name(o.solve.solver), it.iteration, it.mean_rel_error, it.max_rel_error, it.rho_change,
+                  it.seconds, double(it.rays));
+    });
+    result.timings["direct"] = result.report.direct_seconds;
+    result.timings["solve"] = result.report.solve_seconds;
+
+    // Outputs.
+    t0 = Clock::now();
+    fs::path out(o.out);
+    std::vector<exporter::ExportedShape> exported;
+    for (const auto& sd : shapes) {
+        const scene::Mesh& m = sc.meshes[sd.shape];
+        std::string mesh_rel = "meshes/" + m.id + ".obj";
+        exporter::write_obj((out / mesh_rel).string(), m, sd.atlas);
+        exporter::ExportedShape es{sd.shape, mesh_rel, ""};
+        if (sd.solved) {
+            es.texture_file = "textures/" + m.id + ".exr";
+            image::write(sd.albedo, (out / es.texture_file).string());
+            image::write(sd.albedo, (out / "textures" / (m.id + ".png")).string());
+            fs::path maps = out / "maps";
+            image::write(sd.observed.radiance, (maps / (m.id + "_radiance.exr")).string());
+            image::write(sd.direct, (maps / (m.id + "_direct.exr")).string());
+            image::write(sd.indirect, (maps / (m.id + "_indirect.exr")).string());
+            image::write(sd.error, (maps / (m.id + "_error.exr")).string());
+            image::write(coverage_image(sd.observed), (maps / (m.id + "_coverage.exr")).string());
+        }
+        exported.push_back(es);
+    }
+    exporter::write_atomically((out / "scene.xml").string(), exporter::mitsuba_scene_xml(sc, exported));
+    result.timings["write"] = since(t0);
+    result.timings["total"] = since(t_all);
+
+    nlohmann::json rep;
+    rep["scene"] = fs::absolute(o.scene).string();
+    rep["images"] = o.images;
+    rep["solver"] = solve::solver_name(o.solve.solver);
+    rep["options"] = {{"iterations", o.solve.iterations}, {"tolerance", o.solve.tolerance}, {"photons", o.solve.photons},
+                      {"seed", o.solve.seed},             {"texture_size", o.atlas.texture_size},
+                      {"texture_range", {o.atlas.min_size, o.atlas.max_size}}, {"padding", o.atlas.padding},
+                      {"reject_mixed", o.bake.reject_mixed}};
+    rep["captures"] = nlohmann::json::array();
+    for (const auto& c : in.captures) rep["captures"].push_back({{"sensor", c.name}, {"file", c.file}, {"masked_pixels", c.masked}});
+    rep["shapes"] = nlohmann::json::object();
+    for (const auto& s : result.shapes)
+        rep["shapes"][s.id] = {{"texture_size", s.texture_size}, {"size_reason", s.size_reason}, {"texels", s.texels},
+                               {"observed", s.observed},         {"holes", s.holes}};
+    rep["iterations"] = nlohmann::json::array();
+    for (const auto& it : result.report.iterations) rep["iterations"].push_back(iteration_json(it));
+    rep["rays"] = result.report.rays + result.report.direct_rays;
+    rep["direct_rays"] = result.report.direct_rays;
+    rep["timings"] = result.timings;
+    exporter::write_atomically((out / "report.json").string(), rep.dump(2) + "\n");
+    return result;
+}
+
+std::vector<ShapeSummary> bake(const RecoverOptions& o) {
+    Inputs in = load_inputs(o);
+    prepare_output(o.out, o.force);
+    trace::Tracer tracer(in.scene);
+    std::vector<ShapeSummary> summaries;
+    double atlas_seconds = 0;
+    std::vector<solve::ShapeData> shapes = bake_shapes(in, tracer, o, &summaries, &atlas_seconds);
+    fs::path maps = fs::path(o.out) / "maps";
+    for (std::size_t k = 0; k < shapes.size(); ++k) {
+        const auto& sd = shapes[k];
+        if (!sd.solved) continue;
+        const std::string& id = in.scene.meshes[sd.shape].id;
+        image::write(sd.observed.radiance, (maps / (id + "_radiance.exr")).string());
+        image::write(sd.observed.variance, (maps / (id + "_variance.exr")).string());
+        image::write(sd.observed.count, (maps / (id + "_count.exr")).string());
+        image::write(coverage_image(sd.observed), (maps / (id + "_coverage.exr")).string());
+        exporter::write_obj((fs::path(o.out) / "meshes" / (id + ".obj")).string(), in.scene.meshes[sd.shape], sd.atlas);
+    }
+    return summaries;
+}
+
+}  // namespace delight::pipeline

@@ -1,0 +1,68 @@
+// The first two Sobol dimensions form (0, m, 2)-nets, pairs with the third (1, m, 2)-nets,
+// scrambled or not (Owen scrambling keeps the net property).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+
+#include "delight/core/sobol.h"
+
+using namespace delight;
+
+namespace {
+
+/// True when the first 2^m points have exactly 2^t points in each elementary interval
+/// [a/2^j, (a+1)/2^j) × [b/2^(m−t−j), (b+1)/2^(m−t−j)), for every j.
+bool is_net(const Sobol3& s, int m, int t, int d0, int d1, uint32_t seed, bool scrambled) {
+    uint32_t n = 1u << m;
+    for (int j = 0; j <= m - t; ++j) {
+        std::map<std::pair<uint32_t, uint32_t>, int> cells;
+        for (uint32_t i = 0; i < n; ++i) {
+            double x, y;
+            if (scrambled) {
+                float p[3];
+                s.point(i, seed, p);
+                x = p[d0];
+                y = p[d1];
+            } else {
+                x = s.raw(i, d0) * 0x1p-32;
+                y = s.raw(i, d1) * 0x1p-32;
+            }
+            ++cells[{uint32_t(x * (1u << j)), uint32_t(y * (1u << (m - t - j)))}];
+        }
+        if (cells.size() != (n >> t)) return false;
+        for (const auto& [cell, count] : cells)
+            if (count != (1 << t)) return false;
+    }
+    return true;
+}
+
+}  // namespace
+
+TEST(Sobol, FirstPointsFormNets) {
+    Sobol3 s;
+    for (int m : {2, 4, 6, 8}) {
+        EXPECT_TRUE(is_net(s, m, 0, 0, 1, 0, false)) << m;
+        EXPECT_TRUE(is_net(s, m, 1, 0, 2, 0, false)) << m;
+        EXPECT_TRUE(is_net(s, m, 1, 1, 2, 0, false)) << m;
+        EXPECT_TRUE(is_net(s, m, 0, 0, 1, 1234, true)) << m;
+        EXPECT_TRUE(is_net(s, m, 1, 1, 2, 99, true)) << m;
+    }
+}
+
+TEST(Sobol, IntegratesSmoothFunctionsFast) {
+    // ∫∫ cos-lobe-like f(x, y) = x·exp(y) over [0,1]² = 0.5·(e − 1); 256 scrambled points.
+    Sobol3 s;
+    const double exact = 0.5 * (std::exp(1.0) - 1.0);
+    double worst = 0;
+    for (uint32_t seed = 1; seed <= 20; ++seed) {
+        double sum = 0;
+        for (uint32_t i = 0; i < 256; ++i) {
+            float p[3];
+            s.point(i, seed, p);
+            sum += p[0] * std::exp(double(p[1]));
+        }
+        worst = std::max(worst, std::abs(sum / 256 - exact) / exact);
+    }
+    EXPECT_LT(worst, 2e-3);  // plain Monte Carlo with 256 samples: ~4 % (1σ ≈ 2 %)
+}

@@ -1,0 +1,170 @@
+// The solvers on a closed box rendered by delight itself with known albedo: uniform walls and a
+// checkered floor, lit by a point light inside (a furnace-like closed scene where every photon
+// ends by absorption).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <memory>
+
+#include "delight/bake/bake.h"
+#include "delight/render/render.h"
+#include "delight/solve/solve.h"
+#include "test_render_scenes.h"
+
+using namespace delight;
+using namespace delight::testing;
+
+namespace {
+
+struct BoxCase {
+    scene::Scene scene;
+    std::vector<bake::Capture> captures;
+};
+
+/// A 2×2×2 box of six inward quads; the floor carries a 4×4 checker of two albedos.
+const BoxCase& box_case() {
+    static std::unique_ptr<BoxCase> c = [] {
+        auto bc = std::make_unique<BoxCase>();
+        scene::Scene& sc = bc->scene;
+        const float h = 1.0f;
+        // Inward normals: e1 × e2 points into the box.
+        sc.meshes.push_back(make_quad({-h, -h, -h}, {2 * h, 0, 0}, {0, 2 * h, 0}, "floor"));    // z = −1, normal +z
+        sc.meshes.push_back(make_quad({-h, -h, h}, {0, 2 * h, 0}, {2 * h, 0, 0}, "ceiling"));   // z = +1, normal −z
+        sc.meshes.push_back(make_quad({-h, -h, -h}, {0, 0, 2 * h}, {2 * h, 0, 0}, "wall_y0"));  // normal +y
+        sc.meshes.push_back(make_quad({-h, h, -h}, {2 * h, 0, 0}, {0, 0, 2 * h}, "wall_y1"));   // normal −y
+        sc.meshes.push_back(make_quad({-h, -h, -h}, {0, 2 * h, 0}, {0, 0, 2 * h}, "wall_x0"));  // normal +x
+        sc.meshes.push_back(make_quad({h, -h, -h}, {0, 0, 2 * h}, {0, 2 * h, 0}, "wall_x1"));   // normal −x
+        int walls = add_diffuse(sc, Color{0.6f, 0.5f, 0.4f});
+        for (auto& m : sc.meshes) m.bsdf = walls;
+        auto checker = std::make_shared<image::Image>(4, 4, 3);
+        for (int y = 0; y < 4; ++y)
+            for (int x = 0; x < 4; ++x) checker->set_rgb(x, y, (x + y) % 2 ? Color{0.8f, 0.7f, 0.2f} : Color{0.3f, 0.4f, 0.7f});
+        scene::Bsdf floor;
+        floor.reflectance.is_bitmap = true;
+        floor.reflectance.bitmap = checker;
+        floor.reflectance.filter = scene::FilterType::Nearest;
+        sc.bsdfs.push_back(floor);
+        sc.meshes[0].bsdf = int(sc.bsdfs.size()) - 1;
+        add_point_light(sc, {0.2, -0.1, 0.5}, Color{3.0f});
+        // Six views from inside, each looking at one face, plus two corners.
+        const Vec3d eyes[8] = {{0, 0, 0.9}, {0, 0, -0.9}, {0, 0.9, 0}, {0, -0.9, 0}, {0.9, 0, 0}, {-0.9, 0, 0}, {0.8, 0.8, 0.8}, {-0.8, -0.8, -0.8}};
+        for (const Vec3d& e : eyes) {
+            Vec3d target = -e;
+            Vec3d up = std::abs(e.z) > 0.5 && std::abs(e.x) < 0.5 ? Vec3d{0, 1, 0} : Vec3d{0, 0, 1};
+            sc.sensors.push_back(make_sensor(e, target, up, 100, 48, 48, 512));
+        }
+        trace::Tracer tr(sc);
+        for (std::size_t s = 0; s < sc.sensors.size(); ++s) {
+            render::RenderResult r = render::render_view(sc, tr, s, {.max_depth = -1, .seed = 11});
+            bake::Capture cap;
+            cap.sensor = s;
+            cap.name = std::to_string(s);
+            cap.image = r.mean;
+            cap.valid.assign(std::size_t(r.mean.width()) * r.mean.height(), 1);
+            bc->captures.push_back(std::move(cap));
+        }
+        return bc;
+    }();
+    return *c;
+}
+
+struct Errors {
+    double mean_abs = 0, bias = 0;  // relative, luminance-weighted per channel average
+};
+
+/// Recovers with `options` and measures the albedo of observed texels against the truth.
+Errors recover_and_measure(solve::SolveOptions options, solve::SolveReport* report = nullptr) {
+    const BoxCase& bc = box_case();
+    const scene::Scene& sc = bc.scene;
+    trace::Tracer tr(sc);
+    std::vector<bake::PixelOwners> owners;
+    for (const auto& c : bc.captures) owners.push_back(bake::pixel_owners(sc, tr, c.sensor, 0.9f));
+    std::vector<solve::ShapeData> shapes;
+    for (std::size_t i = 0; i < sc.meshes.size(); ++i) {
+        solve::ShapeData sd;
+        sd.shape = i;
+        sd.atlas = atlas::build_atlas(sc.meshes[i], 32, atlas::AtlasOptions{});
+        sd.texels = atlas::build_texel_map(sc.meshes[i], sd.atlas, 2);
+        sd.observed = bake::bake_radiance(sc, tr, i, sd.atlas, sd.texels, bc.captures, owners, bake::BakeOptions{});
+        bake::fill_holes(sd.observed, sd.texels, bake::BakeOptions{}, false, 2);
+        shapes.push_back(std::move(sd));
+    }
+    options.seed = 3;
+    solve::SolveReport rep = solve::solve(sc, tr, shapes, options);
+    if (report) *report = rep;
+    for (const auto& it : rep.iterations)
+        fprintf(stderr, "%s it %d: L err mean %.4f max %.4f, rho change %.5f, %.2f s\n", solve::solver_name(options.solver),
+                it.iteration, it.mean_rel_error, it.max_rel_error, it.rho_change, it.seconds);
+
+    double sum_abs = 0, sum_signed = 0;
+    std::size_t n = 0;
+    for (const auto& sd : shapes) {
+        const scene::Mesh& m = sc.meshes[sd.shape];
+        const scene::Texture& truth = sc.bsdfs[std::size_t(m.bsdf)].reflectance;
+        for (std::size_t i = 0; i < sd.observed.state.size(); ++i) {
+            if (sd.observed.state[i] != bake::TexelState::Observed || sd.texels.kind[i] != atlas::TexelKind::Inside) continue;
+            const auto& t = sd.atlas.triangles[std::size_t(sd.texels.triangle[i])];
+            Vec2f b = sd.texels.bary[i];
+            Vec2f uv = m.uvs[sd.atlas.xref[t[0]]] * (1 - b.x - b.y) + m.uvs[sd.atlas.xref[t[1]]] * b.x + m.uvs[sd.atlas.xref[t[2]]] * b.y;
+            // Skip texels within a texel of a checker edge: the pixel there sees both squares.
+            Vec2f fu{uv.x * 4 - std::floor(uv.x * 4), uv.y * 4 - std::floor(uv.y * 4)};
+            if (truth.is_bitmap && (std::min(fu.x, 1 - fu.x) < 0.05f || std::min(fu.y, 1 - fu.y) < 0.05f)) continue;
+            Color rho = truth.eval(uv), got = sd.albedo.rgb(int(i % 32), int(i / 32));
+            for (int c = 0; c < 3; ++c) {
+                sum_abs += std::abs(got[c] - rho[c]) / rho[c];
+                sum_signed += (got[c] - rho[c]) / rho[c];
+                ++n;
+            }
+        }
+    }
+    fprintf(stderr, "%s: mean abs %.4f bias %.4f over %zu\n", solve::solver_name(options.solver), sum_abs / double(n), sum_signed / double(n), n);
+    return {sum_abs / double(n), sum_signed / double(n)};
+}
+
+}  // namespace
+
+TEST(Solve, GatherRecoversKnownAlbedoInOnePass) {
+    solve::SolveOptions o;
+    o.solver = solve::Solver::Gather;
+    solve::SolveReport rep;
+    Errors e = recover_and_measure(o, &rep);
+    EXPECT_EQ(rep.iterations.size(), 1u);
+    EXPECT_LT(std::abs(e.bias), 0.005) << "mean abs " << e.mean_abs;
+    EXPECT_LT(e.mean_abs, 0.02);
+}
+
+TEST(Solve, FixedPointConverges) {
+    solve::SolveOptions o;
+    o.solver = solve::Solver::FixedPoint;
+    o.iterations = 8;
+    o.tolerance = 2e-4;
+    solve::SolveReport rep;
+    Errors e = recover_and_measure(o, &rep);
+    ASSERT_GE(rep.iterations.size(), 2u);
+    EXPECT_LT(rep.iterations.back().rho_change, rep.iterations.front().rho_change);
+    EXPECT_LT(std::abs(e.bias), 0.005) << "mean abs " << e.mean_abs;
+    EXPECT_LT(e.mean_abs, 0.02);
+}
+
+TEST(Solve, PaperLoopRunsAsWritten) {
+    // METHOD step 8 as written. In this closed box it does not converge (measured: L error
+    // 4.0, 0.71, 8.9, 0.73 over four iterations, albedo bias ≈ 40 %): the first guess
+    // E_i = 0.5 E_d is far below the true E_i ≈ E_d, step 7 clamps ρ to 1 almost everywhere,
+    // light tracing with ρ = 1 in a closed box returns a huge E_i, and the correction swings
+    // back. So this checks the mechanics (iterations, rays, figures); its accuracy is
+    // measured on the datasets (bench/accuracy).
+    solve::SolveOptions o;
+    o.solver = solve::Solver::Paper;
+    o.iterations = 3;
+    o.tolerance = 0;
+    o.photons = 1'000'000;
+    solve::SolveReport rep;
+    Errors e = recover_and_measure(o, &rep);
+    ASSERT_EQ(rep.iterations.size(), 3u);
+    for (const auto& it : rep.iterations) {
+        EXPECT_GT(it.rays, 1'000'000u);
+        EXPECT_TRUE(std::isfinite(it.max_rel_error));
+        EXPECT_GT(it.rho_change, 0.0);
+    }
+    EXPECT_TRUE(std::isfinite(e.mean_abs));
+}
