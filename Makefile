@@ -19,7 +19,12 @@ build: configure
 
 demo: build
 	$(BUILD)/delight info examples/cornell-box/scene.xml
-	$(BUILD)/delight render examples/cornell-box/scene.xml --spp 64 -o out/cornell-box/views
+	$(BUILD)/delight render examples/cornell-box/scene.xml --spp 16 -o out/cornell-box/views
+	@if [ -d examples/cornell-box/views ]; then \
+	  echo "recovering the albedo from the Mitsuba-rendered views in examples/cornell-box/views"; \
+	  $(BUILD)/delight recover examples/cornell-box/scene.xml --images examples/cornell-box/views \
+	    -o out/cornell-box/recovered --force && echo "wrote out/cornell-box/recovered (textures/, maps/, meshes/, scene.xml, report.json)"; \
+	fi
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)

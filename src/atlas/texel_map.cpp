@@ -131,10 +131,17 @@ TexelMap build_texel_map(const scene::Mesh& mesh, const Atlas& atlas, int gutter
                 }
                 // Never exactly on an edge (xatlas may put chart edges through texel centres): a
                 // point shared with a neighbouring face, such as a box's edge, sees that face at
-                // t = 0 and shadows itself.
-                constexpr double kInward = 2e-3;
-                b1 = b1 * (1 - kInward) + kInward / 3;
-                b2 = b2 * (1 - kInward) + kInward / 3;
+                // t = 0 and shadows itself. Points near an edge move just inside; others stay.
+                constexpr double kEdge = 1e-3;
+                double b0 = 1 - b1 - b2;
+                if (b0 < kEdge || b1 < kEdge || b2 < kEdge) {
+                    b0 = std::max(b0, kEdge);
+                    b1 = std::max(b1, kEdge);
+                    b2 = std::max(b2, kEdge);
+                    double sum = b0 + b1 + b2;
+                    b1 /= sum;
+                    b2 /= sum;
+                }
                 m.kind[i] = centre_in ? TexelKind::Inside : TexelKind::Border;
                 m.triangle[i] = int32_t(t);
                 m.bary[i] = {float(b1), float(b2)};
