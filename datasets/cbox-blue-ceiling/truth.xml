@@ -2,7 +2,7 @@
 <!-- cbox-blue-ceiling: Cornell box with a blue ceiling lit only indirectly; the TRUE reflectances and textures (the views are rendered from this file).
      Written by tools/datasets/make_datasets.py (edit that script, not this file). -->
 <scene version="3.0.0">
-    <default name="spp" value="64"/>
+    <default name="spp" value="100"/>
     <default name="res" value="256"/>
     <default name="max_depth" value="-1"/>
 

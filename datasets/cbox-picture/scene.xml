@@ -2,7 +2,7 @@
 <!-- cbox-picture: Cornell box with a picture (a drawn butterfly) on the right wall; reflectances unknown: every non-emitting diffuse reflectance is a placeholder rgb 0.5.
      Written by tools/datasets/make_datasets.py (edit that script, not this file). -->
 <scene version="3.0.0">
-    <default name="spp" value="64"/>
+    <default name="spp" value="100"/>
     <default name="res" value="256"/>
     <default name="max_depth" value="-1"/>
 

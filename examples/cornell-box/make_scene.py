@@ -138,7 +138,7 @@ def main():
            '<scene version="3.0.0">',
            '    <default name="spp" value="64"/>',
            f'    <default name="res" value="{RES}"/>',
-           '    <default name="max_depth" value="8"/>',
+           '    <default name="max_depth" value="-1"/>',
            "",
            '    <integrator type="path"><integer name="max_depth" value="$max_depth"/></integrator>',
            ""]

@@ -5,7 +5,7 @@
 <scene version="3.0.0">
     <default name="spp" value="64"/>
     <default name="res" value="256"/>
-    <default name="max_depth" value="8"/>
+    <default name="max_depth" value="-1"/>
 
     <integrator type="path"><integer name="max_depth" value="$max_depth"/></integrator>
 

@@ -23,8 +23,18 @@ int choose_texture_size(const scene::Mesh& mesh, const std::vector<scene::Sensor
     Vec3d c = Vec3d(mesh.bounds().center());
     double best_density = 0.0;
     std::string best_sensor;
+    const Bounds3 box = mesh.bounds();
     for (std::size_t i = 0; i < sensors.size(); ++i) {
         const auto& cam = sensors[i].camera;
+        // Only cameras that can see the object count: one right beside it that looks away
+        // would otherwise ask for the largest texture (its distance to the centre is small).
+        bool sees = false;
+        for (int k = 0; k < 9 && !sees; ++k) {
+            Vec3d q = k == 8 ? c : Vec3d{(k & 1) ? box.hi.x : box.lo.x, (k & 2) ? box.hi.y : box.lo.y, (k & 4) ? box.hi.z : box.lo.z};
+            Vec2d px;
+            sees = cam.project(q, &px) && cam.inside(px);
+        }
+        if (!sees) continue;
         double d = length(cam.position() - c);
         // Footprint of one pixel at distance d: s = 2 d tan(x_fov/2) / W (square pixels).
         double s = d * cam.pixel_angle();

@@ -28,14 +28,14 @@ struct Convergence {
         bm_m2 += d * (y - bm_mean);
     }
     Vec3d mean() const { return n ? sum / double(n) : Vec3d{0, 0, 0}; }
-    bool done(const SamplingOptions& o) const {
+    bool done(const SamplingOptions& o, double floor) const {
         if (n >= uint64_t(o.max_samples)) return true;
         if (n < uint64_t(o.min_samples) || batches < 2) return false;
         Vec3d m = mean();
         double y = 0.2126 * m.x + 0.7152 * m.y + 0.0722 * m.z;
-        if (y <= 0.0) return bm_m2 == 0.0;  // in full shadow: nothing will come
+        if (y <= 0.0 && floor <= 0.0) return bm_m2 == 0.0;  // in full shadow: nothing will come
         double se = std::sqrt(bm_m2 / (batches - 1) / batches);
-        return se <= o.target_noise * y;
+        return se <= o.target_noise * std::max(y, floor);
     }
 };
 
@@ -43,7 +43,7 @@ struct Convergence {
 
 image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& tracer, const EmitterSampler& lights,
                                std::size_t shape, const atlas::TexelMap& texels, const SamplingOptions& o,
-                               EstimatorStats* stats) {
+                               EstimatorStats* stats, const image::Image* floor) {
     auto t0 = std::chrono::steady_clock::now();
     const scene::Mesh& mesh = scene.meshes[shape];
     const int n = texels.size;
@@ -66,7 +66,8 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                 detail::TexelPoints seq_light(sobol, o.seed, key * 2 + 0), seq_env(sobol, o.seed, key * 2 + 1);
                 Convergence conv;
                 uint64_t k = 0;
-                for (uint64_t round = 0; !conv.done(o); ++round) {
+                const double fl = floor ? double(image::luminance(floor->rgb(x, int(y)))) : 0.0;
+                for (uint64_t round = 0; !conv.done(o, fl); ++round) {
                     seq_light.rotate(round);
                     seq_env.rotate(round);
                     Vec3d batch{0, 0, 0};

@@ -184,7 +184,10 @@ uint64_t gather_all(const scene::Scene& scene, const trace::Tracer& tracer, std:
         light::SamplingOptions so = o.gather_sampling;
         so.seed = mix64(o.seed ^ (uint64_t(round) << 32) ^ 0x51ed2701u);
         light::EstimatorStats st;
-        s.indirect = light::gather_indirect(scene, tracer, field, s.shape, s.texels, so, &s.direct, &st);
+        // The noise scale: E_d, or π L_obs where more (a lower bound of E_d + E_i since ρ ≤ 1).
+        image::Image ref = s.direct;
+        for (std::size_t i = 0; i < ref.data().size(); ++i) ref.data()[i] = std::max(ref.data()[i], kPiF * s.observed.radiance.data()[i]);
+        s.indirect = light::gather_indirect(scene, tracer, field, s.shape, s.texels, so, &ref, &st);
         rays += st.rays;
         log::debug("gather {}: {} texels, {:.0f} rays/texel, {} capped, {:.2f} s", scene.meshes[s.shape].id, st.texels,
                    st.texels ? double(st.rays) / double(st.texels) : 0.0, st.capped, st.seconds);
@@ -234,7 +237,10 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
         light::SamplingOptions so = o.direct_sampling;
         so.seed = mix64(o.seed ^ 0xd1ec7);
         light::EstimatorStats st;
-        s.direct = light::direct_irradiance(scene, tracer, lights, s.shape, s.texels, so, &st);
+        // π L_obs ≤ E_d + E_i (ρ ≤ 1): the scale E_d's noise is measured against.
+        image::Image floor = s.observed.radiance;
+        for (float& v : floor.data()) v *= kPiF;
+        s.direct = light::direct_irradiance(scene, tracer, lights, s.shape, s.texels, so, &st, &floor);
         rep.direct_rays += st.rays;
         log::debug("E_d {}: {} texels, {:.0f} samples/texel, {} capped, {:.2f} s", scene.meshes[s.shape].id, st.texels,
                    st.texels ? double(st.samples) / double(st.texels) : 0.0, st.capped, st.seconds);

@@ -45,6 +45,11 @@ TEST(Atlas, TextureSizeRule) {
     std::string why;
     EXPECT_EQ(choose_texture_size(cube, {sensor_at(4), sensor_at(2)}, o, &why), 61);
     EXPECT_NE(why.find("cam"), std::string::npos);
+    // A camera right beside the object that looks away from it does not count.
+    scene::Sensor away = sensor_at(1.2);
+    away.camera = scene::PerspectiveCamera(Transform::look_at({0, 0, 1.2}, {0, 0, 5}, {0, 1, 0}), 90, scene::FovAxis::X,
+                                           scene::FilmRect{100, 100, 0, 0, 100, 100});
+    EXPECT_EQ(choose_texture_size(cube, {sensor_at(4), away}, o), choose_texture_size(cube, {sensor_at(4)}, o));
     o.min_size = 256;
     EXPECT_EQ(choose_texture_size(cube, {sensor_at(2)}, o), 256);
     o.max_size = 40;

@@ -127,7 +127,9 @@ TEST(Bake, TexelsOutsideEveryViewAreHolesAndGetFilled) {
             ++filled;
             EXPECT_NEAR(v.x, 2.0f, 1e-3f);
         }
-        if (b.map.state[i] == bake::TexelState::Gutter) EXPECT_NEAR(v.x, 2.0f, 1e-3f);  // no black at chart borders
+        if (b.map.state[i] == bake::TexelState::Gutter) {
+            EXPECT_NEAR(v.x, 2.0f, 1e-3f);  // no black at chart borders
+        }
     }
     EXPECT_EQ(filled, b.stats.holes);
 }

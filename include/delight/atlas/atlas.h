@@ -36,7 +36,8 @@ struct Atlas {
 };
 
 /// Texture side length for a mesh: sqrt(area · max over sensors of the pixel density at the
-/// bounding-box centre), clamped (METHOD step 2); or the fixed size. `reason` explains the choice.
+/// bounding-box centre), clamped (METHOD step 2); or the fixed size. Sensors that see none of
+/// the bounding box's corners and centre do not count. `reason` explains the choice.
 int choose_texture_size(const scene::Mesh& mesh, const std::vector<scene::Sensor>& sensors, const AtlasOptions& options,
                         std::string* reason = nullptr);
 

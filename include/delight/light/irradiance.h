@@ -31,9 +31,12 @@ struct EstimatorStats {
 
 /// E_d per texel (RGB, size × size) of shape `shape`: area, point and spot lights by next-event
 /// estimation with shadow rays, the constant environment by cosine-weighted rays that escape.
+/// Sampling stops when the standard error is below target_noise × max(E_d, floor), floor (if
+/// given, luminance per texel) being a lower bound of the total irradiance, e.g. π × the observed
+/// radiance (ρ ≤ 1): where indirect light dominates, E_d need not be known as finely.
 image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& tracer, const EmitterSampler& lights,
                                std::size_t shape, const atlas::TexelMap& texels, const SamplingOptions& options,
-                               EstimatorStats* stats = nullptr);
+                               EstimatorStats* stats = nullptr, const image::Image* floor = nullptr);
 
 /// Outgoing radiance of every shape, looked up at a ray hit; what the gather integrates.
 struct RadianceField {

@@ -1,0 +1,146 @@
+"""`delight bake` / `recover` with good and bad captures: which image belongs to which sensor,
+and a clear one-line error with exit code 2 for each mistake (issue: captures)."""
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+from pathlib import Path
+
+import numpy as np
+
+SCENE = """<scene version="3.0.0">
+    <shape type="rectangle" id="plane"><bsdf type="diffuse"><rgb name="reflectance" value="0.5"/></bsdf></shape>
+    <emitter type="point"><point name="position" value="0, 0, 2"/><rgb name="intensity" value="4"/></emitter>
+    <sensor type="perspective" id="cam_a">
+        <float name="fov" value="60"/>
+        <transform name="to_world"><lookat origin="0.3, 0, 2.5" target="0, 0, 0" up="0, 1, 0"/></transform>
+        <film type="hdrfilm"><integer name="width" value="16"/><integer name="height" value="16"/><rfilter type="box"/></film>
+    </sensor>
+    <sensor type="perspective" id="cam_b">
+        <float name="fov" value="60"/>
+        <transform name="to_world"><lookat origin="-0.3, 0.2, 2.5" target="0, 0, 0" up="0, 1, 0"/></transform>
+        <film type="hdrfilm"><integer name="width" value="16"/><integer name="height" value="16"/><rfilter type="box"/></film>
+    </sensor>
+</scene>
+"""
+
+
+def bin_path():
+    return os.environ["DELIGHT_BIN"]
+
+
+def run(*args):
+    return subprocess.run([bin_path(), *map(str, args)], capture_output=True, text=True, timeout=300)
+
+
+def write_exr(path, img):
+    import mitsuba as mi
+    mi.set_variant("scalar_rgb")
+    mi.Bitmap(np.ascontiguousarray(img, dtype=np.float32)).write(str(path))
+
+
+class Captures(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory()
+        cls.root = Path(cls.tmp.name)
+        cls.scene = cls.root / "scene.xml"
+        cls.scene.write_text(SCENE)
+        cls.views = cls.root / "views"
+        proc = run("render", cls.scene, "--spp", 16, "-o", cls.views, "-q")
+        assert proc.returncode == 0, proc.stderr
+        import mitsuba as mi
+        mi.set_variant("scalar_rgb")
+        cls.image = np.array(mi.Bitmap(str(cls.views / "cam_a.exr")))
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def folder(self, files):
+        d = Path(tempfile.mkdtemp(dir=self.root))
+        for name, img in files.items():
+            write_exr(d / name, img)
+        return d
+
+    def bake(self, images, *extra):
+        out = Path(tempfile.mkdtemp(dir=self.root)) / "out"
+        return run("bake", self.scene, "--images", images, "-o", out, "--texture-size", 32, *extra), out
+
+    def assert_input_error(self, proc, *needles):
+        self.assertEqual(proc.returncode, 2, proc.stderr)
+        lines = proc.stderr.strip().splitlines()
+        self.assertEqual(len(lines), 1, lines)
+        for n in needles:
+            self.assertIn(n, lines[0])
+
+    def test_good_captures_bake_and_recover(self):
+        proc, out = self.bake(self.views)
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        for name in ["maps/plane_radiance.exr", "maps/plane_count.exr", "maps/plane_coverage.exr", "meshes/plane.obj"]:
+            self.assertTrue((out / name).exists(), name)
+        rec = Path(tempfile.mkdtemp(dir=self.root)) / "rec"
+        proc = run("recover", self.scene, "--images", self.views, "-o", rec, "--texture-size", 32, "-q")
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        for name in ["textures/plane.exr", "textures/plane.png", "maps/plane_direct.exr", "maps/plane_indirect.exr",
+                     "maps/plane_error.exr", "meshes/plane.obj", "scene.xml", "report.json"]:
+            self.assertTrue((rec / name).exists(), name)
+        # An existing output folder is refused without --force (usage error), accepted with it.
+        again = run("recover", self.scene, "--images", self.views, "-o", rec, "--texture-size", 32, "-q")
+        self.assertEqual(again.returncode, 1, again.stderr)
+        self.assertIn("--force", again.stderr)
+
+    def test_file_matching_no_sensor(self):
+        d = self.folder({"cam_a.exr": self.image, "cam_c.exr": self.image})
+        proc, _ = self.bake(d)
+        self.assert_input_error(proc, "cam_c.exr", "matches no sensor")
+
+    def test_size_differs_from_the_film(self):
+        d = self.folder({"cam_a.exr": self.image[:8, :8]})
+        proc, _ = self.bake(d)
+        self.assert_input_error(proc, "cam_a.exr", "8x8", "16x16")
+
+    def test_no_images(self):
+        d = self.folder({})
+        proc, _ = self.bake(d)
+        self.assert_input_error(proc, "no images")
+
+    def test_missing_sensor_image_warns(self):
+        d = self.folder({"cam_b.exr": self.image})
+        proc, _ = self.bake(d)
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertIn("'cam_a' has no image", proc.stderr)
+
+    def test_nan_inf_negative_pixels_are_masked(self):
+        img = self.image.copy()
+        img[0, 0, 0] = np.nan
+        img[1, 1, 1] = np.inf
+        img[2, 2, 2] = -1.0
+        d = self.folder({"cam_a.exr": img, "cam_b.exr": self.image})
+        proc, _ = self.bake(d)
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertIn("3 pixel(s) with NaN, Inf or negative values", proc.stderr)
+
+    def test_override_names_an_unknown_sensor(self):
+        proc, _ = self.bake(self.views, "--image", "nope=" + str(self.views / "cam_a.exr"))
+        self.assertEqual(proc.returncode, 1, proc.stderr)
+        self.assertIn("no sensor with id or index 'nope'", proc.stderr)
+
+    def test_ldr_images_warn(self):
+        import mitsuba as mi
+        d = Path(tempfile.mkdtemp(dir=self.root))
+        ldr = np.clip(self.image, 0, 1) ** (1 / 2.2)
+        mi.Bitmap(np.ascontiguousarray(ldr, dtype=np.float32)).convert(
+            mi.Bitmap.PixelFormat.RGB, mi.Struct.Type.UInt8, True).write(str(d / "cam_a.png"))
+        proc, _ = self.bake(d)
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertIn("decoded from sRGB", proc.stderr)
+
+
+if __name__ == "__main__":
+    if not os.environ.get("DELIGHT_BIN") or not os.path.exists(os.environ["DELIGHT_BIN"]):
+        print("DELIGHT_BIN not set or missing: skipped")
+        sys.exit(77)
+    result = unittest.main(exit=False).result
+    sys.exit(0 if result.wasSuccessful() else 1)
