@@ -12,32 +12,16 @@ namespace delight::light {
 
 namespace {
 
-/// Running mean and the spread of batch means (QMC batches: a conservative error estimate).
-struct Convergence {
-    Vec3d sum{0, 0, 0};
-    uint64_t n = 0;
-    double bm_mean = 0, bm_m2 = 0;  // Welford over batch-mean luminance
-    int batches = 0;
-    void add_batch(const Vec3d& batch_sum, int count) {
-        sum += batch_sum;
-        n += uint64_t(count);
-        double y = (0.2126 * batch_sum.x + 0.7152 * batch_sum.y + 0.0722 * batch_sum.z) / count;
-        ++batches;
-        double d = y - bm_mean;
-        bm_mean += d / batches;
-        bm_m2 += d * (y - bm_mean);
-    }
-    Vec3d mean() const { return n ? sum / double(n) : Vec3d{0, 0, 0}; }
-    bool done(const SamplingOptions& o, double floor) const {
-        if (n >= uint64_t(o.max_samples)) return true;
-        if (n < uint64_t(o.min_samples) || batches < 2) return false;
-        Vec3d m = mean();
-        double y = 0.2126 * m.x + 0.7152 * m.y + 0.0722 * m.z;
-        if (y <= 0.0 && floor <= 0.0) return bm_m2 == 0.0;  // in full shadow: nothing will come
-        double se = std::sqrt(bm_m2 / (batches - 1) / batches);
-        return se <= o.target_noise * std::max(y, floor);
-    }
-};
+/// Enough samples: at most max_samples, at least min_samples, then until the standard error is
+/// below target × max(E_d, floor); a texel in full shadow stops as soon as it is all zeros.
+bool converged(const detail::BatchMeans& b, const SamplingOptions& o, double floor) {
+    if (b.n >= uint64_t(o.max_samples)) return true;
+    if (b.n < uint64_t(o.min_samples) || b.batches < 2) return false;
+    Vec3d m = b.estimate();
+    double y = 0.2126 * m.x + 0.7152 * m.y + 0.0722 * m.z;
+    if (y <= 0.0 && floor <= 0.0) return b.m2 == 0.0;
+    return b.std_error() <= o.target_noise * std::max(y, floor);
+}
 
 }  // namespace
 
@@ -50,7 +34,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
     image::Image out(n, n, 3);
     const bool has_lights = !lights.empty(), has_env = lights.has_environment();
     const Color env = lights.environment();
-    std::atomic<uint64_t> rays{0}, samples{0}, done_texels{0}, capped{0};
+    detail::Counters counters;
     if (!has_lights && !has_env) return out;
     const Sobol3 sobol;
     parallel_for(std::size_t(n), 1, [&](std::size_t y0, std::size_t y1) {
@@ -64,10 +48,10 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                 const Frame frame(ns);
                 const uint64_t key = (uint64_t(shape) << 40) ^ uint64_t(i);
                 detail::TexelPoints seq_light(sobol, o.seed, key * 2 + 0), seq_env(sobol, o.seed, key * 2 + 1);
-                Convergence conv;
+                detail::BatchMeans conv;
                 uint64_t k = 0;
                 const double fl = floor ? double(image::luminance(floor->rgb(x, int(y)))) : 0.0;
-                for (uint64_t round = 0; !conv.done(o, fl); ++round) {
+                for (uint64_t round = 0; !converged(conv, o, fl); ++round) {
                     seq_light.rotate(round);
                     seq_env.rotate(round);
                     Vec3d batch{0, 0, 0};
@@ -96,25 +80,16 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                             }
                         }
                     }
-                    conv.add_batch(batch, o.batch);
+                    conv.add(batch, o.batch);
                 }
                 local_samples += k;
                 ++local_texels;
                 if (k >= uint64_t(o.max_samples)) ++local_capped;
-                out.set_rgb(x, int(y), Color(conv.mean()));
+                out.set_rgb(x, int(y), Color(conv.estimate()));
             }
-        rays += local_rays;
-        samples += local_samples;
-        done_texels += local_texels;
-        capped += local_capped;
+        counters.add(local_rays, local_samples, local_texels, local_capped);
     });
-    if (stats) {
-        stats->rays = rays;
-        stats->samples = samples;
-        stats->texels = done_texels;
-        stats->capped = capped;
-        stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    }
+    counters.write(stats, t0);
     return out;
 }
 

@@ -30,7 +30,7 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
     const scene::Mesh& mesh = scene.meshes[shape];
     const int n = texels.size;
     image::Image out(n, n, 3);
-    std::atomic<uint64_t> rays{0}, done_texels{0}, capped{0};
+    detail::Counters counters;
     const Sobol3 sobol;
     // Per shape: one-sided?, emitted radiance to subtract.
     std::vector<uint8_t> twosided(scene.meshes.size(), 0);
@@ -52,9 +52,7 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
                 const uint64_t key = (uint64_t(shape) << 40) ^ uint64_t(i) ^ 0x9e3779b97f4a7c15ULL;
                 detail::TexelPoints seq(sobol, o.seed, key);
                 double ref = reference ? double(image::luminance(reference->rgb(x, int(y)))) : 0.0;
-                Vec3d sum{0, 0, 0};
-                double bm_mean = 0, bm_m2 = 0;
-                int batches = 0;
+                detail::BatchMeans bm;
                 uint64_t k = 0;
                 for (uint64_t round = 0;; ++round) {
                     seq.rotate(round);
@@ -79,32 +77,16 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
                         if (front && scene.meshes[s].emitter >= 0) L = vmax(L - emission[s], Color{0.0f});
                         batch += Vec3d(L);
                     }
-                    sum += batch;
-                    double yb = kPi * (0.2126 * batch.x + 0.7152 * batch.y + 0.0722 * batch.z) / o.batch;
-                    ++batches;
-                    double dlt = yb - bm_mean;
-                    bm_mean += dlt / batches;
-                    bm_m2 += dlt * (yb - bm_mean);
+                    bm.add(batch, o.batch, kPi);
                     if (k >= uint64_t(o.max_samples)) { ++local_capped; break; }
-                    if (k >= uint64_t(o.min_samples) && batches >= 2) {
-                        double se = std::sqrt(bm_m2 / (batches - 1) / batches);
-                        if (se <= o.target_noise * (bm_mean + ref)) break;
-                    }
+                    if (k >= uint64_t(o.min_samples) && bm.std_error() <= o.target_noise * (bm.mean + ref)) break;
                 }
                 ++local_texels;
-                out.set_rgb(x, int(y), Color(sum * (kPi / double(k))));
+                out.set_rgb(x, int(y), Color(bm.estimate() * kPi));
             }
-        rays += local_rays;
-        done_texels += local_texels;
-        capped += local_capped;
+        counters.add(local_rays, local_rays, local_texels, local_capped);
     });
-    if (stats) {
-        stats->rays = rays;
-        stats->samples = rays;
-        stats->texels = done_texels;
-        stats->capped = capped;
-        stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    }
+    counters.write(stats, t0);
     return out;
 }
 
