@@ -114,6 +114,66 @@ Atlas keep_own_uvs(const scene::Mesh& mesh, int size) {
     return at;
 }
 
+/// A piece of a mesh with its own vertex numbering, and the way back to the mesh.
+struct Part {
+    std::vector<Vec3f> positions, normals;
+    std::vector<uint32_t> indices;
+    std::vector<uint32_t> vertex_of;    // part vertex → mesh vertex
+    std::vector<uint32_t> triangle_of;  // part triangle → mesh triangle
+};
+
+/// Splits the triangles (by centroid, median of the longest axis, recursively) into parts of
+/// at most `max_triangles`; one part holding everything when the mesh is small enough.
+std::vector<Part> split_parts(const scene::Mesh& mesh, std::size_t max_triangles) {
+    std::vector<uint32_t> order(mesh.triangles.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = uint32_t(i);
+    std::vector<Vec3f> centroid(mesh.triangles.size());
+    for (std::size_t t = 0; t < centroid.size(); ++t) {
+        const auto& tri = mesh.triangles[t];
+        centroid[t] = (mesh.positions[tri[0]] + mesh.positions[tri[1]] + mesh.positions[tri[2]]) * (1.0f / 3.0f);
+    }
+    std::vector<std::pair<std::size_t, std::size_t>> ranges;
+    std::vector<std::pair<std::size_t, std::size_t>> todo{{0, order.size()}};
+    while (!todo.empty()) {
+        auto [lo, hi] = todo.back();
+        todo.pop_back();
+        if (hi - lo <= max_triangles) { ranges.push_back({lo, hi}); continue; }
+        Bounds3 b;
+        for (std::size_t i = lo; i < hi; ++i) b.expand(centroid[order[i]]);
+        Vec3f e = b.extent();
+        int axis = e.x >= e.y && e.x >= e.z ? 0 : (e.y >= e.z ? 1 : 2);
+        std::size_t mid = lo + (hi - lo) / 2;
+        std::nth_element(order.begin() + std::ptrdiff_t(lo), order.begin() + std::ptrdiff_t(mid), order.begin() + std::ptrdiff_t(hi),
+                         [&](uint32_t a, uint32_t c) { return centroid[a][axis] < centroid[c][axis]; });
+        todo.push_back({mid, hi});
+        todo.push_back({lo, mid});
+    }
+    std::sort(ranges.begin(), ranges.end());
+    const bool normals = mesh.normals.size() == mesh.positions.size();
+    std::vector<uint32_t> local(mesh.positions.size(), UINT32_MAX);
+    std::vector<Part> parts;
+    for (auto [lo, hi] : ranges) {
+        Part p;
+        std::sort(order.begin() + std::ptrdiff_t(lo), order.begin() + std::ptrdiff_t(hi));  // keep the mesh's order inside a part
+        for (std::size_t i = lo; i < hi; ++i) {
+            uint32_t t = order[i];
+            p.triangle_of.push_back(t);
+            for (uint32_t v : mesh.triangles[t]) {
+                if (local[v] == UINT32_MAX) {
+                    local[v] = uint32_t(p.positions.size());
+                    p.positions.push_back(mesh.positions[v]);
+                    if (normals) p.normals.push_back(mesh.normals[v]);
+                    p.vertex_of.push_back(v);
+                }
+                p.indices.push_back(local[v]);
+            }
+        }
+        for (uint32_t v : p.vertex_of) local[v] = UINT32_MAX;
+        parts.push_back(std::move(p));
+    }
+    return parts;
+}
+
 struct XatlasHandle {
     xatlas::Atlas* a = xatlas::Create();
     ~XatlasHandle() { xatlas::Destroy(a); }
@@ -129,21 +189,28 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
     out.size = size;
     if (mesh.triangles.empty()) return out;
 
+    // Big meshes go to xatlas as spatial parts (median splits along the longest axis): its chart
+    // computation runs per mesh, in parallel, and its cost grows faster than the triangle count
+    // within one mesh. Charts then never cross a part border (a seam there).
+    std::vector<Part> parts = split_parts(mesh, std::size_t(std::max(1, o.part_triangles)));
     XatlasHandle h;
-    xatlas::MeshDecl decl;
-    decl.vertexPositionData = mesh.positions.data();
-    decl.vertexPositionStride = sizeof(Vec3f);
-    decl.vertexCount = uint32_t(mesh.positions.size());
-    if (mesh.normals.size() == mesh.positions.size()) {
-        decl.vertexNormalData = mesh.normals.data();
-        decl.vertexNormalStride = sizeof(Vec3f);
+    for (const Part& part : parts) {
+        xatlas::MeshDecl decl;
+        decl.vertexPositionData = part.positions.data();
+        decl.vertexPositionStride = sizeof(Vec3f);
+        decl.vertexCount = uint32_t(part.positions.size());
+        if (!part.normals.empty()) {
+            decl.vertexNormalData = part.normals.data();
+            decl.vertexNormalStride = sizeof(Vec3f);
+        }
+        decl.indexData = part.indices.data();
+        decl.indexCount = uint32_t(part.indices.size());
+        decl.indexFormat = xatlas::IndexFormat::UInt32;
+        xatlas::AddMeshError err = xatlas::AddMesh(h.a, decl, uint32_t(parts.size()));
+        if (err != xatlas::AddMeshError::Success)
+            throw Error(ErrorKind::Input, mesh.loc,
+                        fmt::format("shape '{}': xatlas cannot unwrap it: {}", mesh.id, xatlas::StringForEnum(err)));
     }
-    decl.indexData = mesh.triangles.data();
-    decl.indexCount = uint32_t(mesh.triangles.size() * 3);
-    decl.indexFormat = xatlas::IndexFormat::UInt32;
-    xatlas::AddMeshError err = xatlas::AddMesh(h.a, decl, 1);
-    if (err != xatlas::AddMeshError::Success)
-        throw Error(ErrorKind::Input, mesh.loc, fmt::format("shape '{}': xatlas cannot unwrap it: {}", mesh.id, xatlas::StringForEnum(err)));
 
     xatlas::ChartOptions co;
     // xatlas parameterises each chart as a whole; a smooth sheet becomes one huge chart whose
@@ -192,17 +259,20 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
     if (double(po.texelsPerUnit) != lo && !fits(lo))
         throw Error(ErrorKind::Solver, fmt::format("shape '{}': charts do not fit a {}² atlas", mesh.id, size));
 
-    const xatlas::Mesh& xm = h.a->meshes[0];
     out.chart_count = int(h.a->chartCount);
-    out.uvs.resize(xm.vertexCount);
-    out.xref.resize(xm.vertexCount);
-    for (uint32_t i = 0; i < xm.vertexCount; ++i) {
-        out.uvs[i] = {xm.vertexArray[i].uv[0] / float(size), xm.vertexArray[i].uv[1] / float(size)};
-        out.xref[i] = xm.vertexArray[i].xref;
+    out.triangles.resize(mesh.triangles.size());
+    for (std::size_t k = 0; k < parts.size(); ++k) {
+        const xatlas::Mesh& xm = h.a->meshes[k];
+        const Part& part = parts[k];
+        const uint32_t base = uint32_t(out.uvs.size());
+        for (uint32_t i = 0; i < xm.vertexCount; ++i) {
+            out.uvs.push_back({xm.vertexArray[i].uv[0] / float(size), xm.vertexArray[i].uv[1] / float(size)});
+            out.xref.push_back(part.vertex_of[xm.vertexArray[i].xref]);
+        }
+        for (uint32_t t = 0; t < xm.indexCount / 3; ++t)
+            out.triangles[part.triangle_of[t]] = {base + xm.indexArray[3 * t], base + xm.indexArray[3 * t + 1],
+                                                  base + xm.indexArray[3 * t + 2]};
     }
-    out.triangles.resize(xm.indexCount / 3);
-    for (uint32_t t = 0; t < xm.indexCount / 3; ++t)
-        out.triangles[t] = {xm.indexArray[3 * t], xm.indexArray[3 * t + 1], xm.indexArray[3 * t + 2]};
     return out;
 }
 

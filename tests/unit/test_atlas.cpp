@@ -131,3 +131,26 @@ TEST(Atlas, KeepsOwnUvsOnlyWithoutOverlap) {
         EXPECT_NE(std::string(e.what()).find("overlap"), std::string::npos);
     }
 }
+
+TEST(Atlas, BigMeshesAreUnwrappedInParts) {
+    scene::Mesh cube = unit_cube();
+    AtlasOptions o;
+    o.part_triangles = 4;  // 12 triangles → 3 spatial parts, each its own xatlas mesh
+    Atlas a = build_atlas(cube, 128, o);
+    ASSERT_EQ(a.triangles.size(), cube.triangles.size());
+    for (std::size_t t = 0; t < cube.triangles.size(); ++t)
+        for (int k = 0; k < 3; ++k) EXPECT_EQ(cube.positions[a.xref[a.triangles[t][k]]], cube.positions[cube.triangles[t][k]]);
+    TexelMap m = build_texel_map(cube, a, 4);
+    double area = 0.0;
+    for (float x : m.area) area += x;
+    EXPECT_NEAR(area, 24.0, 24.0 * 1e-4);
+    // The parts' charts do not overlap: the atlas passes the own-uv overlap check.
+    scene::Mesh unwrapped;
+    unwrapped.id = "unwrapped";
+    for (uint32_t v : a.xref) unwrapped.positions.push_back(cube.positions[v]);
+    unwrapped.uvs = a.uvs;
+    unwrapped.triangles = a.triangles;
+    AtlasOptions keep;
+    keep.keep_uvs = true;
+    EXPECT_NO_THROW(build_atlas(unwrapped, 128, keep));
+}
