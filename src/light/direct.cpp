@@ -37,12 +37,8 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
     detail::Counters counters;
     if (!has_lights && !has_env) return out;
     const Sobol3 sobol;
-    parallel_for(std::size_t(n), 1, [&](std::size_t y0, std::size_t y1) {
-        uint64_t local_rays = 0, local_samples = 0, local_texels = 0, local_capped = 0;
-        for (std::size_t y = y0; y < y1; ++y)
-            for (int x = 0; x < n; ++x) {
-                std::size_t i = texels.index(x, int(y));
-                if (texels.kind[i] != atlas::TexelKind::Inside && texels.kind[i] != atlas::TexelKind::Border) continue;
+    detail::for_surface_texels(texels, [&](int x, int y, std::size_t i) {
+                uint64_t local_rays = 0;
                 const Vec3f p = texels.position[i], ns = texels.normal[i];
                 const Vec3f ng = mesh.face_normal(std::size_t(texels.triangle[i]));
                 const Frame frame(ns);
@@ -50,7 +46,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                 detail::TexelPoints seq_light(sobol, o.seed, key * 2 + 0), seq_env(sobol, o.seed, key * 2 + 1);
                 detail::BatchMeans conv;
                 uint64_t k = 0;
-                const double fl = floor ? double(image::luminance(floor->rgb(x, int(y)))) : 0.0;
+                const double fl = floor ? double(image::luminance(floor->rgb(x, y))) : 0.0;
                 for (uint64_t round = 0; !converged(conv, o, fl); ++round) {
                     seq_light.rotate(round);
                     seq_env.rotate(round);
@@ -82,12 +78,8 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                     }
                     conv.add(batch, o.batch);
                 }
-                local_samples += k;
-                ++local_texels;
-                if (k >= uint64_t(o.max_samples)) ++local_capped;
-                out.set_rgb(x, int(y), Color(conv.estimate()));
-            }
-        counters.add(local_rays, local_samples, local_texels, local_capped);
+                out.set_rgb(x, y, Color(conv.estimate()));
+                counters.add(local_rays, k, 1, k >= uint64_t(o.max_samples) ? 1 : 0);
     });
     counters.write(stats, t0);
     return out;

@@ -40,18 +40,14 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
         twosided[s] = m.bsdf >= 0 && scene.bsdfs[std::size_t(m.bsdf)].twosided;
         if (m.emitter >= 0) emission[s] = scene.emitters[std::size_t(m.emitter)].radiance;
     }
-    parallel_for(std::size_t(n), 1, [&](std::size_t y0, std::size_t y1) {
-        uint64_t local_rays = 0, local_texels = 0, local_capped = 0;
-        for (std::size_t y = y0; y < y1; ++y)
-            for (int x = 0; x < n; ++x) {
-                std::size_t i = texels.index(x, int(y));
-                if (texels.kind[i] != atlas::TexelKind::Inside && texels.kind[i] != atlas::TexelKind::Border) continue;
+    detail::for_surface_texels(texels, [&](int x, int y, std::size_t i) {
+                uint64_t local_rays = 0, local_capped = 0;
                 const Vec3f p = texels.position[i], ns = texels.normal[i];
                 const Vec3f ng = mesh.face_normal(std::size_t(texels.triangle[i]));
                 const Frame frame(ns);
                 const uint64_t key = (uint64_t(shape) << 40) ^ uint64_t(i) ^ 0x9e3779b97f4a7c15ULL;
                 detail::TexelPoints seq(sobol, o.seed, key);
-                double ref = reference ? double(image::luminance(reference->rgb(x, int(y)))) : 0.0;
+                double ref = reference ? double(image::luminance(reference->rgb(x, y))) : 0.0;
                 detail::BatchMeans bm;
                 uint64_t k = 0;
                 for (uint64_t round = 0;; ++round) {
@@ -81,10 +77,8 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
                     if (k >= uint64_t(o.max_samples)) { ++local_capped; break; }
                     if (k >= uint64_t(o.min_samples) && bm.std_error() <= o.target_noise * (bm.mean + ref)) break;
                 }
-                ++local_texels;
-                out.set_rgb(x, int(y), Color(bm.estimate() * kPi));
-            }
-        counters.add(local_rays, local_rays, local_texels, local_capped);
+                out.set_rgb(x, y, Color(bm.estimate() * kPi));
+                counters.add(local_rays, local_rays, 1, local_capped);
     });
     counters.write(stats, t0);
     return out;

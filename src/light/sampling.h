@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "delight/core/parallel.h"
 #include "delight/core/random.h"
 #include "delight/core/sobol.h"
 #include "delight/light/irradiance.h"
@@ -57,6 +58,19 @@ struct Counters {
         out->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     }
 };
+
+/// Calls body(x, y, i) for every texel that stands for a surface point (Inside or Border), rows
+/// in parallel; a texel's result must depend only on (x, y, i), never on the thread.
+template <class Body> void for_surface_texels(const atlas::TexelMap& texels, Body&& body) {
+    const int n = texels.size;
+    parallel_for(std::size_t(n), 1, [&](std::size_t y0, std::size_t y1) {
+        for (std::size_t y = y0; y < y1; ++y)
+            for (int x = 0; x < n; ++x) {
+                std::size_t i = texels.index(x, int(y));
+                if (texels.kind[i] == atlas::TexelKind::Inside || texels.kind[i] == atlas::TexelKind::Border) body(x, int(y), i);
+            }
+    });
+}
 
 /// Cosine-weighted direction in the local frame (z up) from two uniform numbers (concentric map).
 inline void cosine_hemisphere(float u1, float u2, float* x, float* y, float* z) {
