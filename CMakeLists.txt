@@ -54,7 +54,7 @@ delight_module(atlas SOURCES src/atlas/atlas.cpp src/atlas/texel_map.cpp PUBLIC 
 delight_module(bake SOURCES src/bake/captures.cpp src/bake/bake.cpp PUBLIC delight_atlas delight_trace)
 delight_module(solve SOURCES src/solve/solve.cpp PUBLIC delight_light delight_bake)
 delight_module(export SOURCES src/export/obj.cpp src/export/mitsuba_xml.cpp PUBLIC delight_atlas)
-delight_module(light SOURCES src/light/emitter_sampler.cpp src/light/light_tracer.cpp src/light/photon_emitter.cpp src/light/direct.cpp src/light/gather.cpp PUBLIC delight_atlas delight_trace)
+delight_module(light SOURCES src/light/emitter_sampler.cpp src/light/light_tracer.cpp src/light/photon_emitter.cpp src/light/direct.cpp src/light/gather.cpp src/light/smooth.cpp PUBLIC delight_atlas delight_trace)
 find_package(nlohmann_json REQUIRED)
 delight_module(pipeline SOURCES src/pipeline/recover.cpp PUBLIC delight_solve delight_export PRIVATE nlohmann_json::nlohmann_json)
 delight_module(render SOURCES src/render/render.cpp PUBLIC delight_light)

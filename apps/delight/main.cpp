@@ -174,6 +174,7 @@ struct JobArgs {
     bool no_mixed_rejection = false;
 };
 
+
 void add_job_options(CLI::App* cmd, JobArgs& a, bool solving) {
     auto& o = a.o;
     cmd->add_option("scene", o.scene, "Mitsuba 3 scene file")->required();
@@ -204,7 +205,13 @@ void add_job_options(CLI::App* cmd, JobArgs& a, bool solving) {
     cmd->add_flag("!--no-outlier-fences", o.solve.outlier_fences, "paper: do not exclude quartile outliers from the correction");
     cmd->add_option("--fixed-point-source", a.fixed_point_source, "fixed-point: E_i by gather (default) or trace");
     cmd->add_option("--gather-samples", o.solve.gather_sampling.max_samples, "Most gather rays per texel (default 1024)");
-    cmd->add_option("--direct-samples", o.solve.direct_sampling.max_samples, "Most light samples per texel for E_d (default 4096)");
+    cmd->add_option("--direct-samples", o.solve.direct_sampling.max_samples, "Most light samples per texel for E_d (default 1024)");
+    cmd->add_option("--irradiance-noise", o.solve.direct_sampling.target_noise,
+                    "Relative noise E_d and E_i are sampled to at least (default 0.003); see --noise-budget");
+    cmd->add_option("--noise-budget", o.solve.noise_budget,
+                    "Irradiance noise as a share of the observed radiance's own noise (default 0.25; 0: fixed 0.3 %)");
+    cmd->add_option("--indirect-smoothing", o.solve.indirect_smoothing,
+                    "Smooth gathered E_i over the surface, Gaussian sigma in texels (default 1.5; 0: off)");
 }
 
 void finish_job_options(JobArgs& a, const Common& c) {
@@ -236,6 +243,9 @@ void finish_job_options(JobArgs& a, const Common& c) {
     else throw Error(ErrorKind::Usage, fmt::format("--hole-fill must be inpaint or none, got '{}'", a.hole_fill));
     o.bake.reject_mixed = !a.no_mixed_rejection;
     o.solve.solver = solve::parse_solver(a.solver);
+    if (!(o.solve.direct_sampling.target_noise > 0.0f && o.solve.direct_sampling.target_noise < 1.0f))
+        throw Error(ErrorKind::Usage, fmt::format("--irradiance-noise must lie in (0, 1), got {}", o.solve.direct_sampling.target_noise));
+    o.solve.gather_sampling.target_noise = o.solve.direct_sampling.target_noise;
     if (a.fixed_point_source == "gather") o.solve.fixed_point_source = solve::IndirectSource::Gather;
     else if (a.fixed_point_source == "trace") o.solve.fixed_point_source = solve::IndirectSource::LightTrace;
     else throw Error(ErrorKind::Usage, fmt::format("--fixed-point-source must be gather or trace, got '{}'", a.fixed_point_source));

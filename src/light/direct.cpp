@@ -3,6 +3,8 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <span>
+#include <vector>
 
 #include "delight/core/parallel.h"
 #include "delight/light/irradiance.h"
@@ -45,23 +47,32 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                 const uint64_t key = (uint64_t(shape) << 40) ^ uint64_t(i);
                 detail::TexelPoints seq_light(sobol, o.seed, key * 2 + 0), seq_env(sobol, o.seed, key * 2 + 1);
                 detail::BatchMeans conv;
+                thread_local EmitterSampler::Local local;
+                thread_local std::vector<trace::TRay> rays;
+                thread_local std::vector<Vec3d> contrib;
+                thread_local std::vector<uint8_t> hit;
+                rays.resize(std::size_t(2 * o.batch));
+                contrib.resize(rays.size());
+                hit.resize(rays.size());
+                if (has_lights) lights.prepare(p, local);
                 uint64_t k = 0;
                 const double fl = floor ? double(image::luminance(floor->rgb(x, y))) : 0.0;
                 for (uint64_t round = 0; !converged(conv, o, fl); ++round) {
                     seq_light.rotate(round);
                     seq_env.rotate(round);
                     Vec3d batch{0, 0, 0};
+                    // Shadow rays of the batch first, traced together (they share the origin).
+                    std::size_t nr = 0;
                     for (int b = 0; b < o.batch; ++b, ++k) {
                         float u[3];
                         if (has_lights) {
                             seq_light.point(uint32_t(b), u);
-                            LightSample ls = lights.sample(p, u[0], u[1], u[2]);
+                            LightSample ls = lights.sample(local, u[0], u[1], u[2]);
                             float cos_s = dot(ns, ls.wi), cos_g = dot(ng, ls.wi);
                             if (ls.pdf > 0.0f && cos_s > 0.0f && cos_g > 0.0f) {
                                 float tmax = ls.delta ? ls.dist * (1.0f - 1e-5f) : ls.dist * (1.0f - 1e-4f);
-                                trace::TRay r{trace::Tracer::offset_origin(p, ng, ls.wi), ls.wi, 0.0f, tmax};
-                                ++local_rays;
-                                if (!tracer.occluded(r)) batch += Vec3d(ls.value) * double(cos_s / ls.pdf);
+                                rays[nr] = {trace::Tracer::offset_origin(p, ng, ls.wi), ls.wi, 0.0f, tmax};
+                                contrib[nr++] = Vec3d(ls.value) * double(cos_s / ls.pdf);
                             }
                         }
                         if (has_env) {
@@ -70,11 +81,16 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                             detail::cosine_hemisphere(u[0], u[1], &lx, &ly, &lz);
                             Vec3f d = frame.to_world({lx, ly, lz});
                             if (dot(d, ng) > 0.0f) {
-                                trace::TRay r{trace::Tracer::offset_origin(p, ng, d), d, 0.0f, INFINITY};
-                                ++local_rays;
-                                if (!tracer.occluded(r)) batch += Vec3d(env) * kPi;
+                                rays[nr] = {trace::Tracer::offset_origin(p, ng, d), d, 0.0f, INFINITY};
+                                contrib[nr++] = Vec3d(env) * kPi;
                             }
                         }
+                    }
+                    if (nr) {
+                        tracer.occluded(std::span<const trace::TRay>(rays.data(), nr), std::span<uint8_t>(hit.data(), nr), true);
+                        local_rays += nr;
+                        for (std::size_t r = 0; r < nr; ++r)
+                            if (!hit[r]) batch += contrib[r];
                     }
                     conv.add(batch, o.batch);
                 }

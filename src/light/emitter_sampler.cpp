@@ -36,28 +36,39 @@ Vec3d ortho_towards(const Vec3d& v, const Vec3d& w) {
     return l > 0.0 ? o / l : Vec3d{0.0, 0.0, 0.0};
 }
 
-/// A direction uniform in the spherical triangle (a, b, c) (unit vectors) of area `area`, from
+/// Uniform sampling of the spherical triangle (a, b, c) (unit vectors) of area `area`, after
 /// Arvo's "Stratified sampling of spherical triangles" (SIGGRAPH 1995): u1 picks the
 /// sub-triangle area, u2 the position along the arc from b. Only the angle at a is needed; its
-/// sine and cosine come from the edge-plane normals, so one sincos is the only transcendental.
-Vec3d sample_spherical_triangle(const Vec3d& a, const Vec3d& b, const Vec3d& c, double area, double u1, double u2) {
-    Vec3d n1 = cross(a, b), n2 = cross(a, c);
-    double l12 = length(n1) * length(n2);
-    if (!(l12 > 0.0)) return b;
-    double ca = std::clamp(dot(n1, n2) / l12, -1.0, 1.0);  // cos α, α in [0, π]
-    double sa = std::sqrt(std::max(0.0, 1.0 - ca * ca));
-    double sh = std::sin(u1 * area), ch = std::cos(u1 * area);
-    double s = sh * ca - ch * sa;  // sin(Â − α)
-    double t = ch * ca + sh * sa;  // cos(Â − α)
-    double u = t - ca, v = s + sa * dot(a, b);
-    double den = (v * s + u * t) * sa;
-    double q = den != 0.0 ? ((v * t - u * s) * ca - v) / den : 1.0;
-    q = std::clamp(q, -1.0, 1.0);
-    // c_hat: the third vertex of the sub-triangle of area Â, on the arc from a to c.
-    Vec3d c_hat = a * q + ortho_towards(a, c) * std::sqrt(std::max(0.0, 1.0 - q * q));
-    double z = std::clamp(1.0 - u2 * (1.0 - dot(c_hat, b)), -1.0, 1.0);
-    return b * z + ortho_towards(b, c_hat) * std::sqrt(std::max(0.0, 1.0 - z * z));
-}
+/// sine and cosine come from the edge-plane normals. What depends only on the triangle is set up
+/// once (13 numbers: a, b, ortho(a, c), cos α, sin α, a·b, area); a sample costs one sincos.
+struct SphericalSetup {
+    static std::array<double, 13> make(const Vec3d& a, const Vec3d& b, const Vec3d& c, double area) {
+        std::array<double, 13> s{};
+        Vec3d n1 = cross(a, b), n2 = cross(a, c);
+        double l12 = length(n1) * length(n2);
+        Vec3d oac = ortho_towards(a, c);
+        double ca = l12 > 0.0 ? std::clamp(dot(n1, n2) / l12, -1.0, 1.0) : 2.0;  // 2: degenerate, return b
+        double sa = std::sqrt(std::max(0.0, 1.0 - std::min(ca * ca, 1.0)));
+        s = {a.x, a.y, a.z, b.x, b.y, b.z, oac.x, oac.y, oac.z, ca, sa, dot(a, b), area};
+        return s;
+    }
+    static Vec3d sample(const std::array<double, 13>& st, double u1, double u2) {
+        const Vec3d a{st[0], st[1], st[2]}, b{st[3], st[4], st[5]}, oac{st[6], st[7], st[8]};
+        const double ca = st[9], sa = st[10], ab = st[11], area = st[12];
+        if (ca > 1.5) return b;
+        double sh = std::sin(u1 * area), ch = std::cos(u1 * area);
+        double s = sh * ca - ch * sa;  // sin(Â − α)
+        double t = ch * ca + sh * sa;  // cos(Â − α)
+        double u = t - ca, v = s + sa * ab;
+        double den = (v * s + u * t) * sa;
+        double q = den != 0.0 ? ((v * t - u * s) * ca - v) / den : 1.0;
+        q = std::clamp(q, -1.0, 1.0);
+        // c_hat: the third vertex of the sub-triangle of area Â, on the arc from a to c.
+        Vec3d c_hat = a * q + oac * std::sqrt(std::max(0.0, 1.0 - q * q));
+        double z = std::clamp(1.0 - u2 * (1.0 - dot(c_hat, b)), -1.0, 1.0);
+        return b * z + ortho_towards(b, c_hat) * std::sqrt(std::max(0.0, 1.0 - z * z));
+    }
+};
 
 }  // namespace
 
@@ -94,6 +105,10 @@ EmitterSampler::EmitterSampler(const scene::Scene& scene) : m_mesh_light(scene.m
             continue;
         }
         light.count = uint32_t(mesh.triangles.size());
+        if (light.count <= kSmallLight) {
+            light.local = m_local_triangles;
+            m_local_triangles += light.count;
+        }
         light.inv_area = float(1.0 / total);
         for (double r : running) m_cdf.push_back(float(r / total));
         m_cdf.back() = 1.0f;
@@ -143,9 +158,51 @@ double EmitterSampler::select_pdf(const Light& light, uint32_t i, const Vec3d& p
     return total > 0.0 ? weight_i / total : 0.0;
 }
 
+void EmitterSampler::prepare_light(std::size_t k, Local& local) const {
+    const Light& light = m_lights[k];
+    if (light.type != scene::Emitter::Type::Area || light.count > kSmallLight) return;
+    const Vec3d P(local.p);
+    double total = 0.0;
+    for (uint32_t j = 0; j < light.count; ++j) {
+        const Triangle& t = m_triangles[light.first + j];
+        Strategy st = strategy(t, P);
+        local.weight[light.local + j] = st.weight;
+        local.omega[light.local + j] = st.omega;
+        total += st.weight;
+        if (st.omega > 0.0) {
+            const Vec3d a = Vec3d(t.p0) - P, b = a + Vec3d(t.e1), c = a + Vec3d(t.e2);
+            local.sph[light.local + j] = SphericalSetup::make(normalize(a), normalize(b), normalize(c), st.omega);
+        }
+    }
+    local.total[k] = total;
+}
+
+void EmitterSampler::prepare(const Vec3f& p, Local& local) const {
+    local.p = p;
+    local.total.assign(m_lights.size(), 0.0);
+    local.weight.resize(m_local_triangles);
+    local.omega.resize(m_local_triangles);
+    local.sph.resize(m_local_triangles);
+    for (std::size_t k = 0; k < m_lights.size(); ++k) prepare_light(k, local);
+}
+
 LightSample EmitterSampler::sample(const Vec3f& p, float u0, float u1, float u2) const {
+    // One sample from a point: prepare only the light that u0 chooses.
+    thread_local Local local;
+    if (m_lights.empty()) return {};
+    local.p = p;
+    if (local.total.size() != m_lights.size()) local.total.assign(m_lights.size(), 0.0);
+    local.weight.resize(m_local_triangles);
+    local.omega.resize(m_local_triangles);
+    local.sph.resize(m_local_triangles);
+    prepare_light(std::min(m_lights.size() - 1, std::size_t(u0 * float(m_lights.size()))), local);
+    return sample(local, u0, u1, u2);
+}
+
+LightSample EmitterSampler::sample(const Local& local, float u0, float u1, float u2) const {
     LightSample s;
     if (m_lights.empty()) return s;
+    const Vec3f p = local.p;
     std::size_t n = m_lights.size();
     std::size_t k = std::min(n - 1, std::size_t(u0 * float(n)));
     const Light& light = m_lights[k];
@@ -154,22 +211,21 @@ LightSample EmitterSampler::sample(const Vec3f& p, float u0, float u1, float u2)
         std::size_t i = 0;
         double v1 = 0.5, select = 0.0;
         Strategy st;
+        const std::array<double, 13>* sph = nullptr;
         if (light.count <= kSmallLight) {
             // Few triangles (rectangles, cube faces): choose one by its (estimated) solid angle
             // seen from p, so that near and far halves of a big quad are not chosen alike.
-            Strategy all[kSmallLight];
-            double total = 0.0;
-            for (uint32_t j = 0; j < light.count; ++j) {
-                all[j] = strategy(m_triangles[light.first + j], P);
-                total += all[j].weight;
-            }
+            const double* w = local.weight.data() + light.local;
+            double total = local.total[k];
             if (!(total > 0.0)) return s;
             double target = double(u1) * total, run = 0.0;
-            for (i = 0; i + 1 < light.count && run + all[i].weight <= target; ++i) run += all[i].weight;
-            if (!(all[i].weight > 0.0)) return s;
-            v1 = std::clamp((target - run) / all[i].weight, 0.0, 1.0);
-            select = all[i].weight / total;
-            st = all[i];
+            for (i = 0; i + 1 < light.count && run + w[i] <= target; ++i) run += w[i];
+            if (!(w[i] > 0.0)) return s;
+            v1 = std::clamp((target - run) / w[i], 0.0, 1.0);
+            select = w[i] / total;
+            st.weight = w[i];
+            st.omega = local.omega[light.local + i];
+            sph = &local.sph[light.local + i];
         } else {
             // Triangle by area (u1 is reused inside the chosen CDF bin, so the pair stays uniform).
             const float* cdf = m_cdf.data() + light.first;
@@ -183,13 +239,15 @@ LightSample EmitterSampler::sample(const Vec3f& p, float u0, float u1, float u2)
         }
         const Triangle& t = m_triangles[light.first + i];
         const Vec3d p0(t.p0), e1(t.e1), e2(t.e2), n(t.n);
-        const Vec3d a = p0 - P, b = a + e1, c = a + e2;
+        const Vec3d a = p0 - P;
         const double omega = st.omega;
         Vec3d q;
         if (omega > 0.0) {
             // Uniform in the triangle's solid angle (Arvo 1995): the integrand left is only the
             // receiver's cosine, which matters for big lights close by.
-            Vec3d w = sample_spherical_triangle(normalize(a), normalize(b), normalize(c), omega, v1, u2);
+            std::array<double, 13> setup;
+            if (!sph) setup = SphericalSetup::make(normalize(a), normalize(a + e1), normalize(a + e2), omega);
+            Vec3d w = SphericalSetup::sample(sph ? *sph : setup, v1, u2);
             double dn = dot(w, n);
             if (!(dn < 0.0)) return s;
             double tq = dot(a, n) / dn;

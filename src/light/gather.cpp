@@ -25,7 +25,9 @@ Color lookup_bilinear(const image::Image& map, const atlas::Atlas& at, uint32_t 
 
 image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tracer, const RadianceField& field,
                              std::size_t shape, const atlas::TexelMap& texels, const SamplingOptions& o,
-                             const image::Image* reference, EstimatorStats* stats) {
+                             const image::Image* reference, EstimatorStats* stats, const std::vector<float>* noise_scale,
+                             std::vector<float>* hit_distance) {
+    if (hit_distance) hit_distance->assign(texels.kind.size(), INFINITY);
     auto t0 = std::chrono::steady_clock::now();
     const scene::Mesh& mesh = scene.meshes[shape];
     const int n = texels.size;
@@ -48,8 +50,11 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
                 const uint64_t key = (uint64_t(shape) << 40) ^ uint64_t(i) ^ 0x9e3779b97f4a7c15ULL;
                 detail::TexelPoints seq(sobol, o.seed, key);
                 double ref = reference ? double(image::luminance(reference->rgb(x, y))) : 0.0;
+                const double target = double(o.target_noise) * (noise_scale ? double((*noise_scale)[i]) : 1.0);
                 detail::BatchMeans bm;
                 uint64_t k = 0;
+                double inv_dist = 0.0;
+                uint64_t hits = 0;
                 for (uint64_t round = 0;; ++round) {
                     seq.rotate(round);
                     Vec3d batch{0, 0, 0};
@@ -60,9 +65,11 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
                         detail::cosine_hemisphere(u[0], u[1], &lx, &ly, &lz);
                         Vec3f d = frame.to_world({lx, ly, lz});
                         if (dot(d, ng) <= 0.0f) continue;  // below the surface: no light from there
-                        trace::Hit hit = tracer.intersect({trace::Tracer::offset_origin(p, ng, d), d, 0.0f, INFINITY});
+                        trace::Hit hit = tracer.intersect({trace::Tracer::offset_origin(p, ng, d), d, 0.0f, INFINITY}, false);
                         ++local_rays;
                         if (!hit.valid) continue;
+                        inv_dist += 1.0 / std::max(double(hit.t), 1e-12);
+                        ++hits;
                         const std::size_t s = hit.shape;
                         bool front = dot(d, hit.ng) < 0.0f;
                         if (!front && !twosided[s]) continue;  // the back of a one-sided surface is black
@@ -75,9 +82,10 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
                     }
                     bm.add(batch, o.batch, kPi);
                     if (k >= uint64_t(o.max_samples)) { ++local_capped; break; }
-                    if (k >= uint64_t(o.min_samples) && bm.std_error() <= o.target_noise * (bm.mean + ref)) break;
+                    if (k >= uint64_t(o.min_samples) && bm.std_error() <= target * (bm.mean + ref)) break;
                 }
                 out.set_rgb(x, y, Color(bm.estimate() * kPi));
+                if (hit_distance && hits) (*hit_distance)[i] = float(double(hits) / inv_dist);
                 counters.add(local_rays, local_rays, 1, local_capped);
     });
     counters.write(stats, t0);

@@ -183,11 +183,20 @@ uint64_t gather_all(const scene::Scene& scene, const trace::Tracer& tracer, std:
         if (!s.solved) continue;
         light::SamplingOptions so = o.gather_sampling;
         so.seed = mix64(o.seed ^ (uint64_t(round) << 32) ^ 0x51ed2701u);
+        if (s.target_noise > 0.0) so.target_noise = float(s.target_noise);
         light::EstimatorStats st;
         // The noise scale: E_d, or π L_obs where more (a lower bound of E_d + E_i since ρ ≤ 1).
         image::Image ref = s.direct;
         for (std::size_t i = 0; i < ref.data().size(); ++i) ref.data()[i] = std::max(ref.data()[i], kPiF * s.observed.radiance.data()[i]);
-        s.indirect = light::gather_indirect(scene, tracer, field, s.shape, s.texels, so, &ref, &st);
+        // Smoothing (the one-pass gather only, see SolveOptions::indirect_smoothing): each texel
+        // needs `gain` times less precision before it.
+        const float sigma = o.solver == Solver::Gather ? o.indirect_smoothing : 0.0f;
+        std::vector<float> gain = light::smoothing_gain(s.texels, sigma), reach;
+        image::Image raw = light::gather_indirect(scene, tracer, field, s.shape, s.texels, so, &ref, &st, &gain, &reach);
+        // E_i bends where other surfaces are close: there the kernel narrows to a share κ of the
+        // harmonic mean distance R to the gather's hits.
+        for (float& r : reach) r *= float(o.smoothing_reach);
+        s.indirect = light::smooth_on_surface(raw, s.texels, sigma, &reach);
         rays += st.rays;
         log::debug("gather {}: {} texels, {:.0f} rays/texel, {} capped, {:.2f} s", scene.meshes[s.shape].id, st.texels,
                    st.texels ? double(st.rays) / double(st.texels) : 0.0, st.capped, st.seconds);
@@ -209,6 +218,26 @@ uint64_t trace_all(const scene::Scene& scene, const trace::Tracer& tracer, std::
         if (s.solved) s.indirect = r.indirect[s.shape];
     log::debug("light tracing: {} photons, {} rays, {:.2f} s", r.photons, r.rays, r.seconds);
     return r.rays;
+}
+
+/// Typical relative standard error of the observed radiance: the median over the texels seen by
+/// at least 3 cameras of sqrt(var / (n − 1)) / L (luminance-weighted). 0 when no texel qualifies.
+double observation_noise(const ShapeData& s) {
+    std::vector<float> rel;
+    const int n = s.texels.size;
+    if (s.observed.count.empty() || s.observed.variance.empty()) return 0.0;
+    for (std::size_t i = 0; i < s.observed.state.size(); ++i) {
+        if (!observed(s, i)) continue;
+        int x = int(i % std::size_t(n)), y = int(i / std::size_t(n));
+        float cnt = s.observed.count.at(x, y, 0);
+        if (cnt < 3.0f) continue;
+        float L = image::luminance(s.observed.radiance.rgb(x, y));
+        float var = image::luminance(s.observed.variance.rgb(x, y));
+        if (L > 0.0f && var >= 0.0f) rel.push_back(std::sqrt(var / (cnt - 1.0f)) / L);
+    }
+    if (rel.empty()) return 0.0;
+    std::nth_element(rel.begin(), rel.begin() + std::ptrdiff_t(rel.size() / 2), rel.end());
+    return double(rel[rel.size() / 2]);
 }
 
 /// Quartile fences over the error of observed texels (luminance): true = outlier.
@@ -234,8 +263,19 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
     light::EmitterSampler lights(scene);
     for (auto& s : shapes) {
         if (!s.solved) continue;
+        s.observation_noise = observation_noise(s);
+        s.target_noise = o.direct_sampling.target_noise;
+        if (o.noise_budget > 0.0)
+            s.target_noise = std::clamp(o.noise_budget * s.observation_noise, double(o.direct_sampling.target_noise),
+                                        std::max(double(o.max_target_noise), double(o.direct_sampling.target_noise)));
+        log::info("{}: observed radiance noise {:.2f} % per texel (median) -> irradiance sampled to {:.2f} %",
+                  scene.meshes[s.shape].id, 100.0 * s.observation_noise, 100.0 * s.target_noise);
+    }
+    for (auto& s : shapes) {
+        if (!s.solved) continue;
         light::SamplingOptions so = o.direct_sampling;
         so.seed = mix64(o.seed ^ 0xd1ec7);
+        so.target_noise = float(s.target_noise);
         light::EstimatorStats st;
         // π L_obs ≤ E_d + E_i (ρ ≤ 1): the scale E_d's noise is measured against.
         image::Image floor = s.observed.radiance;

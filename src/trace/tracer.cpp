@@ -192,7 +192,7 @@ inline void read_hit(const RTCRayHit& e, Hit& hit) {
 }
 }  // namespace
 
-Hit Tracer::intersect(const TRay& ray) const {
+Hit Tracer::intersect(const TRay& ray, bool full) const {
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
     RTCRayHit rh;
@@ -200,7 +200,17 @@ Hit Tracer::intersect(const TRay& ray) const {
     rtcIntersect1(m_impl->scene, &ctx, &rh);
     Hit hit;
     read_hit(rh, hit);
-    if (hit.valid) complete(hit);
+    if (!hit.valid) return hit;
+    if (full) {
+        complete(hit);
+    } else {
+        const scene::Mesh& mesh = m_scene.meshes[hit.shape];
+        const auto& tri = mesh.triangles[hit.triangle];
+        const Vec3f& p0 = mesh.positions[tri[0]];
+        Vec3f n = cross(mesh.positions[tri[1]] - p0, mesh.positions[tri[2]] - p0);
+        float len = length(n);
+        hit.ng = len > 0.0f ? n / len : Vec3f{0.0f, 0.0f, 1.0f};
+    }
     return hit;
 }
 
@@ -231,12 +241,13 @@ void Tracer::intersect(std::span<const TRay> rays, std::span<Hit> hits) const {
     }
 }
 
-void Tracer::occluded(std::span<const TRay> rays, std::span<uint8_t> result) const {
+void Tracer::occluded(std::span<const TRay> rays, std::span<uint8_t> result, bool coherent) const {
     if (result.size() != rays.size())
         throw Error(ErrorKind::Usage,
                     fmt::format("Tracer::occluded: {} rays but {} results", rays.size(), result.size()));
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
+    if (coherent) ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     alignas(64) RTCRay buf[kStreamChunk];
     for (std::size_t base = 0; base < rays.size(); base += kStreamChunk) {
         std::size_t n = std::min(kStreamChunk, rays.size() - base);

@@ -66,3 +66,26 @@ TEST(Sobol, IntegratesSmoothFunctionsFast) {
     }
     EXPECT_LT(worst, 2e-3);  // plain Monte Carlo with 256 samples: ~4 % (1σ ≈ 2 %)
 }
+
+TEST(Sobol, ByteTablesEqualTheBitwiseDefinition) {
+    // raw(i) is the XOR of the direction numbers of i's set bits; the tables must give exactly that.
+    Sobol3 s;
+    uint32_t v[3][32];
+    for (int k = 0; k < 32; ++k) v[0][k] = 1u << (31 - k);
+    v[1][0] = 1u << 31;
+    for (int k = 1; k < 32; ++k) v[1][k] = v[1][k - 1] ^ (v[1][k - 1] >> 1);
+    v[2][0] = 1u << 31;
+    v[2][1] = 3u << 30;
+    for (int k = 2; k < 32; ++k) v[2][k] = v[2][k - 1] ^ v[2][k - 2] ^ (v[2][k - 2] >> 2);
+    uint32_t i = 0x9e3779b9u;
+    for (int n = 0; n < 20000; ++n) {
+        i = i * 1664525u + 1013904223u;
+        uint32_t idx = n < 1000 ? uint32_t(n) : i;
+        for (int d = 0; d < 3; ++d) {
+            uint32_t x = 0;
+            for (int k = 0; k < 32; ++k)
+                if (idx & (1u << k)) x ^= v[d][k];
+            ASSERT_EQ(s.raw(idx, d), x) << "index " << idx << " dim " << d;
+        }
+    }
+}

@@ -18,13 +18,20 @@ public:
         m_v[2][0] = 1u << 31;
         m_v[2][1] = 3u << 30;
         for (int k = 2; k < 32; ++k) m_v[2][k] = m_v[2][k - 1] ^ m_v[2][k - 2] ^ (m_v[2][k - 2] >> 2);
+        // raw() by bytes: the XOR of the direction numbers of every set bit of one index byte.
+        for (int d = 0; d < 3; ++d)
+            for (int b = 0; b < 4; ++b)
+                for (uint32_t v = 0; v < 256; ++v) {
+                    uint32_t x = 0;
+                    for (int k = 0; k < 8; ++k)
+                        if (v & (1u << k)) x ^= m_v[d][8 * b + k];
+                    m_t[d][b][v] = x;
+                }
     }
     /// Unscrambled coordinate `dim` of point `i`, as 32-bit fixed point.
     uint32_t raw(uint32_t i, int dim) const {
-        uint32_t x = 0;
-        for (int k = 0; i; ++k, i >>= 1)
-            if (i & 1u) x ^= m_v[dim][k];
-        return x;
+        const auto& t = m_t[dim];
+        return t[0][i & 255u] ^ t[1][(i >> 8) & 255u] ^ t[2][(i >> 16) & 255u] ^ t[3][i >> 24];
     }
     /// Point i of the set scrambled by `seed` (index shuffled and every dimension Owen-scrambled,
     /// after Burley 2020, "Practical hash-based Owen scrambling").
@@ -60,6 +67,7 @@ private:
         return reverse(x);
     }
     std::array<std::array<uint32_t, 32>, 3> m_v{};
+    std::array<std::array<std::array<uint32_t, 256>, 4>, 3> m_t{};  ///< per dimension and index byte
 };
 
 }  // namespace delight

@@ -2,6 +2,7 @@
 /// Next-event estimation over a scene's emitters (area lights: a
 /// triangle chosen by area, then a direction uniform in its solid angle; point and spot lights),
 /// and the matching solid-angle pdf for BSDF-sampled hits on area lights (needed by MIS).
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -23,7 +24,16 @@ struct LightSample {
 
 /// Emitters that next-event estimation samples, with per-light precomputed data.
 class EmitterSampler {
+
 public:
+    /// What `sample` needs about the small area lights as seen from one point (which triangle to
+    /// choose and how to sample it), computed once by `prepare` for many samples from that point.
+    struct Local {
+        Vec3f p;
+        std::vector<double> total;                 ///< per light: sum of its triangles' weights
+        std::vector<double> weight, omega;         ///< per triangle of a small area light
+        std::vector<std::array<double, 13>> sph;   ///< per such triangle: spherical sampling setup
+    };
     explicit EmitterSampler(const scene::Scene& scene);
 
     /// True when there is at least one light to sample.
@@ -31,6 +41,9 @@ public:
     /// Samples a light and a point on it as seen from `p`; u0 chooses the light, (u1, u2) the point.
     /// pdf = 0 when the sample is useless (back of an area light, degenerate).
     LightSample sample(const Vec3f& p, float u0, float u1, float u2) const;
+    /// The same from a prepared point: identical results, much less work per sample.
+    void prepare(const Vec3f& p, Local& local) const;
+    LightSample sample(const Local& local, float u0, float u1, float u2) const;
     /// Light index of mesh `shape` when it is a sampled area light, else −1.
     int light_of_mesh(uint32_t shape) const {
         return shape < m_mesh_light.size() ? m_mesh_light[shape] : -1;
@@ -60,6 +73,7 @@ private:
         const scene::Emitter* emitter = nullptr;  // spot: for spot_factor and to_world
         Transform world_to_local;                 // spot
         uint32_t first = 0, count = 0;            // area: range in m_triangles / m_cdf
+        uint32_t local = 0;                       // small area light: first entry in Local's per-triangle arrays
         float inv_area = 0;                       // area: 1 / total area
     };
     /// How triangle t is sampled from p: `weight` chooses among a small light's triangles (an
@@ -71,6 +85,8 @@ private:
         double weight = 0.0, omega = 0.0;
     };
     static Strategy strategy(const Triangle& t, const Vec3d& p);
+    /// Fills local's entries of light k (a small area light; others need nothing) for local.p.
+    void prepare_light(std::size_t k, Local& local) const;
     /// Probability of choosing triangle i of `light` from p (weight_i: its strategy weight).
     double select_pdf(const Light& light, uint32_t i, const Vec3d& p, double weight_i) const;
 
@@ -78,6 +94,7 @@ private:
     std::vector<Triangle> m_triangles;
     std::vector<float> m_cdf;        // per area light, normalised running sums (last = 1)
     std::vector<int> m_mesh_light;   // mesh index → light index or −1
+    uint32_t m_local_triangles = 0;  // triangles of small area lights (Local's array sizes)
     float m_select_pdf = 0;          // uniform choice among lights
     Color m_environment{0.f};
     bool m_has_environment = false;

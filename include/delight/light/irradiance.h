@@ -50,10 +50,28 @@ struct RadianceField {
 /// E_i per texel = ∫ L(hit(p, ω)) cos θ dω over the hemisphere of the texel's normal, by
 /// cosine-weighted low-discrepancy rays: π · mean of L at the hits. Hits on back faces of
 /// one-sided surfaces and escaping rays give 0 (the environment is direct light). Sampling stops
-/// when the standard error is below target_noise × (E_i + reference), reference = E_d if given.
+/// when the standard error is below target_noise × noise_scale[texel] × (E_i + reference),
+/// reference = E_d if given, noise_scale (if given) e.g. the `smoothing_gain` of a later smoothing.
+/// hit_distance (if given) receives per texel the harmonic mean distance to what the rays hit
+/// (Ward's R: E_i changes by about d / R over a distance d; INFINITY where nothing was hit).
 image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tracer, const RadianceField& field,
                              std::size_t shape, const atlas::TexelMap& texels, const SamplingOptions& options,
-                             const image::Image* reference = nullptr, EstimatorStats* stats = nullptr);
+                             const image::Image* reference = nullptr, EstimatorStats* stats = nullptr,
+                             const std::vector<float>* noise_scale = nullptr, std::vector<float>* hit_distance = nullptr);
+
+/// Smooths a quantity that varies slowly over the surface (E_i): per surface texel, the mean of
+/// the surface texels around it (in the atlas, so within its chart or across a seam) weighted by
+/// a Gaussian of `sigma_texels` texel sizes in world distance, cut at 3σ; neighbours whose normal
+/// differs by more than ~25° do not count (creases keep their sides apart). The value kept is
+/// that of a local linear fit (no first-order bias where the neighbourhood is one-sided).
+/// max_sigma (world units, per texel) narrows the kernel, e.g. to a share of `hit_distance`
+/// near other surfaces, where E_i bends. σ ≤ 0: unchanged.
+image::Image smooth_on_surface(const image::Image& values, const atlas::TexelMap& texels, float sigma_texels,
+                               const std::vector<float>* max_sigma = nullptr);
+
+/// Per texel, by how much that smoothing divides the standard deviation of independent noise:
+/// sqrt(effective number of texels averaged) = Σw / sqrt(Σw²) (1 where nothing is averaged).
+std::vector<float> smoothing_gain(const atlas::TexelMap& texels, float sigma_texels);
 
 /// Bilinear lookup of a texture-space map at barycentrics of a triangle (texel centres at
 /// (i + 0.5) / size, clamped at the map's edges: the maps are dilated beyond the charts).

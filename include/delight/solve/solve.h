@@ -38,8 +38,24 @@ struct SolveOptions {
     double first_guess_share = 0.5;  ///< paper: E_i⁰ = share · E_d (share of the scene mean where E_d = 0)
     bool outlier_fences = true;      ///< paper: quartile fences exclude outliers from the correction
     IndirectSource fixed_point_source = IndirectSource::Gather;
-    light::SamplingOptions direct_sampling{};   ///< E_d
-    light::SamplingOptions gather_sampling{.batch = 32, .min_samples = 64, .max_samples = 1024, .target_noise = 0.003f};
+    /// Irradiance error budget: E_d and E_i are sampled until their relative standard error is
+    /// below noise_budget × the observed radiance's own relative noise (the shape's median, from
+    /// the spread between cameras), within [sampling target_noise, max_target_noise]. Both add
+    /// in quadrature to the error the images already cause: 0.25 each adds ≈ 6 % to it.
+    /// 0: the fixed target_noise of the sampling options.
+    double noise_budget = 0.25;
+    float max_target_noise = 0.01f;
+    /// The gather solver smooths its E_i over the surface (local linear fit under a Gaussian, σ in
+    /// texels; 0: not) — E_i varies slowly, so each texel needs fewer rays for the same noise.
+    /// Measured on the closed-box test (σ = 5 % of a wall): gather bias −0.26 % → −0.06 %, mean
+    /// |error| 1.94 % → 1.69 %. Not applied in fixed-point: there it moved the (pre-existing)
+    /// offset of that solver from +0.49 % to +0.75 %, not yet understood.
+    float indirect_smoothing = 1.5f;
+    /// …with σ at most this share κ of the harmonic mean distance to the surfaces the gather hit
+    /// (Ward's R: E_i bends near other surfaces).
+    double smoothing_reach = 0.1;
+    light::SamplingOptions direct_sampling{.batch = 16, .min_samples = 64, .max_samples = 1024, .target_noise = 0.003f};
+    light::SamplingOptions gather_sampling{.batch = 16, .min_samples = 32, .max_samples = 1024, .target_noise = 0.003f};
 };
 
 /// One shape being solved (or, for emitters, only providing its observed radiance).
@@ -52,6 +68,8 @@ struct ShapeData {
     image::Image direct, indirect;    ///< E_d, E_i (RGB)
     image::Image albedo;              ///< ρ (RGB), holes filled, gutters dilated
     image::Image error;               ///< relative error of L_render against L_obs (RGB), observed texels
+    double observation_noise = 0.0;   ///< typical relative standard error of the observed radiance (0: unknown)
+    double target_noise = 0.0;        ///< relative noise the irradiance estimates were sampled to
 };
 
 /// Figures of one iteration (or of the one pass).

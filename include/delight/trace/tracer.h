@@ -38,14 +38,16 @@ public:
     Tracer(const Tracer&) = delete;
     Tracer& operator=(const Tracer&) = delete;
 
-    /// Closest hit along the ray within [tmin, tmax].
-    Hit intersect(const TRay& ray) const;
+    /// Closest hit along the ray within [tmin, tmax]. With `full` false only shape, triangle, t,
+    /// barycentrics and the geometric normal are filled (p, ns, uv are not): cheaper.
+    Hit intersect(const TRay& ray, bool full = true) const;
     /// True when anything lies along the ray within [tmin, tmax].
     bool occluded(const TRay& ray) const;
     /// Batched closest hits (Embree streams); hits.size() must equal rays.size().
     void intersect(std::span<const TRay> rays, std::span<Hit> hits) const;
-    /// Batched occlusion; result[i] = 1 when occluded.
-    void occluded(std::span<const TRay> rays, std::span<uint8_t> result) const;
+    /// Batched occlusion; result[i] = 1 when occluded. `coherent`: the rays share an origin or
+    /// a direction (Embree then traces them as packets).
+    void occluded(std::span<const TRay> rays, std::span<uint8_t> result, bool coherent = false) const;
 
     /// Fills shading normal, uv and position of a hit from (shape, triangle, b1, b2).
     void complete(Hit& hit) const;
