@@ -58,9 +58,11 @@ delight_module(light SOURCES src/light/emitter_sampler.cpp src/light/light_trace
 find_package(nlohmann_json REQUIRED)
 delight_module(pipeline SOURCES src/pipeline/recover.cpp PUBLIC delight_solve delight_export PRIVATE nlohmann_json::nlohmann_json)
 delight_module(render SOURCES src/render/render.cpp PUBLIC delight_light)
+delight_module(eval SOURCES src/eval/stats.cpp src/eval/albedo.cpp src/eval/images.cpp src/eval/evaluate.cpp
+               PUBLIC delight_render delight_bake delight_export PRIVATE nlohmann_json::nlohmann_json)
 
 add_executable(delight apps/delight/main.cpp)
-target_link_libraries(delight PRIVATE delight_render delight_pipeline)
+target_link_libraries(delight PRIVATE delight_render delight_pipeline delight_eval)
 target_compile_definitions(delight PRIVATE DELIGHT_VERSION="${PROJECT_VERSION}")
 if(TARGET CLI11::CLI11)
   target_link_libraries(delight PRIVATE CLI11::CLI11)

@@ -14,6 +14,7 @@
 #include "delight/core/error.h"
 #include "delight/core/log.h"
 #include "delight/core/parallel.h"
+#include "delight/eval/evaluate.h"
 #include "delight/image/image.h"
 #include "delight/pipeline/recover.h"
 #include "delight/render/render.h"
@@ -242,6 +243,22 @@ void finish_job_options(JobArgs& a, const Common& c) {
     if (o.images.empty() && o.image_overrides.empty()) throw Error(ErrorKind::Usage, "give the images with --images DIR or --image ID=FILE");
 }
 
+/// `evaluate`: options as given on the command line.
+struct EvaluateArgs {
+    eval::EvaluateOptions o;
+    std::vector<std::string> regions;  // VIEW:x,y,w,h or VIEW:shape=ID
+    bool no_render = false;
+};
+
+int cmd_evaluate(EvaluateArgs& a, const Common& c) {
+    a.o.defines = load_options(c).defines;
+    a.o.render = !a.no_render;
+    for (const std::string& r : a.regions) a.o.regions.push_back(eval::parse_region(r));
+    eval::EvaluationResult r = eval::evaluate(a.o);
+    std::fputs(eval::format_table(r).c_str(), stdout);
+    return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -288,6 +305,21 @@ int main(int argc, char** argv) {
                 "OUT/meshes/<shape>.obj, OUT/scene.xml (Mitsuba 3, textured) and OUT/report.json.\n"
                 "Examples:\n  delight recover examples/cornell-box/scene.xml --images examples/cornell-box/views -o out/recovered\n"
                 "  delight recover scene.xml --images views -o out --solver paper --photons 1e7 --iterations 5");
+    EvaluateArgs ea;
+    auto* ev = app.add_subcommand("evaluate", "Measure a recovered scene: albedo against the truth, re-renders against the inputs");
+    ev->add_option("out", ea.o.out, "Output folder of `delight recover`")->required();
+    ev->add_option("--truth", ea.o.truth, "The scene with the true reflectances (same shape ids); without it no albedo part");
+    ev->add_option("--images", ea.o.images, "Input image folder (default: the images OUT/report.json records)");
+    ev->add_option("--spp", ea.o.spp, "Re-render samples per pixel (default 32)");
+    ev->add_option("--seed", ea.o.seed, "Re-render random seed");
+    ev->add_option("--region", ea.regions, "Region statistics: VIEW:x,y,w,h or VIEW:shape=ID (repeatable; default: per shape, "
+                                           "its pixels in the view where it covers most)")->type_name("REGION");
+    ev->add_flag("--views", ea.o.views, "Also write OUT/views/<view>_{albedo,shading}.exr and <view>_error.png");
+    ev->add_flag("--no-render", ea.no_render, "Albedo part only (no re-render, no regions)");
+    add_common(ev, common);
+    ev->footer("Writes OUT/evaluation.json, OUT/eval/<view>_render.exr (and with --views OUT/views/...); prints a table.\n"
+               "Error image scale: relative luminance error (render - input) / (input + eps), blue -10 % .. red +10 %.\n"
+               "Example:\n  delight evaluate out/cbox --truth datasets/cbox/truth.xml --views");
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -308,6 +340,7 @@ int main(int argc, char** argv) {
             pipeline::recover(rc.o);
             return 0;
         }
+        if (*ev) return cmd_evaluate(ea, common);
     } catch (const Error& e) {
         std::fprintf(stderr, "%s\n", e.what());
         return e.exit_code();
