@@ -4,7 +4,9 @@ include(GoogleTest)
 # Unit tests: every tests/unit/*.cpp in one executable.
 file(GLOB DELIGHT_UNIT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
 add_executable(delight_unit ${DELIGHT_UNIT_SOURCES})
-target_link_libraries(delight_unit PRIVATE delight_render delight_pipeline GTest::gtest GTest::gtest_main)
+target_link_libraries(delight_unit PRIVATE delight_render delight_pipeline delight_report GTest::gtest GTest::gtest_main)
+# Modules' internal headers (src/<module>/*.h), for tests of their parts.
+target_include_directories(delight_unit PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(delight_unit PRIVATE
   DELIGHT_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   DELIGHT_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")

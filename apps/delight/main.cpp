@@ -17,6 +17,7 @@
 #include "delight/image/image.h"
 #include "delight/pipeline/recover.h"
 #include "delight/render/render.h"
+#include "delight/report/report.h"
 #include "delight/scene/scene.h"
 #include "delight/trace/tracer.h"
 
@@ -285,9 +286,16 @@ int main(int argc, char** argv) {
     add_job_options(rec, rc, true);
     add_common(rec, common);
     rec->footer("Writes OUT/textures/<shape>.{exr,png}, OUT/maps/<shape>_{radiance,direct,indirect,error,coverage}.exr,\n"
-                "OUT/meshes/<shape>.obj, OUT/scene.xml (Mitsuba 3, textured) and OUT/report.json.\n"
+                "OUT/meshes/<shape>.obj, OUT/scene.xml (Mitsuba 3, textured), OUT/report.json and OUT/report.html.\n"
+                "If only report.html fails, the rest is kept and the exit code is 3.\n"
                 "Examples:\n  delight recover examples/cornell-box/scene.xml --images examples/cornell-box/views -o out/recovered\n"
                 "  delight recover scene.xml --images views -o out --solver paper --photons 1e7 --iterations 5");
+    std::string report_out;
+    auto* rpt = app.add_subcommand("report", "Write OUT/report.html again from what OUT holds (recover writes it too)");
+    rpt->add_option("out", report_out, "Output folder of delight recover")->required();
+    add_common(rpt, common);
+    rpt->footer("Reads OUT/report.json (required), OUT/evaluation.json, the maps, meshes and images; writes one self-contained\n"
+                "HTML file (images embedded, no scripts, no network).\nExample:\n  delight report out/recovered");
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -305,7 +313,18 @@ int main(int argc, char** argv) {
         }
         if (*rec) {
             finish_job_options(rc, common);
-            pipeline::recover(rc.o);
+            pipeline::RecoverResult r = pipeline::recover(rc.o);
+            if (!r.report_error.empty()) {
+                // Everything else was written; say so, and fail, since a promised output is missing.
+                std::fprintf(stderr, "delight: %s/report.html not written: %s (all other outputs are complete; "
+                                     "`delight report %s` retries)\n",
+                             rc.o.out.c_str(), r.report_error.c_str(), rc.o.out.c_str());
+                return static_cast<int>(ErrorKind::IO);
+            }
+            return 0;
+        }
+        if (*rpt) {
+            report::write_report_html(report_out);
             return 0;
         }
     } catch (const Error& e) {

@@ -12,6 +12,7 @@
 #include "delight/export/mitsuba_xml.h"
 #include "delight/export/obj.h"
 #include "delight/image/image.h"
+#include "delight/report/report.h"
 #include "delight/trace/tracer.h"
 
 namespace delight::pipeline {
@@ -166,14 +167,14 @@ RecoverResult recover(const RecoverOptions& o) {
 
     nlohmann::json rep;
     rep["scene"] = fs::absolute(o.scene).string();
-    rep["images"] = o.images;
+    rep["images"] = o.images.empty() ? std::string() : fs::absolute(o.images).string();
     rep["solver"] = solve::solver_name(o.solve.solver);
     rep["options"] = {{"iterations", o.solve.iterations}, {"tolerance", o.solve.tolerance}, {"photons", o.solve.photons},
                       {"seed", o.solve.seed},             {"texture_size", o.atlas.texture_size},
                       {"texture_range", {o.atlas.min_size, o.atlas.max_size}}, {"padding", o.atlas.padding},
                       {"reject_mixed", o.bake.reject_mixed}};
     rep["captures"] = nlohmann::json::array();
-    for (const auto& c : in.captures) rep["captures"].push_back({{"sensor", c.name}, {"file", c.file}, {"masked_pixels", c.masked}});
+    for (const auto& c : in.captures) rep["captures"].push_back({{"sensor", c.name}, {"file", fs::absolute(c.file).string()}, {"masked_pixels", c.masked}});
     rep["shapes"] = nlohmann::json::object();
     for (const auto& s : result.shapes)
         rep["shapes"][s.id] = {{"texture_size", s.texture_size}, {"size_reason", s.size_reason}, {"texels", s.texels},
@@ -184,6 +185,14 @@ RecoverResult recover(const RecoverOptions& o) {
     rep["direct_rays"] = result.report.direct_rays;
     rep["timings"] = result.timings;
     exporter::write_atomically((out / "report.json").string(), rep.dump(2) + "\n");
+
+    // Last, so that whatever goes wrong here leaves every other output complete.
+    try {
+        report::write_report_html(o.out);
+    } catch (const std::exception& e) {
+        result.report_error = e.what();
+        log::warn("report.html not written ({}); the other outputs are complete", e.what());
+    }
     return result;
 }
 

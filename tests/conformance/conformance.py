@@ -54,11 +54,16 @@ _variant = None
 
 def mitsuba(variant: str = None):
     """Imports mitsuba with a variant set once per process. scalar_rgb by default: with Debian 12's
-    libLLVM 15, llvm_ad_rgb loads but aborts the process inside LLVM while compiling a render
-    ("Cannot select: fminimum"), and it cannot be caught; DELIGHT_MITSUBA_VARIANT overrides."""
+    libLLVM 15 or 16, llvm_ad_rgb loads but aborts the process inside LLVM while compiling a render
+    ("Cannot select: fminimum"), and it cannot be caught; libLLVM 19 works, and for llvm_* variants
+    tools/mitsuba_env.py points DRJIT_LIBLLVM_PATH at it. DELIGHT_MITSUBA_VARIANT overrides."""
     global _variant
-    import mitsuba as mi
     want = variant or os.environ.get("DELIGHT_MITSUBA_VARIANT", "scalar_rgb")
+    if want.startswith("llvm") and _variant is None:
+        sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "tools"))
+        import mitsuba_env
+        mitsuba_env.configure()
+    import mitsuba as mi
     if _variant is None:
         mi.set_variant(want)
         _variant = want

@@ -38,10 +38,13 @@ struct RecoverResult {
     std::vector<ShapeSummary> shapes;
     solve::SolveReport report;
     std::map<std::string, double> timings;  ///< seconds per stage
+    std::string report_error;               ///< why OUT/report.html was not written (empty: it was)
 };
 
-/// Runs the whole job and writes OUT/{textures,maps,meshes}/…, OUT/scene.xml, OUT/report.json.
-/// Throws delight::Error (input, I/O, usage) before anything is written where it can.
+/// Runs the whole job and writes OUT/{textures,maps,meshes}/…, OUT/scene.xml, OUT/report.json and,
+/// last, OUT/report.html. Throws delight::Error (input, I/O, usage) before anything is written where
+/// it can. A failure of report.html alone does not throw: it is logged and named in
+/// `report_error` (the CLI then exits 3), since every other output is complete by then.
 RecoverResult recover(const RecoverOptions& options);
 
 /// Only METHOD steps 1–4: writes OUT/maps/<shape>_{radiance,variance,count,coverage}.exr and
