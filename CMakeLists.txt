@@ -27,7 +27,7 @@ find_package(assimp REQUIRED)
 find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(CLI11 QUIET)
-find_package(OpenCV REQUIRED COMPONENTS core imgproc photo)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc photo imgcodecs)
 
 set(DELIGHT_PYTHON "${PROJECT_SOURCE_DIR}/.venv/bin/python" CACHE FILEPATH "Python with mitsuba and numpy (tools/setup.sh)")
 set(DELIGHT_PIP "${PROJECT_SOURCE_DIR}/.venv/bin/pip" CACHE FILEPATH "pip used to fetch xatlas's source")
@@ -56,13 +56,16 @@ delight_module(solve SOURCES src/solve/solve.cpp PUBLIC delight_light delight_ba
 delight_module(export SOURCES src/export/obj.cpp src/export/mitsuba_xml.cpp PUBLIC delight_atlas)
 delight_module(light SOURCES src/light/emitter_sampler.cpp src/light/light_tracer.cpp src/light/photon_emitter.cpp src/light/direct.cpp src/light/gather.cpp src/light/smooth.cpp PUBLIC delight_atlas delight_trace)
 find_package(nlohmann_json REQUIRED)
-delight_module(pipeline SOURCES src/pipeline/recover.cpp PUBLIC delight_solve delight_export PRIVATE nlohmann_json::nlohmann_json)
+delight_module(report SOURCES src/report/report.cpp src/report/picture.cpp src/report/svg.cpp
+               PUBLIC delight_image PRIVATE delight_export nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+target_include_directories(delight_report SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+delight_module(pipeline SOURCES src/pipeline/recover.cpp PUBLIC delight_solve delight_export PRIVATE delight_report nlohmann_json::nlohmann_json)
 delight_module(render SOURCES src/render/render.cpp PUBLIC delight_light)
 delight_module(eval SOURCES src/eval/stats.cpp src/eval/albedo.cpp src/eval/images.cpp src/eval/evaluate.cpp
                PUBLIC delight_render delight_bake delight_export PRIVATE nlohmann_json::nlohmann_json)
 
 add_executable(delight apps/delight/main.cpp)
-target_link_libraries(delight PRIVATE delight_render delight_pipeline delight_eval)
+target_link_libraries(delight PRIVATE delight_render delight_pipeline delight_eval delight_report)
 target_compile_definitions(delight PRIVATE DELIGHT_VERSION="${PROJECT_VERSION}")
 if(TARGET CLI11::CLI11)
   target_link_libraries(delight PRIVATE CLI11::CLI11)
