@@ -41,7 +41,7 @@ function(delight_module name)
   target_link_libraries(delight_${name} PUBLIC ${M_PUBLIC} PRIVATE ${M_PRIVATE})
 endfunction()
 
-delight_module(core SOURCES src/core/math.cpp src/core/error.cpp src/core/log.cpp src/core/parallel.cpp
+delight_module(core SOURCES src/core/math.cpp src/core/error.cpp src/core/log.cpp src/core/parallel.cpp src/core/progress.cpp
                PUBLIC fmt::fmt spdlog::spdlog TBB::tbb)
 delight_module(image SOURCES src/image/image.cpp src/image/filters.cpp PUBLIC delight_core PRIVATE OpenImageIO::OpenImageIO ${OpenCV_LIBS})
 target_include_directories(delight_image SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -1,7 +1,10 @@
 // delight: the command line. Parses arguments with CLI11, calls the library, maps errors to exit
 // codes (usage 1, input 2, I/O 3, solver 4).
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -14,6 +17,7 @@
 #include "delight/core/error.h"
 #include "delight/core/log.h"
 #include "delight/core/parallel.h"
+#include "delight/core/progress.h"
 #include "delight/eval/evaluate.h"
 #include "delight/image/image.h"
 #include "delight/pipeline/recover.h"
@@ -156,6 +160,7 @@ int cmd_render(const RenderArgs& a, const Common& c) {
         const auto& se = s.sensors[idx];
         std::string name = se.id.empty() ? std::to_string(idx) : se.id;
         std::string out = single_file ? a.out : (fs::path(a.out) / (name + ".exr")).string();
+        ProgressScope scope("render " + s.sensors[idx].id, "rows");
         render::RenderResult r = render::render_view(s, tracer, idx, ro);
         image::write(r.mean, out);
         if (a.variance) {
@@ -351,6 +356,10 @@ int main(int argc, char** argv) {
         return app.exit(e) == 0 ? 0 : 1;
     }
     log::set_level(common.quiet ? log::Level::Quiet : (common.verbose ? log::Level::Verbose : log::Level::Normal));
+    install_interrupt_handler();
+    // Bars only on a terminal (DELIGHT_PROGRESS=1 forces them, =0 turns them off).
+    const char* force = std::getenv("DELIGHT_PROGRESS");
+    progress::enable(!common.quiet && (force ? std::string(force) == "1" : isatty(STDERR_FILENO) != 0));
     try {
         ThreadLimit limit(common.threads);
         if (*info) return cmd_info(info_scene, common);

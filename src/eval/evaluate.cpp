@@ -15,6 +15,7 @@
 #include "delight/core/error.h"
 #include "delight/core/log.h"
 #include "delight/core/parallel.h"
+#include "delight/core/progress.h"
 #include "delight/export/obj.h"
 #include "delight/image/colour.h"
 #include "delight/render/render.h"
@@ -361,6 +362,7 @@ EvaluationResult evaluate(const EvaluateOptions& o) {
         double sum_i = 0, sum_r = 0;
         for (std::size_t c = 0; c < caps.size(); ++c) {
             const bake::Capture& cap = caps[c];
+            ProgressScope scope("re-render " + cap.name, "rows");
             render::RenderResult rr = render::render_view(rec, *tracer, cap.sensor, ro);
             std::string rel = "eval/" + cap.name + "_render.exr";
             image::write(rr.mean, (out / rel).string());

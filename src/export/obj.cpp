@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "delight/core/error.h"
+#include "delight/core/progress.h"
 
 namespace delight::exporter {
 
@@ -15,6 +16,8 @@ namespace fs = std::filesystem;
 void write_atomically(const std::string& path, const std::string& contents) {
     fs::path target(path);
     fs::path tmp = target.parent_path() / (".tmp-" + target.filename().string());
+    check_interrupt();  // after Ctrl-C nothing more is written
+    TempFile guard(tmp.string());
     {
         std::ofstream f(tmp, std::ios::binary);
         if (!f) throw Error(ErrorKind::IO, Location{path}, "cannot write file");
@@ -23,10 +26,8 @@ void write_atomically(const std::string& path, const std::string& contents) {
     }
     std::error_code ec;
     fs::rename(tmp, target, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        throw Error(ErrorKind::IO, Location{path}, "cannot rename temporary file");
-    }
+    if (ec) throw Error(ErrorKind::IO, Location{path}, "cannot rename temporary file");  // guard removes tmp
+    guard.release();
 }
 
 void write_obj(const std::string& path, const scene::Mesh& mesh, const atlas::Atlas& at) {

@@ -6,6 +6,7 @@
 #include <OpenImageIO/imageio.h>
 
 #include "delight/core/error.h"
+#include "delight/core/progress.h"
 
 namespace delight::image {
 
@@ -68,19 +69,18 @@ void write(const Image& img, const std::string& path, bool half) {
         if (ext_is(path, {".exr"})) spec.attribute("compression", "zip");
         // OIIO picks the writer from the file name, so the temporary name keeps the extension.
         tmp = target.parent_path() / (".tmp-" + target.stem().string() + target.extension().string());
+        check_interrupt();  // after Ctrl-C nothing more is written
+        TempFile guard(tmp.string());
         if (!out->open(tmp.string(), spec))
             throw Error(ErrorKind::IO, Location{path}, "cannot write image: " + out->geterror());
         bool ok = out->write_image(OIIO::TypeDesc::FLOAT, src->data().data());
         ok = out->close() && ok;
-        if (!ok) {
-            std::error_code ec;
-            fs::remove(tmp, ec);
-            throw Error(ErrorKind::IO, Location{path}, "cannot write image: " + out->geterror());
-        }
+        if (!ok) throw Error(ErrorKind::IO, Location{path}, "cannot write image: " + out->geterror());  // guard removes tmp
+        std::error_code ec;
+        fs::rename(tmp, target, ec);
+        if (ec) throw Error(ErrorKind::IO, Location{path}, "cannot rename temporary file: " + ec.message());
+        guard.release();
     }
-    std::error_code ec;
-    fs::rename(tmp, target, ec);
-    if (ec) throw Error(ErrorKind::IO, Location{path}, "cannot rename temporary file: " + ec.message());
 }
 
 float srgb_to_linear(float v) {

@@ -9,6 +9,7 @@
 #include "delight/bake/captures.h"
 #include "delight/core/error.h"
 #include "delight/core/log.h"
+#include "delight/core/progress.h"
 #include "delight/export/mitsuba_xml.h"
 #include "delight/export/obj.h"
 #include "delight/image/image.h"
@@ -79,6 +80,7 @@ std::vector<solve::ShapeData> bake_shapes(const Inputs& in, const trace::Tracer&
         sd.texels = atlas::build_texel_map(m, sd.atlas, ao.padding);
         *atlas_seconds += since(ta);
         bake::BakeStats st;
+        ProgressScope scope("bake " + m.id, "rows");
         sd.observed = bake::bake_radiance(sc, tracer, i, sd.atlas, sd.texels, in.captures, owners, o.bake, &st);
         bake::fill_holes(sd.observed, sd.texels, o.bake, bake::next_to_emitter(sc, i), ao.padding);
         sum.texels = st.texels;
@@ -172,13 +174,22 @@ RecoverResult recover(const RecoverOptions& o) {
     rep["options"] = {{"iterations", o.solve.iterations}, {"tolerance", o.solve.tolerance}, {"photons", o.solve.photons},
                       {"seed", o.solve.seed},             {"texture_size", o.atlas.texture_size},
                       {"texture_range", {o.atlas.min_size, o.atlas.max_size}}, {"padding", o.atlas.padding},
-                      {"reject_mixed", o.bake.reject_mixed}};
+                      {"reject_mixed", o.bake.reject_mixed},  {"noise_budget", o.solve.noise_budget},
+                      {"irradiance_noise", o.solve.direct_sampling.target_noise},
+                      {"indirect_smoothing", o.solve.indirect_smoothing}, {"direct_samples", o.solve.direct_sampling.max_samples},
+                      {"gather_samples", o.solve.gather_sampling.max_samples}};
     rep["captures"] = nlohmann::json::array();
     for (const auto& c : in.captures) rep["captures"].push_back({{"sensor", c.name}, {"file", fs::absolute(c.file).string()}, {"masked_pixels", c.masked}});
     rep["shapes"] = nlohmann::json::object();
     for (const auto& s : result.shapes)
         rep["shapes"][s.id] = {{"texture_size", s.texture_size}, {"size_reason", s.size_reason}, {"texels", s.texels},
                                {"observed", s.observed},         {"holes", s.holes}};
+    for (const auto& sd : shapes)
+        if (sd.solved && rep["shapes"].contains(sc.meshes[sd.shape].id)) {
+            auto& j = rep["shapes"][sc.meshes[sd.shape].id];
+            j["observation_noise"] = sd.observation_noise;  // median relative std error of L_obs (0: unknown)
+            j["irradiance_noise_target"] = sd.target_noise;
+        }
     rep["iterations"] = nlohmann::json::array();
     for (const auto& it : result.report.iterations) rep["iterations"].push_back(iteration_json(it));
     rep["rays"] = result.report.rays + result.report.direct_rays;

@@ -10,6 +10,7 @@
 
 #include "delight/core/error.h"
 #include "delight/core/log.h"
+#include "delight/core/progress.h"
 #include "delight/core/random.h"
 #include "delight/image/filters.h"
 #include "delight/light/light_tracer.h"
@@ -192,6 +193,7 @@ uint64_t gather_all(const scene::Scene& scene, const trace::Tracer& tracer, std:
         // needs `gain` times less precision before it.
         const float sigma = o.solver == Solver::Gather ? o.indirect_smoothing : 0.0f;
         std::vector<float> gain = light::smoothing_gain(s.texels, sigma), reach;
+        ProgressScope scope("gather " + scene.meshes[s.shape].id, "rows");
         image::Image raw = light::gather_indirect(scene, tracer, field, s.shape, s.texels, so, &ref, &st, &gain, &reach);
         // E_i bends where other surfaces are close: there the kernel narrows to a share κ of the
         // harmonic mean distance R to the gather's hits.
@@ -213,6 +215,7 @@ uint64_t trace_all(const scene::Scene& scene, const trace::Tracer& tracer, std::
     light::LightTracerOptions lo;
     lo.photons = o.photons;
     lo.seed = mix64(o.seed ^ (uint64_t(round) << 32) ^ 0x7ace7ace);
+    ProgressScope scope("light tracing", "batches");
     light::LightTracerResult r = light::trace_light(scene, tracer, targets, lo);
     for (auto& s : shapes)
         if (s.solved) s.indirect = r.indirect[s.shape];
@@ -268,8 +271,12 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
         if (o.noise_budget > 0.0)
             s.target_noise = std::clamp(o.noise_budget * s.observation_noise, double(o.direct_sampling.target_noise),
                                         std::max(double(o.max_target_noise), double(o.direct_sampling.target_noise)));
-        log::info("{}: observed radiance noise {:.2f} % per texel (median) -> irradiance sampled to {:.2f} %",
-                  scene.meshes[s.shape].id, 100.0 * s.observation_noise, 100.0 * s.target_noise);
+        if (s.observation_noise > 0.0)
+            log::info("{}: observed radiance noise {:.2f} % per texel (median) -> irradiance sampled to {:.2f} %",
+                      scene.meshes[s.shape].id, 100.0 * s.observation_noise, 100.0 * s.target_noise);
+        else
+            log::info("{}: observed radiance noise unknown (no texel seen by 3 cameras) -> irradiance sampled to {:.2f} %",
+                      scene.meshes[s.shape].id, 100.0 * s.target_noise);
     }
     for (auto& s : shapes) {
         if (!s.solved) continue;
@@ -280,6 +287,7 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
         // π L_obs ≤ E_d + E_i (ρ ≤ 1): the scale E_d's noise is measured against.
         image::Image floor = s.observed.radiance;
         for (float& v : floor.data()) v *= kPiF;
+        ProgressScope scope("E_d " + scene.meshes[s.shape].id, "rows");
         s.direct = light::direct_irradiance(scene, tracer, lights, s.shape, s.texels, so, &st, &floor);
         rep.direct_rays += st.rays;
         log::debug("E_d {}: {} texels, {:.0f} samples/texel, {} capped, {:.2f} s", scene.meshes[s.shape].id, st.texels,

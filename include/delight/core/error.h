@@ -16,8 +16,8 @@ struct Location {
     std::string str() const;
 };
 
-/// What went wrong, which decides the exit code (usage 1, input 2, I/O 3, solver 4).
-enum class ErrorKind { Usage = 1, Input = 2, IO = 3, Solver = 4 };
+/// What went wrong, which decides the exit code (usage 1, input 2, I/O 3, solver 4, interrupted 130).
+enum class ErrorKind { Usage = 1, Input = 2, IO = 3, Solver = 4, Interrupted = 130 };
 
 /// The one exception type of the library: a one-line message, prefixed with the location.
 class Error : public std::runtime_error {

@@ -1,0 +1,62 @@
+#pragma once
+/// Progress bars for long stages (stderr, only when it is a terminal) and Ctrl-C handling.
+///
+/// A `ProgressScope` names what runs; every `parallel_for` inside it advances the bar by the
+/// share of its range done, with the rate and the time left. Nothing is drawn for stages shorter
+/// than a second, nor when stderr is not a terminal, nor with `--quiet`.
+///
+/// Interrupts: after `install_interrupt_handler`, the first SIGINT / SIGTERM only sets a flag;
+/// `parallel_for` stops starting work and throws Error(Interrupted) once its running chunks end,
+/// so no output file is being written when the job unwinds (files are written to a temporary
+/// name and renamed; registered temporaries are removed). A second signal exits at once (130).
+#include <cstdint>
+#include <string>
+
+namespace delight {
+
+/// Installs the SIGINT / SIGTERM handler (idempotent).
+void install_interrupt_handler();
+/// True once an interrupt arrived.
+bool interrupted();
+/// Throws Error(ErrorKind::Interrupted) when an interrupt arrived.
+void check_interrupt();
+
+/// A temporary file being written: removed by the second-signal exit path and by the destructor
+/// unless `release()`d (after the rename).
+class TempFile {
+public:
+    explicit TempFile(const std::string& path);
+    ~TempFile();
+    TempFile(const TempFile&) = delete;
+    TempFile& operator=(const TempFile&) = delete;
+    void release();  ///< the file was renamed: nothing to remove
+    const std::string& path() const { return m_path; }
+
+private:
+    std::string m_path;
+    int m_slot = -1;
+};
+
+namespace progress {
+/// Whether bars are drawn at all (set from the CLI: a terminal and not --quiet).
+void enable(bool on);
+bool enabled();
+}  // namespace progress
+
+/// Names the stage that runs while it lives; nested scopes replace the label.
+class ProgressScope {
+public:
+    explicit ProgressScope(std::string label, std::string unit = "items");
+    ~ProgressScope();
+    ProgressScope(const ProgressScope&) = delete;
+    ProgressScope& operator=(const ProgressScope&) = delete;
+};
+
+namespace detail {
+/// Called by parallel_for: a loop of n items starts / `done` more items finished.
+void progress_begin(std::size_t n);
+void progress_advance(std::size_t done);
+void progress_end();
+}  // namespace detail
+
+}  // namespace delight

@@ -1,0 +1,209 @@
+#include "delight/core/progress.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <mutex>
+
+#include <fmt/format.h>
+
+#include "delight/core/error.h"
+
+namespace delight {
+
+namespace {
+
+std::atomic<int> g_signals{0};
+
+// Registered temporary files, as fixed buffers so that the signal handler may unlink them.
+constexpr int kSlots = 64;
+constexpr std::size_t kPathMax = 4096;
+char g_temp[kSlots][kPathMax];
+std::atomic<bool> g_temp_used[kSlots];
+
+extern "C" void on_signal(int) {
+    if (g_signals.fetch_add(1) >= 1) {
+        for (int i = 0; i < kSlots; ++i)
+            if (g_temp_used[i].load()) unlink(g_temp[i]);
+        const char msg[] = "\ndelight: interrupted twice, stopped\n";
+        ssize_t ignored = write(STDERR_FILENO, msg, sizeof msg - 1);
+        (void)ignored;
+        _exit(130);
+    }
+    const char msg[] = "\ndelight: interrupt: finishing the running chunk, writing nothing more (again to stop now)\n";
+    ssize_t ignored = write(STDERR_FILENO, msg, sizeof msg - 1);
+    (void)ignored;
+}
+
+}  // namespace
+
+void install_interrupt_handler() {
+    static bool done = false;
+    if (done) return;
+    done = true;
+    struct sigaction sa {};
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, nullptr);
+    sigaction(SIGTERM, &sa, nullptr);
+}
+
+bool interrupted() { return g_signals.load(std::memory_order_relaxed) > 0; }
+
+void check_interrupt() {
+    if (interrupted()) throw Error(ErrorKind::Interrupted, "interrupted; files already complete were kept, nothing is half-written");
+}
+
+TempFile::TempFile(const std::string& path) : m_path(path) {
+    if (path.size() >= kPathMax) return;
+    for (int i = 0; i < kSlots; ++i) {
+        bool expected = false;
+        if (g_temp_used[i].load() || !g_temp_used[i].compare_exchange_strong(expected, true)) continue;
+        std::memcpy(g_temp[i], path.c_str(), path.size() + 1);
+        m_slot = i;
+        return;
+    }
+}
+
+TempFile::~TempFile() {
+    if (m_slot >= 0 && g_temp_used[m_slot].load()) {
+        unlink(m_path.c_str());
+        g_temp_used[m_slot].store(false);
+    }
+}
+
+void TempFile::release() {
+    if (m_slot >= 0) g_temp_used[m_slot].store(false);
+    m_slot = -1;
+}
+
+// ------------------------------------------------------------------------------------------
+// Progress bars
+// ------------------------------------------------------------------------------------------
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct State {
+    std::mutex mutex;
+    bool enabled = false;
+    int depth = 0;
+    std::string label, unit;
+    Clock::time_point stage_start, loop_start, last_draw;
+    std::size_t total = 0;
+    std::atomic<std::size_t> done{0};
+    bool drawn = false;
+};
+
+State& state() {
+    static State s;
+    return s;
+}
+
+std::string duration(double s) {
+    if (!(s >= 0) || s > 360000) return "?";
+    int t = int(s + 0.5);
+    return t >= 3600 ? fmt::format("{}h{:02}m", t / 3600, t / 60 % 60) : t >= 60 ? fmt::format("{}m{:02}s", t / 60, t % 60)
+                                                                               : fmt::format("{}s", t);
+}
+
+std::string rate(double per_s) {
+    if (per_s >= 1e6) return fmt::format("{:.1f} M", per_s / 1e6);
+    if (per_s >= 1e3) return fmt::format("{:.1f} k", per_s / 1e3);
+    return fmt::format("{:.0f} ", per_s);
+}
+
+void draw(State& s, bool final) {
+    auto now = Clock::now();
+    double since_stage = std::chrono::duration<double>(now - s.stage_start).count();
+    if (!final && since_stage < 1.0) return;  // short stages draw nothing
+    if (!final && std::chrono::duration<double>(now - s.last_draw).count() < 0.1) return;
+    s.last_draw = now;
+    std::size_t done = std::min(s.done.load(), s.total);
+    double frac = s.total ? double(done) / double(s.total) : 1.0;
+    double el = std::chrono::duration<double>(now - s.loop_start).count();
+    double per_s = el > 0 ? double(done) / el : 0.0;
+    double left = frac > 0 ? el * (1.0 - frac) / frac : -1.0;
+    const int width = 28;
+    int full = int(frac * width + 0.5);
+    std::string bar(std::size_t(full), '#');
+    bar.resize(width, '.');
+    std::string line = fmt::format("\r\033[K{:<24.24} [{}] {:3.0f}%  {}{}/s  {} left", s.label, bar, 100.0 * frac, rate(per_s),
+                                   s.unit, done >= s.total ? "0s" : duration(left));
+    std::fputs(line.c_str(), stderr);
+    std::fflush(stderr);
+    s.drawn = true;
+}
+
+void clear(State& s) {
+    if (s.drawn) {
+        std::fputs("\r\033[K", stderr);
+        std::fflush(stderr);
+    }
+    s.drawn = false;
+}
+
+}  // namespace
+
+namespace progress {
+void enable(bool on) {
+    State& s = state();
+    std::lock_guard<std::mutex> lock(s.mutex);
+    s.enabled = on;
+}
+bool enabled() { return state().enabled; }
+}  // namespace progress
+
+ProgressScope::ProgressScope(std::string label, std::string unit) {
+    State& s = state();
+    std::lock_guard<std::mutex> lock(s.mutex);
+    clear(s);
+    ++s.depth;
+    s.label = std::move(label);
+    s.unit = std::move(unit);
+    s.stage_start = s.loop_start = Clock::now();
+    s.total = 0;
+    s.done = 0;
+}
+
+ProgressScope::~ProgressScope() {
+    State& s = state();
+    std::lock_guard<std::mutex> lock(s.mutex);
+    clear(s);
+    --s.depth;
+}
+
+namespace detail {
+
+void progress_begin(std::size_t n) {
+    State& s = state();
+    if (!s.enabled || s.depth == 0) return;
+    std::lock_guard<std::mutex> lock(s.mutex);
+    s.loop_start = Clock::now();
+    s.total = n;
+    s.done = 0;
+}
+
+void progress_advance(std::size_t n) {
+    State& s = state();
+    if (!s.enabled || s.depth == 0) return;
+    s.done += n;
+    std::unique_lock<std::mutex> lock(s.mutex, std::try_to_lock);
+    if (lock.owns_lock()) draw(s, false);
+}
+
+void progress_end() {
+    State& s = state();
+    if (!s.enabled || s.depth == 0) return;
+    std::lock_guard<std::mutex> lock(s.mutex);
+    if (s.drawn) draw(s, true);
+}
+
+}  // namespace detail
+
+}  // namespace delight
