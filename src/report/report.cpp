@@ -231,16 +231,21 @@ struct Page {
 };
 
 std::string stats_row(const std::string& label, const json* s) {
-    return fmt::format("<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n", label,
-                       num(number_of(s, {"mean"})), num(number_of(s, {"median"})), num(number_of(s, {"p95"})),
-                       num(number_of(s, {"max"})), num(number_of(s, {"texels", "count", "n"})));
+    return fmt::format("<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n", label,
+                       pct(number_of(s, {"mean"})), pct(number_of(s, {"median"})), pct(number_of(s, {"p95"})),
+                       pct(number_of(s, {"max"})), pct(number_of(s, {"bias"})), num(number_of(s, {"texels", "count", "n"})));
 }
 
+/// Relative albedo error: the R, G, B mean rows (observed and filled), then per channel.
 std::string stats_table(const json* albedo) {
-    std::string s = "<table><thead><tr><th class=\"l\">albedo error vs truth</th><th>mean</th><th>median</th><th>p95</th><th>max</th>"
-                    "<th>texels</th></tr></thead><tbody>\n";
-    s += stats_row("observed texels", at(albedo, {"observed"}));
+    std::string s = "<table><thead><tr><th class=\"l\">albedo error vs truth (relative)</th><th>mean</th><th>median</th>"
+                    "<th>p95</th><th>max</th><th>bias</th><th>texels</th></tr></thead><tbody>\n";
+    s += stats_row("observed texels (mean of R, G, B)", at(albedo, {"observed"}));
     s += stats_row("filled texels (holes)", at(albedo, {"filled"}));
+    for (const char* part : {"observed", "filled"})
+        for (const char* ch : {"r", "g", "b", "luminance"})
+            if (const json* c = at(albedo, {part, "per_channel", ch}))
+                s += stats_row(fmt::format("&nbsp;&nbsp;{} · {}", part, ch), c);
     return s + "</tbody></table>\n";
 }
 
@@ -489,9 +494,6 @@ std::string shape_section(Page& pg, const std::string& id, const json& info) {
         const json* a = at(*pg.eval, {"shapes", id.c_str(), "albedo"});
         if (a) {
             s += stats_table(a);
-            for (const char* part : {"observed", "filled"})
-                if (const json* pc = at(a, {part, "per_channel"}))
-                    s += fmt::format("<p class=\"note\">per channel ({}): {}</p>\n", part, escape(value_text(*pc)));
         } else {
             s += "<p class=\"note\">evaluation.json has no albedo figures for this shape.</p>\n";
         }

@@ -1,0 +1,179 @@
+// Throughput of the per-texel estimators (E_d by next-event estimation, the E_i gather) against
+// plain Embree tracing of rays of the same kind, from the same texels, in the same run:
+//   E_d:    shadow rays from every texel point to uniform points on the area lights (same tmax
+//           rule), traced with Tracer::occluded one by one and as coherent streams;
+//   gather: cosine-distributed closest-hit rays from every texel point (Tracer::intersect with
+//           the cheap hit record, as the gather uses it).
+// Sample counts are fixed (min = max) so that both sides trace the same number of rays.
+//   build/bench/bench_irradiance [--scene PATH] [--size S] [--samples N] [--repeat R]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "delight/atlas/atlas.h"
+#include "delight/core/parallel.h"
+#include "delight/core/random.h"
+#include "delight/light/emitter_sampler.h"
+#include "delight/light/irradiance.h"
+#include "delight/scene/scene.h"
+#include "delight/trace/tracer.h"
+
+using namespace delight;
+using Clock = std::chrono::steady_clock;
+
+static double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+template <class F> static double median_time(int repeat, F&& f) {
+    std::vector<double> t;
+    for (int r = 0; r < repeat; ++r) {
+        auto t0 = Clock::now();
+        f();
+        t.push_back(since(t0));
+    }
+    std::sort(t.begin(), t.end());
+    return t[t.size() / 2];
+}
+
+int main(int argc, char** argv) {
+    std::string path = "datasets/cbox/scene.xml";
+    int size = 128, samples = 256, repeat = 3;
+    for (int i = 1; i < argc; ++i) {
+        if (!std::strcmp(argv[i], "--scene") && i + 1 < argc) path = argv[++i];
+        else if (!std::strcmp(argv[i], "--size") && i + 1 < argc) size = std::atoi(argv[++i]);
+        else if (!std::strcmp(argv[i], "--samples") && i + 1 < argc) samples = std::max(16, std::atoi(argv[++i]) / 16 * 16);
+        else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = std::max(1, std::atoi(argv[++i]));
+        else { std::fprintf(stderr, "unknown argument %s\n", argv[i]); return 1; }
+    }
+    std::printf("command:");
+    for (int i = 0; i < argc; ++i) std::printf(" %s", argv[i]);
+    std::printf("\nmachine: nproc %u\n", std::thread::hardware_concurrency());
+    if (!std::filesystem::exists(path)) { std::fprintf(stderr, "%s not found (run from the repository root)\n", path.c_str()); return 1; }
+    scene::Scene sc = scene::load_scene(path);
+    trace::Tracer tracer(sc);
+    light::EmitterSampler lights(sc);
+    std::printf("scene: %s, %zu shapes, %zu triangles; textures %d², %d samples per texel, median of %d\n", path.c_str(),
+                sc.meshes.size(), sc.triangle_count(), size, samples, repeat);
+
+    // Atlases and texel maps of the non-emitters; a constant radiance field for the gather.
+    std::vector<atlas::Atlas> atlases(sc.meshes.size());
+    std::vector<atlas::TexelMap> maps(sc.meshes.size());
+    std::vector<image::Image> radiance(sc.meshes.size());
+    light::RadianceField field;
+    field.radiance.assign(sc.meshes.size(), nullptr);
+    field.atlases.assign(sc.meshes.size(), nullptr);
+    std::vector<std::size_t> shapes;
+    for (std::size_t s = 0; s < sc.meshes.size(); ++s) {
+        atlases[s] = atlas::build_atlas(sc.meshes[s], size, atlas::AtlasOptions{});
+        maps[s] = atlas::build_texel_map(sc.meshes[s], atlases[s], 4);
+        radiance[s] = image::Image(size, size, 3);
+        for (float& v : radiance[s].data()) v = 0.5f;
+        field.radiance[s] = &radiance[s];
+        field.atlases[s] = &atlases[s];
+        if (sc.meshes[s].emitter < 0) shapes.push_back(s);
+    }
+
+    light::SamplingOptions so{.batch = 16, .min_samples = samples, .max_samples = samples, .target_noise = 0.0f, .seed = 1};
+    // --- E_d as delight computes it.
+    uint64_t ed_rays = 0;
+    double ed_t = median_time(repeat, [&] {
+        ed_rays = 0;
+        for (std::size_t s : shapes) {
+            light::EstimatorStats st;
+            light::direct_irradiance(sc, tracer, lights, s, maps[s], so, &st);
+            ed_rays += st.rays;
+        }
+    });
+    // --- Plain shadow rays of the same kind: texel point → uniform point on an area light triangle.
+    std::vector<trace::TRay> shadow;
+    std::vector<std::pair<Vec3f, Vec3f>> light_tris;  // (p0, e1), (e2, -) packed below
+    std::vector<std::array<Vec3f, 3>> tris;
+    for (const auto& m : sc.meshes)
+        if (m.emitter >= 0)
+            for (const auto& t : m.triangles) tris.push_back({m.positions[t[0]], m.positions[t[1]], m.positions[t[2]]});
+    Pcg32 rng(5);
+    for (std::size_t s : shapes) {
+        const atlas::TexelMap& tm = maps[s];
+        for (std::size_t i = 0; i < tm.kind.size(); ++i) {
+            if (tm.kind[i] != atlas::TexelKind::Inside && tm.kind[i] != atlas::TexelKind::Border) continue;
+            Vec3f p = tm.position[i], n = sc.meshes[s].face_normal(std::size_t(tm.triangle[i]));
+            for (int k = 0; k < samples && !tris.empty(); ++k) {
+                const auto& t = tris[std::size_t(rng.next_float() * float(tris.size())) % tris.size()];
+                float a = std::sqrt(rng.next_float()), b = rng.next_float();
+                Vec3f q = t[0] + (t[1] - t[0]) * (a * (1 - b)) + (t[2] - t[0]) * (a * b);
+                Vec3f d = q - p;
+                float dist = length(d);
+                d = d / dist;
+                if (dot(d, n) <= 0.0f) continue;
+                shadow.push_back({trace::Tracer::offset_origin(p, n, d), d, 0.0f, dist * (1.0f - 1e-4f)});
+            }
+        }
+    }
+    std::vector<uint8_t> occ(shadow.size());
+    double single_t = median_time(repeat, [&] {
+        parallel_for(shadow.size(), 4096, [&](std::size_t a, std::size_t b) {
+            for (std::size_t i = a; i < b; ++i) occ[i] = tracer.occluded(shadow[i]);
+        });
+    });
+    double stream_t = median_time(repeat, [&] {
+        parallel_for(shadow.size() / 16, 256, [&](std::size_t a, std::size_t b) {
+            tracer.occluded(std::span<const trace::TRay>(shadow.data() + a * 16, (b - a) * 16),
+                            std::span<uint8_t>(occ.data() + a * 16, (b - a) * 16), true);
+        });
+    });
+    double ed_rate = double(ed_rays) / ed_t, plain_best = double(shadow.size()) / std::min(single_t, stream_t);
+    std::printf("E_d:    delight %.2f Mrays/s (%llu rays, %.2f s); plain occluded: one by one %.2f, coherent streams of 16 %.2f "
+                "Mrays/s (%zu rays); ratio %.3f\n",
+                ed_rate * 1e-6, (unsigned long long)ed_rays, ed_t, double(shadow.size()) / single_t * 1e-6,
+                double(shadow.size()) / stream_t * 1e-6, shadow.size(), ed_rate / plain_best);
+
+    // --- Gather as delight computes it.
+    uint64_t g_rays = 0;
+    double g_t = median_time(repeat, [&] {
+        g_rays = 0;
+        for (std::size_t s : shapes) {
+            light::EstimatorStats st;
+            light::gather_indirect(sc, tracer, field, s, maps[s], so, nullptr, &st);
+            g_rays += st.rays;
+        }
+    });
+    // --- Plain closest-hit rays, cosine-distributed from the same texels.
+    std::vector<trace::TRay> rays;
+    for (std::size_t s : shapes) {
+        const atlas::TexelMap& tm = maps[s];
+        for (std::size_t i = 0; i < tm.kind.size(); ++i) {
+            if (tm.kind[i] != atlas::TexelKind::Inside && tm.kind[i] != atlas::TexelKind::Border) continue;
+            Vec3f p = tm.position[i], n = sc.meshes[s].face_normal(std::size_t(tm.triangle[i]));
+            Frame f(n);
+            for (int k = 0; k < samples; ++k) {
+                float r = std::sqrt(rng.next_float()), phi = 2.0f * 3.14159265f * rng.next_float();
+                Vec3f d = f.to_world({r * std::cos(phi), r * std::sin(phi), std::sqrt(std::max(0.0f, 1 - r * r))});
+                rays.push_back({trace::Tracer::offset_origin(p, n, d), d, 0.0f, INFINITY});
+            }
+        }
+    }
+    std::vector<trace::Hit> hits(rays.size());
+    double gs_t = median_time(repeat, [&] {
+        parallel_for(rays.size(), 4096, [&](std::size_t a, std::size_t b) {
+            for (std::size_t i = a; i < b; ++i) hits[i] = tracer.intersect(rays[i], false);
+        });
+    });
+    double gb_t = median_time(repeat, [&] {
+        parallel_for(rays.size() / 256, 4, [&](std::size_t a, std::size_t b) {
+            tracer.intersect(std::span<const trace::TRay>(rays.data() + a * 256, (b - a) * 256),
+                             std::span<trace::Hit>(hits.data() + a * 256, (b - a) * 256));
+        });
+    });
+    double g_rate = double(g_rays) / g_t, g_best = double(rays.size()) / std::min(gs_t, gb_t);
+    std::printf("gather: delight %.2f Mrays/s (%llu rays, %.2f s); plain intersect: one by one %.2f, streams %.2f Mrays/s "
+                "(%zu rays); ratio %.3f\n",
+                g_rate * 1e-6, (unsigned long long)g_rays, g_t, double(rays.size()) / gs_t * 1e-6, double(rays.size()) / gb_t * 1e-6,
+                rays.size(), g_rate / g_best);
+    return 0;
+}
