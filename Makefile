@@ -23,7 +23,9 @@ demo: build
 	@if [ -d examples/cornell-box/views ]; then \
 	  echo "recovering the albedo from the Mitsuba-rendered views in examples/cornell-box/views"; \
 	  $(BUILD)/delight recover examples/cornell-box/scene.xml --images examples/cornell-box/views \
-	    -o out/cornell-box/recovered --force && echo "wrote out/cornell-box/recovered (textures/, maps/, meshes/, scene.xml, report.json)"; \
+	    -o out/cornell-box/recovered --force && \
+	  $(BUILD)/delight evaluate out/cornell-box/recovered --truth examples/cornell-box/scene.xml --views && \
+	  echo "wrote out/cornell-box/recovered (textures/, maps/, meshes/, scene.xml, report.json, evaluation.json, report.html)"; \
 	fi
 
 test: build
