@@ -234,7 +234,6 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
     po.padding = uint32_t(std::max(0, o.padding));
     po.bilinear = true;
     po.bruteForce = o.brute_force;
-    po.resolution = uint32_t(size);
     double area = std::max(mesh.area(), 1e-30);
     auto fits = [&](double tpu) {
         po.texelsPerUnit = float(tpu);
@@ -244,20 +243,42 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t_pack).count());
         return h.a->atlasCount == 1;
     };
-    double lo = 0.0, hi = 0.0, tpu = std::sqrt(0.6 * double(size) * size / area);
-    // Bracket: grow or shrink by 1.25× until one side fits and the other does not.
-    for (int i = 0; i < 40 && (lo == 0.0 || hi == 0.0); ++i) {
-        if (fits(tpu)) { lo = tpu; tpu *= 1.25; }
-        else { hi = tpu; tpu /= 1.25; }
-    }
-    if (lo == 0.0) throw Error(ErrorKind::Solver, fmt::format("shape '{}': charts do not fit a {}² atlas", mesh.id, size));
-    if (hi > 0.0)
-        for (int i = 0; i < 6 && hi / lo > 1.01; ++i) {
-            double mid = std::sqrt(lo * hi);
-            (fits(mid) ? lo : hi) = mid;
+    auto pack = [&](int side) {
+        po.resolution = uint32_t(side);
+        double lo = 0.0, hi = 0.0, tpu = std::sqrt(0.6 * double(side) * side / area);
+        // Bracket: grow or shrink by 1.25× until one side fits and the other does not.
+        for (int i = 0; i < 40 && (lo == 0.0 || hi == 0.0); ++i) {
+            if (fits(tpu)) { lo = tpu; tpu *= 1.25; }
+            else { hi = tpu; tpu /= 1.25; }
         }
-    if (double(po.texelsPerUnit) != lo && !fits(lo))
-        throw Error(ErrorKind::Solver, fmt::format("shape '{}': charts do not fit a {}² atlas", mesh.id, size));
+        if (lo == 0.0) return false;
+        if (hi > 0.0)
+            for (int i = 0; i < 6 && hi / lo > 1.01; ++i) {
+                double mid = std::sqrt(lo * hi);
+                (fits(mid) ? lo : hi) = mid;
+            }
+        return double(po.texelsPerUnit) == lo || fits(lo);
+    };
+    // An adaptive size (no --texture-size) grows when the charts cannot fit it at any scale:
+    // every chart needs at least (2 · padding + 1)² texels, so many charts need a bigger atlas
+    // than the pixel density asks for (1M triangles, ~500 charts: 620² is too small).
+    const bool may_grow = o.texture_size == 0;
+    const int largest = std::max(size, o.max_size);
+    auto grow = [&](int side) { return std::min(largest, int(std::ceil(side * 1.5))); };
+    const double per_chart = double(2 * po.padding + 1) * double(2 * po.padding + 1);
+    const int asked = size;
+    while (may_grow && size < largest && double(h.a->chartCount) * per_chart > 0.25 * double(size) * size) size = grow(size);
+    while (!pack(size)) {
+        if (!may_grow || size >= largest)
+            throw Error(ErrorKind::Solver, fmt::format("shape '{}': {} charts do not fit a {}² atlas{}", mesh.id, h.a->chartCount,
+                                                       size, may_grow ? "" : " (--texture-size too small; try a larger one or a smaller --padding)"));
+        size = grow(size);
+    }
+    if (size != asked) {
+        log::info("shape '{}': {} charts need more room than {}²: atlas {}²", mesh.id, h.a->chartCount, asked, size);
+        out.size = size;
+        out.size_reason = fmt::format("{} charts did not fit {}², raised to {}", h.a->chartCount, asked, size);
+    }
 
     out.chart_count = int(h.a->chartCount);
     out.triangles.resize(mesh.triangles.size());

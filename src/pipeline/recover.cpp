@@ -77,6 +77,10 @@ std::vector<solve::ShapeData> bake_shapes(const Inputs& in, const trace::Tracer&
         if (!sd.solved) ao.texture_size = std::min(o.atlas.texture_size > 0 ? o.atlas.texture_size : 256, 256);
         sum.texture_size = atlas::choose_texture_size(m, sc.sensors, ao, &sum.size_reason);
         sd.atlas = atlas::build_atlas(m, sum.texture_size, ao);
+        if (sd.atlas.size != sum.texture_size) {  // grown to fit the charts
+            sum.texture_size = sd.atlas.size;
+            sum.size_reason += "; " + sd.atlas.size_reason;
+        }
         sd.texels = atlas::build_texel_map(m, sd.atlas, ao.padding);
         *atlas_seconds += since(ta);
         bake::BakeStats st;

@@ -154,3 +154,36 @@ TEST(Atlas, BigMeshesAreUnwrappedInParts) {
     keep.keep_uvs = true;
     EXPECT_NO_THROW(build_atlas(unwrapped, 128, keep));
 }
+
+TEST(Atlas, AdaptiveSizeGrowsWhenTheChartsCannotFit) {
+    // 120 separate triangles are 120 charts; with padding 4 each needs ≥ 81 texels, so 64² can
+    // never hold them: an adaptive size grows (and says why), a fixed one is an error.
+    scene::Mesh m;
+    m.id = "confetti";
+    for (int i = 0; i < 120; ++i) {
+        float x = float(i % 20) * 3.0f, y = float(i / 20) * 3.0f;
+        uint32_t b = uint32_t(m.positions.size());
+        m.positions.push_back({x, y, 0});
+        m.positions.push_back({x + 1, y, 0});
+        m.positions.push_back({x, y + 1, 0});
+        m.triangles.push_back({b, b + 1, b + 2});
+    }
+    atlas::AtlasOptions o;
+    atlas::Atlas a = atlas::build_atlas(m, 64, o);
+    EXPECT_GT(a.size, 64);
+    EXPECT_NE(a.size_reason.find("did not fit"), std::string::npos) << a.size_reason;
+    for (const Vec2f& uv : a.uvs) {
+        ASSERT_GE(uv.x, 0.0f);
+        ASSERT_LE(uv.x, 1.0f);
+        ASSERT_GE(uv.y, 0.0f);
+        ASSERT_LE(uv.y, 1.0f);
+    }
+    o.texture_size = 64;
+    try {
+        atlas::build_atlas(m, 64, o);
+        FAIL() << "a fixed 64² atlas cannot hold 120 charts";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.kind(), ErrorKind::Solver);
+        EXPECT_NE(std::string(e.what()).find("--texture-size too small"), std::string::npos) << e.what();
+    }
+}
