@@ -24,3 +24,13 @@ foreach(script ${DELIGHT_PY_TESTS})
     ENVIRONMENT "DELIGHT_BIN=$<TARGET_FILE:delight>;DELIGHT_SHARED_DATA=${PROJECT_SOURCE_DIR}/../shared/data;DELIGHT_WORK=${CMAKE_CURRENT_BINARY_DIR}/work"
     SKIP_RETURN_CODE 77 TIMEOUT 1200)
 endforeach()
+
+# The accuracy gate (issue 4): a reduced accuracy benchmark (bench/accuracy/run.py --gate) whose
+# albedo, re-render and region errors must stay under bench/accuracy/ci_thresholds.json (measured
+# values plus a margin from their spread over seeds). Skips (77) when datasets/*/views are missing.
+add_test(NAME accuracy.quick
+  COMMAND ${DELIGHT_PYTHON} ${PROJECT_SOURCE_DIR}/bench/accuracy/run.py
+          --gate ${PROJECT_SOURCE_DIR}/bench/accuracy/ci_thresholds.json --delight $<TARGET_FILE:delight>
+          --out ${CMAKE_CURRENT_BINARY_DIR}/work/accuracy-quick
+          --results ${CMAKE_CURRENT_BINARY_DIR}/work/accuracy-quick/result)
+set_tests_properties(accuracy.quick PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 LABELS accuracy)
