@@ -70,6 +70,36 @@ struct SphericalSetup {
     }
 };
 
+/// ∫ max(0, ns·ω) dω over the directions ω from the origin towards triangle v (relative
+/// positions) that also have ng·ω > 0: the triangle clipped by the two planes through the origin
+/// (Sutherland–Hodgman; at most 5 vertices), then Lambert's formula for the clipped polygon,
+/// ½ |Σ_edges θ_e ns·ĉ_e| with θ_e the angle an edge subtends and ĉ_e its edge-plane normal.
+double clipped_projected_solid_angle(const Vec3d (&v)[3], const Vec3d& ns, const Vec3d& ng) {
+    Vec3d poly[5], next[5];
+    int n = 3;
+    for (int i = 0; i < 3; ++i) poly[i] = v[i];
+    for (const Vec3d* plane : {&ns, &ng}) {
+        int m = 0;
+        for (int i = 0; i < n; ++i) {
+            const Vec3d &a = poly[i], &b = poly[(i + 1) % n];
+            double da = dot(a, *plane), db = dot(b, *plane);
+            if (da >= 0.0) next[m++] = a;
+            if ((da >= 0.0) != (db >= 0.0) && m < 5) next[m++] = a + (b - a) * (da / (da - db));
+        }
+        n = m;
+        if (n < 3) return 0.0;
+        for (int i = 0; i < n; ++i) poly[i] = next[i];
+    }
+    double sum = 0.0;
+    for (int i = 0; i < n; ++i) {
+        const Vec3d &a = poly[i], &b = poly[(i + 1) % n];
+        Vec3d c = cross(a, b);
+        double lc = length(c);
+        if (lc > 0.0) sum += std::atan2(lc, dot(a, b)) / lc * dot(ns, c);
+    }
+    return 0.5 * std::abs(sum);
+}
+
 }  // namespace
 
 EmitterSampler::EmitterSampler(const scene::Scene& scene) : m_mesh_light(scene.meshes.size(), -1) {
@@ -271,6 +301,7 @@ LightSample EmitterSampler::sample(const Local& local, float u0, float u1, float
         double tri_pdf = omega > 0.0 ? 1.0 / omega : d2 / (double(t.area) * cos_l);
         s.value = light.radiance;
         s.pdf = float(double(m_select_pdf) * select * tri_pdf);
+        s.analytic = light.count <= kAnalyticTriangles;
         return s;
     }
     s.delta = true;
@@ -290,7 +321,34 @@ LightSample EmitterSampler::sample(const Local& local, float u0, float u1, float
     if (max_component(value) <= 0.0f) return s;
     s.value = value;
     s.pdf = m_select_pdf;
+    s.analytic = true;
     return s;
+}
+
+Color EmitterSampler::unoccluded(const Local& local, const Vec3f& ns, const Vec3f& ng) const {
+    Vec3d sum{0.0, 0.0, 0.0};
+    const Vec3d P(local.p), Ns(ns), Ng(ng);
+    for (std::size_t k = 0; k < m_lights.size(); ++k) {
+        const Light& light = m_lights[k];
+        if (light.type == scene::Emitter::Type::Area) {
+            if (light.count > kAnalyticTriangles) continue;
+            double total = 0.0;
+            for (uint32_t j = 0; j < light.count; ++j) {
+                const Triangle& t = m_triangles[light.first + j];
+                const Vec3d a = Vec3d(t.p0) - P;
+                if (!(dot(a, Vec3d(t.n)) < 0.0)) continue;  // p behind: the triangle emits away
+                const Vec3d v[3] = {a, a + Vec3d(t.e1), a + Vec3d(t.e2)};
+                total += clipped_projected_solid_angle(v, Ns, Ng);
+            }
+            sum += Vec3d(light.radiance) * total;
+            continue;
+        }
+        // Point and spot: exactly what a sample of this light is worth (sample's own arithmetic).
+        LightSample s = sample(local, (float(k) + 0.5f) / float(m_lights.size()), 0.5f, 0.5f);
+        float cos_s = dot(ns, s.wi), cos_g = dot(ng, s.wi);
+        if (s.pdf > 0.0f && cos_s > 0.0f && cos_g > 0.0f) sum += Vec3d(s.value) * double(cos_s);
+    }
+    return Color(sum);
 }
 
 float EmitterSampler::pdf_area(int light, uint32_t triangle, const Vec3f& p, const Vec3f& q, const Vec3f& nq) const {

@@ -48,41 +48,42 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
                 const Vec3f ng = mesh.face_normal(std::size_t(texels.triangle[i]));
                 const Frame frame(ns);
                 const uint64_t key = (uint64_t(shape) << 40) ^ uint64_t(i) ^ 0x9e3779b97f4a7c15ULL;
-                detail::TexelPoints seq(sobol, o.seed, key);
+                detail::ReplicatePoints seq(sobol, o.seed, key);
                 double ref = reference ? double(image::luminance(reference->rgb(x, y))) : 0.0;
                 const double target = double(o.target_noise) * (noise_scale ? double((*noise_scale)[i]) : 1.0);
-                detail::BatchMeans bm;
-                uint64_t k = 0;
+                detail::ReplicateMeans bm;
+                constexpr int R = detail::ReplicatePoints::R;
+                const uint32_t per = detail::per_round(o.batch);
                 double inv_dist = 0.0;
                 uint64_t hits = 0;
-                for (uint64_t round = 0;; ++round) {
-                    seq.rotate(round);
-                    Vec3d batch{0, 0, 0};
-                    for (int b = 0; b < o.batch; ++b, ++k) {
-                        float u[3];
-                        seq.point(uint32_t(b), u);
-                        float lx, ly, lz;
-                        detail::cosine_hemisphere(u[0], u[1], &lx, &ly, &lz);
-                        Vec3f d = frame.to_world({lx, ly, lz});
-                        if (dot(d, ng) <= 0.0f) continue;  // below the surface: no light from there
-                        trace::Hit hit = tracer.intersect({trace::Tracer::offset_origin(p, ng, d), d, 0.0f, INFINITY}, false);
-                        ++local_rays;
-                        if (!hit.valid) continue;
-                        inv_dist += 1.0 / std::max(double(hit.t), 1e-12);
-                        ++hits;
-                        const std::size_t s = hit.shape;
-                        bool front = dot(d, hit.ng) < 0.0f;
-                        if (!front && !twosided[s]) continue;  // the back of a one-sided surface is black
-                        const image::Image* map = s < field.radiance.size() ? field.radiance[s] : nullptr;
-                        const atlas::Atlas* at = s < field.atlases.size() ? field.atlases[s] : nullptr;
-                        if (!map || !at) continue;
-                        Color L = lookup_bilinear(*map, *at, hit.triangle, hit.b1, hit.b2);
-                        if (front && scene.meshes[s].emitter >= 0) L = vmax(L - emission[s], Color{0.0f});
-                        batch += Vec3d(L);
-                    }
-                    bm.add(batch, o.batch, kPi);
+                for (;;) {
+                    for (int r = 0; r < R; ++r)
+                        for (uint32_t j = uint32_t(bm.per); j < uint32_t(bm.per) + per; ++j) {
+                            float u[2];
+                            seq.point(r, j, u, 2);
+                            float lx, ly, lz;
+                            detail::cosine_hemisphere(u[0], u[1], &lx, &ly, &lz);
+                            Vec3f d = frame.to_world({lx, ly, lz});
+                            if (dot(d, ng) <= 0.0f) continue;  // below the surface: no light from there
+                            trace::Hit hit = tracer.intersect({trace::Tracer::offset_origin(p, ng, d), d, 0.0f, INFINITY}, false);
+                            ++local_rays;
+                            if (!hit.valid) continue;
+                            inv_dist += 1.0 / std::max(double(hit.t), 1e-12);
+                            ++hits;
+                            const std::size_t s = hit.shape;
+                            bool front = dot(d, hit.ng) < 0.0f;
+                            if (!front && !twosided[s]) continue;  // the back of a one-sided surface is black
+                            const image::Image* map = s < field.radiance.size() ? field.radiance[s] : nullptr;
+                            const atlas::Atlas* at = s < field.atlases.size() ? field.atlases[s] : nullptr;
+                            if (!map || !at) continue;
+                            Color L = lookup_bilinear(*map, *at, hit.triangle, hit.b1, hit.b2);
+                            if (front && scene.meshes[s].emitter >= 0) L = vmax(L - emission[s], Color{0.0f});
+                            bm.sum[std::size_t(r)] += Vec3d(L);
+                        }
+                    bm.per += per;
+                    const uint64_t k = bm.n();
                     if (k >= uint64_t(o.max_samples)) { ++local_capped; break; }
-                    if (k >= uint64_t(o.min_samples) && bm.std_error() <= target * (bm.mean + ref)) break;
+                    if (k >= uint64_t(o.min_samples) && bm.std_error(kPi) <= target * (bm.mean_luminance(kPi) + ref)) break;
                 }
                 out.set_rgb(x, y, Color(bm.estimate() * kPi));
                 if (hit_distance && hits) (*hit_distance)[i] = float(double(hits) / inv_dist);

@@ -1,5 +1,7 @@
 #pragma once
 // Low-discrepancy points for per-texel integration, keyed by texel (never by thread).
+#include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -12,38 +14,59 @@
 
 namespace delight::light::detail {
 
-/// Randomised QMC per texel: every batch of points is its own Owen scrambling of the first
-/// Sobol points, so that batch means are independent and their spread is an honest error
-/// estimate, while each batch keeps the low discrepancy (a power-of-two batch is a full net).
-struct TexelPoints {
+/// Randomised QMC per texel with R independent replicates: replicate r is its own Owen scrambling
+/// (index shuffle included) of one Sobol sequence and grows by a few points each round, so that
+/// it stays one low-discrepancy prefix (a net at every power of two) and its error keeps falling
+/// faster than 1/√N as it grows — batches that were each a fresh scramble of the first points
+/// fell only like 1/√N beyond the batch size. The spread of the R replicate means is an honest
+/// standard error. Keyed by texel, never by thread.
+struct ReplicatePoints {
+    static constexpr int R = 8;
     const Sobol3& sobol;
-    uint64_t seed, key;
-    uint32_t scramble = 0;
-    TexelPoints(const Sobol3& s, uint64_t seed_, uint64_t key_) : sobol(s), seed(seed_), key(key_) { rotate(0); }
-    void rotate(uint64_t batch) { scramble = uint32_t(mix64(seed ^ mix64(key ^ mix64(batch + 0x632be59bd9b4e019ULL)))); }
-    void point(uint32_t i, float out[3]) const { sobol.point(i, scramble, out); }
+    std::array<Sobol3::Scramble, R + 1> scramble{};  ///< R replicates, and one more for a pilot
+    ReplicatePoints(const Sobol3& s, uint64_t seed, uint64_t key) : sobol(s) {
+        for (int r = 0; r <= R; ++r)
+            scramble[std::size_t(r)] =
+                Sobol3::scramble(uint32_t(mix64(seed ^ mix64(key ^ mix64(uint64_t(r) + 0x632be59bd9b4e019ULL)))));
+    }
+    /// Point i of replicate r (r = R: the pilot's own sequence), its first `dims` coordinates.
+    void point(int r, uint32_t i, float* out, int dims = 3) const { sobol.point(i, scramble[std::size_t(r)], out, dims); }
 };
 
-/// A texel's running estimate over batches: the RGB sum, and Welford's mean and M2 of the
-/// batch means' luminance (scaled by `scale`), whose spread gives the standard error.
-struct BatchMeans {
-    Vec3d sum{0, 0, 0};
-    uint64_t n = 0;
-    double mean = 0, m2 = 0;
-    int batches = 0;
-    void add(const Vec3d& batch_sum, int count, double scale = 1.0) {
-        sum += batch_sum;
-        n += uint64_t(count);
-        double y = scale * (0.2126 * batch_sum.x + 0.7152 * batch_sum.y + 0.0722 * batch_sum.z) / count;
-        ++batches;
-        double d = y - mean;
-        mean += d / batches;
-        m2 += d * (y - mean);
+/// A texel's running estimate over R replicates: their RGB sums and point count.
+struct ReplicateMeans {
+    static constexpr int R = ReplicatePoints::R;
+    std::array<Vec3d, R> sum{};
+    uint64_t per = 0;  ///< points in each replicate so far
+    uint64_t n() const { return per * uint64_t(R); }
+    Vec3d estimate() const {
+        Vec3d t{0, 0, 0};
+        for (const Vec3d& v : sum) t += v;
+        return per ? t / double(n()) : t;
     }
-    Vec3d estimate() const { return n ? sum / double(n) : Vec3d{0, 0, 0}; }
-    /// Standard error of the mean luminance (needs at least two batches).
-    double std_error() const { return batches < 2 ? INFINITY : std::sqrt(m2 / (batches - 1) / batches); }
+    /// Mean luminance (× scale) and its standard error from the spread of the replicate means.
+    double mean_luminance(double scale = 1.0) const { return scale * luminance_of(estimate()); }
+    double std_error(double scale = 1.0) const {
+        if (!per) return INFINITY;
+        double m = 0, m2 = 0;
+        for (int r = 0; r < R; ++r) {
+            double y = scale * luminance_of(sum[std::size_t(r)]) / double(per), d = y - m;
+            m += d / (r + 1);
+            m2 += d * (y - m);
+        }
+        return std::sqrt(m2 / (R - 1) / R);
+    }
+    /// True when every replicate's sum is the same (e.g. all zeros, or a constant integrand).
+    bool all_equal() const {
+        for (const Vec3d& v : sum)
+            if (!(v.x == sum[0].x && v.y == sum[0].y && v.z == sum[0].z)) return false;
+        return true;
+    }
+    static double luminance_of(const Vec3d& c) { return 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z; }
 };
+
+/// Points per replicate and round for a round of about `batch` samples.
+inline uint32_t per_round(int batch) { return uint32_t(std::max(1, batch / ReplicatePoints::R)); }
 
 /// Counters of one estimator run, summed over the threads' ranges.
 struct Counters {

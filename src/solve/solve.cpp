@@ -38,6 +38,9 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
+/// Irradiance noise targets are multiplied by these where no camera saw the texel (E_d; gather).
+constexpr float kUnobservedNoise = 10.0f, kUnobservedGatherNoise = 2.0f;
+
 bool observed(const ShapeData& s, std::size_t i) { return s.observed.state[i] == bake::TexelState::Observed; }
 bool on_surface(const ShapeData& s, std::size_t i) {
     auto k = s.texels.kind[i];
@@ -193,6 +196,10 @@ uint64_t gather_all(const scene::Scene& scene, const trace::Tracer& tracer, std:
         // needs `gain` times less precision before it.
         const float sigma = o.solver == Solver::Gather ? o.indirect_smoothing : 0.0f;
         std::vector<float> gain = light::smoothing_gain(s.texels, sigma), reach;
+        // Unobserved texels (inpainted albedo) need less: their E_i also enters their observed
+        // neighbours' smoothing, hence a milder factor than E_d's.
+        for (std::size_t i = 0; i < gain.size(); ++i)
+            if (!observed(s, i)) gain[i] *= kUnobservedGatherNoise;
         ProgressScope scope("gather " + scene.meshes[s.shape].id, "rows");
         image::Image raw = light::gather_indirect(scene, tracer, field, s.shape, s.texels, so, &ref, &st, &gain, &reach);
         // E_i bends where other surfaces are close: there the kernel narrows to a share κ of the
@@ -287,8 +294,13 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
         // π L_obs ≤ E_d + E_i (ρ ≤ 1): the scale E_d's noise is measured against.
         image::Image floor = s.observed.radiance;
         for (float& v : floor.data()) v *= kPiF;
+        // Where no camera saw the surface the albedo is inpainted, not solved: E_d there only feeds
+        // the exported maps and the fixed-point model, and needs far less precision.
+        std::vector<float> scale(s.texels.kind.size(), 1.0f);
+        for (std::size_t i = 0; i < scale.size(); ++i)
+            if (!observed(s, i)) scale[i] = kUnobservedNoise;
         ProgressScope scope("E_d " + scene.meshes[s.shape].id, "rows");
-        s.direct = light::direct_irradiance(scene, tracer, lights, s.shape, s.texels, so, &st, &floor);
+        s.direct = light::direct_irradiance(scene, tracer, lights, s.shape, s.texels, so, &st, &floor, &scale);
         rep.direct_rays += st.rays;
         log::debug("E_d {}: {} texels, {:.0f} samples/texel, {} capped, {:.2f} s", scene.meshes[s.shape].id, st.texels,
                    st.texels ? double(st.samples) / double(st.texels) : 0.0, st.capped, st.seconds);

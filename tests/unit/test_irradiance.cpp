@@ -3,6 +3,7 @@
 
 #include <cmath>
 
+#include "delight/core/random.h"
 #include "delight/light/irradiance.h"
 #include "test_render_scenes.h"
 
@@ -64,4 +65,138 @@ TEST(Irradiance, PointLightInsideAClosedBox) {
         float r2 = dot(d, d), expected = 3.0f * (d.z / std::sqrt(r2)) / r2;
         EXPECT_NEAR(e.at(int(i % 32), int(i / 32), 0), expected, 1e-4f * expected) << tm.position[i].x << " " << tm.position[i].y;
     }
+}
+
+namespace {
+
+/// Monte Carlo mean (and its standard error) of what direct.cpp adds per light sample without
+/// occlusion: value · cos_s / pdf where ns·wi > 0 and ng·wi > 0.
+std::pair<double, double> sampled_unoccluded(const light::EmitterSampler& lights, const Vec3f& p, const Vec3f& ns,
+                                             const Vec3f& ng, int n) {
+    light::EmitterSampler::Local local;
+    lights.prepare(p, local);
+    Pcg32 rng(12345);
+    double sum = 0, sum2 = 0;
+    for (int i = 0; i < n; ++i) {
+        float u0 = rng.next_float(), u1 = rng.next_float(), u2 = rng.next_float();
+        light::LightSample s = lights.sample(local, u0, u1, u2);
+        double v = 0;
+        float cs = dot(ns, s.wi), cg = dot(ng, s.wi);
+        if (s.pdf > 0 && cs > 0 && cg > 0) v = double(s.value.x) * cs / s.pdf;
+        sum += v;
+        sum2 += v * v;
+    }
+    double m = sum / n;
+    return {m, std::sqrt(std::max(0.0, sum2 / n - m * m) / n)};
+}
+
+}  // namespace
+
+TEST(Irradiance, UnoccludedIsTheIntegralTheSamplesEstimate) {
+    // A tilted quad light (two triangles), a small far triangle light and a point light; receivers
+    // where the quad crosses the horizon, where shading and geometric normals differ, behind lights.
+    scene::Scene sc;
+    sc.meshes.push_back(make_quad({-0.5f, -0.4f, 0.6f}, {1.0f, 0.0f, 0.3f}, {0.0f, 0.8f, 0.0f}, "quad"));
+    sc.meshes[0].triangles = {{0, 2, 1}, {0, 3, 2}};  // emits downwards
+    make_area_light(sc, 0, Color{2.0f});
+    sc.meshes.push_back(make_quad({2.0f, 2.0f, 3.0f}, {0.05f, 0.0f, 0.0f}, {0.0f, -0.04f, 0.0f}, "far"));
+    sc.meshes[1].triangles = {{0, 1, 2}};
+    make_area_light(sc, 1, Color{5.0f});
+    add_point_light(sc, {-0.3, 0.2, 0.9}, Color{0.7f});
+    light::EmitterSampler lights(sc);
+    struct Case { Vec3f p, ns, ng; };
+    const Vec3f up{0, 0, 1};
+    const Case cases[] = {
+        {{0, 0, 0}, up, up},
+        {{0.3f, -0.2f, 0.55f}, up, up},                                      // just below the light: huge solid angle
+        {{0.6f, 0.1f, 0.4f}, normalize(Vec3f{-1, 0, 0.3f}), normalize(Vec3f{-1, 0, 0.3f})},  // light crosses the horizon
+        {{0.1f, 0.0f, 0.2f}, normalize(Vec3f{0.4f, 0.1f, 1}), up},            // shading normal ≠ geometric normal
+        {{0.2f, 0.3f, 0.1f}, normalize(Vec3f{1, 0, 0.2f}), normalize(Vec3f{0.2f, 0.9f, 0.4f})},
+        {{0.0f, 0.0f, 1.2f}, up, up},  // above both: the quad emits away, the point light is below
+    };
+    for (const Case& c : cases) {
+        light::EmitterSampler::Local local;
+        lights.prepare(c.p, local);
+        double a = lights.unoccluded(local, c.ns, c.ng).x;
+        auto [m, se] = sampled_unoccluded(lights, c.p, c.ns, c.ng, 400000);
+        EXPECT_NEAR(a, m, 4.0 * se + 1e-6 * std::abs(a)) << c.p.x << " " << c.p.y << " " << c.p.z << " (se " << se << ")";
+        EXPECT_GE(a, 0.0);
+    }
+}
+
+TEST(Irradiance, UnoccludedSquareLightIsExactWithTheControlVariate) {
+    // No occluder: every texel's E_d must be the closed form to float precision, whatever the
+    // sample count (the control variate makes each sample worth exactly A).
+    const double h = 0.25, c = 0.7, L = 1.5;
+    Plane p = plane_with([&](scene::Scene& sc) {
+        sc.meshes.push_back(make_square_z({0, 0, float(c)}, float(h), false, "light"));
+        make_area_light(sc, 1, Color{float(L)});
+    });
+    trace::Tracer tr(p.sc);
+    light::EmitterSampler lights(p.sc);
+    light::SamplingOptions o;
+    o.batch = 32;
+    o.min_samples = 64;
+    light::EstimatorStats st;
+    image::Image e = light::direct_irradiance(p.sc, tr, lights, 0, p.tm, o, &st);
+    double worst = 0;
+    int checked = 0;
+    for (std::size_t i = 0; i < p.tm.kind.size(); ++i) {
+        if (p.tm.kind[i] != atlas::TexelKind::Inside) continue;
+        const Vec3f q = p.tm.position[i];
+        double ref = rect_irradiance(q, -h, h, -h, h, c, L);
+        worst = std::max(worst, std::abs(e.at(int(i % 32), int(i / 32), 0) / ref - 1.0));
+        ++checked;
+    }
+    EXPECT_GT(checked, 500);
+    EXPECT_LT(worst, 2e-5);
+    EXPECT_EQ(st.samples, st.texels * 72) << "fully lit texels stop at the minimum (pilot 8 + 2 rounds of 32)";
+}
+
+TEST(Irradiance, ControlVariateKeepsPenumbraeUnbiased) {
+    // An occluding strip between a square light and the plane: texels in its penumbra must
+    // average to the same E_d as a plain high-count estimate (the pilot's β is not in the estimate).
+    const double h = 0.3, c = 0.8;
+    Plane p = plane_with([&](scene::Scene& sc) {
+        sc.meshes.push_back(make_square_z({0, 0, float(c)}, float(h), false, "light"));
+        make_area_light(sc, 1, Color{1.0f});
+        sc.meshes.push_back(make_quad({-0.05f, -1.0f, 0.4f}, {0.1f, 0.0f, 0.0f}, {0.0f, 2.0f, 0.0f}, "strip"));
+        sc.meshes.back().bsdf = add_diffuse(sc, Color{0.5f});
+    });
+    trace::Tracer tr(p.sc);
+    light::EmitterSampler lights(p.sc);
+    light::SamplingOptions fast;
+    fast.batch = 32;
+    fast.min_samples = 32;
+    fast.max_samples = 1024;
+    fast.target_noise = 0.01f;
+    image::Image e = light::direct_irradiance(p.sc, tr, lights, 0, p.tm, fast);
+    // Reference per texel by dense quadrature over the light; compared summed over the texels
+    // under and beside the strip (most of them in its penumbra).
+    double sum_e = 0, sum_ref = 0;
+    int n = 0;
+    for (std::size_t i = 0; i < p.tm.kind.size(); ++i) {
+        if (p.tm.kind[i] != atlas::TexelKind::Inside) continue;
+        const Vec3f q = p.tm.position[i];
+        if (std::abs(q.x) > 0.35f || std::abs(q.y) > 0.5f) continue;
+        // Midpoint quadrature over the light (800² points: 200² is off by +0.2 %), visibility against the strip.
+        double ref = 0;
+        const int m = 800;
+        for (int a = 0; a < m; ++a)
+            for (int b = 0; b < m; ++b) {
+                double lx = -h + 2 * h * (a + 0.5) / m, ly = -h + 2 * h * (b + 0.5) / m;
+                double dx = lx - q.x, dy = ly - q.y, dz = c;
+                double t = 0.4 / c;  // where the segment crosses z = 0.4
+                double sx = q.x + dx * t;
+                if (std::abs(sx) < 0.05) continue;
+                double r2 = dx * dx + dy * dy + dz * dz;
+                ref += dz * dz / (r2 * r2) * (2 * h / m) * (2 * h / m);
+            }
+        sum_e += e.at(int(i % 32), int(i / 32), 0);
+        sum_ref += ref;
+        ++n;
+    }
+    ASSERT_GT(n, 100);
+    EXPECT_NEAR(sum_e / sum_ref, 1.0, 0.004) << n << " texels";
+    std::printf("penumbra ratio %.5f over %d texels\n", sum_e / sum_ref, n);
 }

@@ -103,6 +103,19 @@ inline void make_area_light(scene::Scene& sc, std::size_t m, Color L) {
     sc.meshes[m].emitter = int(sc.emitters.size()) - 1;
 }
 
+/// Corner term of the irradiance from a rectangle parallel to the receiver (per unit radiance,
+/// ×2): odd in X and in Y, so any rectangle is a signed sum of four.
+inline double corner(double X, double Y) {
+    double sx = std::sqrt(1 + X * X), sy = std::sqrt(1 + Y * Y);
+    return X / sx * std::atan(Y / sx) + Y / sy * std::atan(X / sy);
+}
+
+/// Irradiance at p (on z = 0, facing up) from a Lambertian rectangle [x0,x1]×[y0,y1] at height c, radiance L.
+inline double rect_irradiance(Vec3f p, double x0, double x1, double y0, double y1, double c, double L) {
+    auto g = [&](double x, double y) { return corner((x - p.x) / c, (y - p.y) / c); };
+    return 0.5 * L * (g(x1, y1) - g(x0, y1) - g(x1, y0) + g(x0, y0));
+}
+
 /// Adds a point light.
 inline void add_point_light(scene::Scene& sc, Vec3d pos, Color intensity) {
     scene::Emitter e;

@@ -27,6 +27,27 @@ public:
                         if (v & (1u << k)) x ^= m_v[d][8 * b + k];
                     m_t[d][b][v] = x;
                 }
+        // The same in the bit-reversed domain that Owen scrambling works in: indexed by the bytes
+        // of the reversed index, holding reversed values (saves four bit reversals per point).
+        for (int d = 0; d < 3; ++d)
+            for (int b = 0; b < 4; ++b)
+                for (uint32_t v = 0; v < 256; ++v) {
+                    uint32_t x = 0;
+                    for (int k = 0; k < 8; ++k)
+                        if (v & (1u << k)) x ^= reverse(m_v[d][31 - (8 * b + k)]);
+                    m_r[d][b][v] = x;
+                }
+    }
+    /// The per-set constants of `point` (hashes of the seed), computed once per scrambled set.
+    struct Scramble {
+        uint32_t index = 0;
+        std::array<uint32_t, 3> dim{};
+    };
+    static Scramble scramble(uint32_t seed) {
+        Scramble s;
+        s.index = hash(seed ^ 0xa511e9b3u);
+        for (int d = 0; d < 3; ++d) s.dim[std::size_t(d)] = hash(seed + 0x9e3779b9u * uint32_t(d + 1));
+        return s;
     }
     /// Unscrambled coordinate `dim` of point `i`, as 32-bit fixed point.
     uint32_t raw(uint32_t i, int dim) const {
@@ -35,10 +56,14 @@ public:
     }
     /// Point i of the set scrambled by `seed` (index shuffled and every dimension Owen-scrambled,
     /// after Burley 2020, "Practical hash-based Owen scrambling").
-    void point(uint32_t i, uint32_t seed, float out[3]) const {
-        uint32_t idx = owen(i, hash(seed ^ 0xa511e9b3u));
-        for (int d = 0; d < 3; ++d) {
-            uint32_t x = owen(raw(idx, d), hash(seed + 0x9e3779b9u * uint32_t(d + 1)));
+    void point(uint32_t i, uint32_t seed, float out[3]) const { point(i, scramble(seed), out, 3); }
+    /// The same point from precomputed constants; only the first `dims` coordinates.
+    void point(uint32_t i, const Scramble& s, float* out, int dims = 3) const {
+        const uint32_t j = mix(reverse(i) + s.index);  // reverse(owen(i)): the shuffled index, reversed
+        for (int d = 0; d < dims; ++d) {
+            const auto& t = m_r[d];
+            uint32_t xr = t[0][j & 255u] ^ t[1][(j >> 8) & 255u] ^ t[2][(j >> 16) & 255u] ^ t[3][j >> 24];
+            uint32_t x = reverse(mix(xr + s.dim[std::size_t(d)]));
             out[d] = float(x >> 8) * 0x1p-24f;
         }
     }
@@ -52,22 +77,21 @@ private:
         x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
         x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
         x = ((x >> 4) & 0x0f0f0f0fu) | ((x & 0x0f0f0f0fu) << 4);
-        x = ((x >> 8) & 0x00ff00ffu) | ((x & 0x00ff00ffu) << 8);
-        return (x >> 16) | (x << 16);
+        return __builtin_bswap32(x);
     }
     /// Nested uniform (Owen) scramble: a hash that only mixes bits towards higher positions,
     /// applied on the bit-reversed value (Laine and Karras's permutation).
-    static uint32_t owen(uint32_t x, uint32_t seed) {
-        x = reverse(x);
-        x += seed;
+    static uint32_t owen(uint32_t x, uint32_t seed) { return reverse(mix(reverse(x) + seed)); }
+    static uint32_t mix(uint32_t x) {
         x ^= x * 0x6c50b47cu;
         x ^= x * 0xb82f1e52u;
         x ^= x * 0xc7afe638u;
         x ^= x * 0x8d22f6e6u;
-        return reverse(x);
+        return x;
     }
     std::array<std::array<uint32_t, 32>, 3> m_v{};
     std::array<std::array<std::array<uint32_t, 256>, 4>, 3> m_t{};  ///< per dimension and index byte
+    std::array<std::array<std::array<uint32_t, 256>, 4>, 3> m_r{};  ///< the same, bit-reversed
 };
 
 }  // namespace delight

@@ -20,6 +20,7 @@ struct LightSample {
     Color value{0.f}; ///< area: emitted radiance; point / spot: intensity × falloff / dist²
     float pdf = 0;    ///< area: solid-angle pdf × selection probability; delta: selection probability
     bool delta = false;  ///< point or spot light (no MIS, no surface at q)
+    bool analytic = false;  ///< from a light that `unoccluded` integrates in closed form
 };
 
 /// Emitters that next-event estimation samples, with per-light precomputed data.
@@ -44,6 +45,14 @@ public:
     /// The same from a prepared point: identical results, much less work per sample.
     void prepare(const Vec3f& p, Local& local) const;
     LightSample sample(const Local& local, float u0, float u1, float u2) const;
+    /// The irradiance at local.p (receiver shading normal ns, geometric normal ng) from the lights
+    /// whose samples are marked `analytic`, without occlusion, in closed form: the integral that
+    /// value · max(0, ns·wi) · [ng·wi > 0] / pdf estimates over those samples. Area lights of at
+    /// most kAnalyticTriangles triangles by Lambert's polygon formula (each front-facing triangle
+    /// clipped to both hemispheres), point and spot lights exactly. A control variate for E_d:
+    /// where nothing is in the way, E_d is this number.
+    Color unoccluded(const Local& local, const Vec3f& ns, const Vec3f& ng) const;
+    static constexpr uint32_t kAnalyticTriangles = 64;
     /// Light index of mesh `shape` when it is a sampled area light, else −1.
     int light_of_mesh(uint32_t shape) const {
         return shape < m_mesh_light.size() ? m_mesh_light[shape] : -1;

@@ -34,9 +34,13 @@ struct EstimatorStats {
 /// Sampling stops when the standard error is below target_noise × max(E_d, floor), floor (if
 /// given, luminance per texel) being a lower bound of the total irradiance, e.g. π × the observed
 /// radiance (ρ ≤ 1): where indirect light dominates, E_d need not be known as finely.
+/// noise_scale (if given, per texel) multiplies target_noise, e.g. > 1 where no camera saw the surface.
+/// Lights that `EmitterSampler::unoccluded` integrates serve as a control variate (exact where
+/// nothing is in the way); every estimator is a prefix of R scrambled Sobol replicates.
 image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& tracer, const EmitterSampler& lights,
                                std::size_t shape, const atlas::TexelMap& texels, const SamplingOptions& options,
-                               EstimatorStats* stats = nullptr, const image::Image* floor = nullptr);
+                               EstimatorStats* stats = nullptr, const image::Image* floor = nullptr,
+                               const std::vector<float>* noise_scale = nullptr);
 
 /// Outgoing radiance of every shape, looked up at a ray hit; what the gather integrates.
 struct RadianceField {

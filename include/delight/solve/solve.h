@@ -56,8 +56,8 @@ struct SolveOptions {
     /// …with σ at most this share κ of the harmonic mean distance to the surfaces the gather hit
     /// (Ward's R: E_i bends near other surfaces).
     double smoothing_reach = 0.1;
-    light::SamplingOptions direct_sampling{.batch = 16, .min_samples = 64, .max_samples = 1024, .target_noise = 0.003f};
-    light::SamplingOptions gather_sampling{.batch = 16, .min_samples = 32, .max_samples = 1024, .target_noise = 0.003f};
+    light::SamplingOptions direct_sampling{.batch = 32, .min_samples = 64, .max_samples = 1024, .target_noise = 0.003f};
+    light::SamplingOptions gather_sampling{.batch = 32, .min_samples = 32, .max_samples = 1024, .target_noise = 0.003f};
 };
 
 /// One shape being solved (or, for emitters, only providing its observed radiance).
