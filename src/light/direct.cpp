@@ -65,6 +65,8 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                 hit.resize(cap);
                 owner.resize(cap);
                 if (has_lights) lights.prepare(p, local);
+                // Every ray leaves on the side of ng (cos_g > 0), so all share one offset origin.
+                const Vec3f origin = trace::Tracer::offset_origin(p, ng, ng);
                 // Control variate: A, the unoccluded irradiance of the lights integrated in closed
                 // form, and per sample g, its unoccluded integrand. The estimate per sample is
                 // β·A + f·V − β·g, unbiased for any β chosen apart from the samples: a pilot (its
@@ -91,7 +93,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                                 float cos_s = dot(ns, ls.wi), cos_g = dot(ng, ls.wi);
                                 if (ls.pdf > 0.0f && cos_s > 0.0f && cos_g > 0.0f) {
                                     float tmax = ls.delta ? ls.dist * (1.0f - 1e-5f) : ls.dist * (1.0f - 1e-4f);
-                                    rays[nr] = {trace::Tracer::offset_origin(p, ng, ls.wi), ls.wi, 0.0f, tmax};
+                                    rays[nr] = {origin, ls.wi, 0.0f, tmax};
                                     contrib[nr] = Vec3d(ls.value) * double(cos_s / ls.pdf);
                                     analytic[nr] = ls.analytic ? contrib[nr] : Vec3d{0, 0, 0};
                                     owner[nr++] = uint8_t(r - r0);
@@ -103,7 +105,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                                 detail::cosine_hemisphere(u[0], u[1], &lx, &ly, &lz);
                                 Vec3f d = frame.to_world({lx, ly, lz});
                                 if (dot(d, ng) > 0.0f) {
-                                    rays[nr] = {trace::Tracer::offset_origin(p, ng, d), d, 0.0f, INFINITY};
+                                    rays[nr] = {origin, d, 0.0f, INFINITY};
                                     contrib[nr] = analytic[nr] = Vec3d(env) * kPi;
                                     owner[nr++] = uint8_t(r - r0);
                                 }

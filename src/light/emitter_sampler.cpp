@@ -30,17 +30,19 @@ double solid_angle(const Vec3d& a, const Vec3d& b, const Vec3d& c) {
 constexpr uint32_t kSmallLight = 8;
 
 /// Unit vector orthogonal to `v` in the plane of (v, w), pointing towards w.
-Vec3d ortho_towards(const Vec3d& v, const Vec3d& w) {
-    Vec3d o = w - v * dot(w, v);
-    double l = length(o);
-    return l > 0.0 ? o / l : Vec3d{0.0, 0.0, 0.0};
+template <class V> V ortho_towards(const V& v, const V& w) {
+    V o = w - v * dot(w, v);
+    auto l = length(o);
+    return l > 0 ? o / l : V{0, 0, 0};
 }
 
 /// Uniform sampling of the spherical triangle (a, b, c) (unit vectors) of area `area`, after
 /// Arvo's "Stratified sampling of spherical triangles" (SIGGRAPH 1995): u1 picks the
 /// sub-triangle area, u2 the position along the arc from b. Only the angle at a is needed; its
 /// sine and cosine come from the edge-plane normals. What depends only on the triangle is set up
-/// once (13 numbers: a, b, ortho(a, c), cos α, sin α, a·b, area); a sample costs one sincos.
+/// once, in double (13 numbers: a, b, ortho(a, c), cos α, sin α, a·b, area); a sample costs one
+/// sincos, in float: only triangles of a large solid angle (≥ ~0.2 sr, or close by) are sampled
+/// so, where float loses nothing that matters (a direction off by ~1e-7).
 struct SphericalSetup {
     static std::array<double, 13> make(const Vec3d& a, const Vec3d& b, const Vec3d& c, double area) {
         std::array<double, 13> s{};
@@ -52,21 +54,26 @@ struct SphericalSetup {
         s = {a.x, a.y, a.z, b.x, b.y, b.z, oac.x, oac.y, oac.z, ca, sa, dot(a, b), area};
         return s;
     }
-    static Vec3d sample(const std::array<double, 13>& st, double u1, double u2) {
-        const Vec3d a{st[0], st[1], st[2]}, b{st[3], st[4], st[5]}, oac{st[6], st[7], st[8]};
-        const double ca = st[9], sa = st[10], ab = st[11], area = st[12];
-        if (ca > 1.5) return b;
-        double sh = std::sin(u1 * area), ch = std::cos(u1 * area);
-        double s = sh * ca - ch * sa;  // sin(Â − α)
-        double t = ch * ca + sh * sa;  // cos(Â − α)
-        double u = t - ca, v = s + sa * ab;
-        double den = (v * s + u * t) * sa;
-        double q = den != 0.0 ? ((v * t - u * s) * ca - v) / den : 1.0;
-        q = std::clamp(q, -1.0, 1.0);
+    static std::array<float, 13> to_float(const std::array<double, 13>& d) {
+        std::array<float, 13> f{};
+        for (std::size_t i = 0; i < f.size(); ++i) f[i] = float(d[i]);
+        return f;
+    }
+    static Vec3f sample(const std::array<float, 13>& st, float u1, float u2) {
+        const Vec3f a{st[0], st[1], st[2]}, b{st[3], st[4], st[5]}, oac{st[6], st[7], st[8]};
+        const float ca = st[9], sa = st[10], ab = st[11], area = st[12];
+        if (ca > 1.5f) return b;
+        float sh = std::sin(u1 * area), ch = std::cos(u1 * area);
+        float s = sh * ca - ch * sa;  // sin(Â − α)
+        float t = ch * ca + sh * sa;  // cos(Â − α)
+        float u = t - ca, v = s + sa * ab;
+        float den = (v * s + u * t) * sa;
+        float q = den != 0.0f ? ((v * t - u * s) * ca - v) / den : 1.0f;
+        q = std::clamp(q, -1.0f, 1.0f);
         // c_hat: the third vertex of the sub-triangle of area Â, on the arc from a to c.
-        Vec3d c_hat = a * q + oac * std::sqrt(std::max(0.0, 1.0 - q * q));
-        double z = std::clamp(1.0 - u2 * (1.0 - dot(c_hat, b)), -1.0, 1.0);
-        return b * z + ortho_towards(b, c_hat) * std::sqrt(std::max(0.0, 1.0 - z * z));
+        Vec3f c_hat = a * q + oac * std::sqrt(std::max(0.0f, 1.0f - q * q));
+        float z = std::clamp(1.0f - u2 * (1.0f - dot(c_hat, b)), -1.0f, 1.0f);
+        return b * z + ortho_towards(b, c_hat) * std::sqrt(std::max(0.0f, 1.0f - z * z));
     }
 };
 
@@ -201,7 +208,7 @@ void EmitterSampler::prepare_light(std::size_t k, Local& local) const {
         total += st.weight;
         if (st.omega > 0.0) {
             const Vec3d a = Vec3d(t.p0) - P, b = a + Vec3d(t.e1), c = a + Vec3d(t.e2);
-            local.sph[light.local + j] = SphericalSetup::make(normalize(a), normalize(b), normalize(c), st.omega);
+            local.sph[light.local + j] = SphericalSetup::to_float(SphericalSetup::make(normalize(a), normalize(b), normalize(c), st.omega));
         }
     }
     local.total[k] = total;
@@ -241,7 +248,7 @@ LightSample EmitterSampler::sample(const Local& local, float u0, float u1, float
         std::size_t i = 0;
         double v1 = 0.5, select = 0.0;
         Strategy st;
-        const std::array<double, 13>* sph = nullptr;
+        const std::array<float, 13>* sph = nullptr;
         if (light.count <= kSmallLight) {
             // Few triangles (rectangles, cube faces): choose one by its (estimated) solid angle
             // seen from p, so that near and far halves of a big quad are not chosen alike.
@@ -268,37 +275,43 @@ LightSample EmitterSampler::sample(const Local& local, float u0, float u1, float
             if (!(st.weight > 0.0)) return s;  // behind the triangle: it emits away from p
         }
         const Triangle& t = m_triangles[light.first + i];
-        const Vec3d p0(t.p0), e1(t.e1), e2(t.e2), n(t.n);
-        const Vec3d a = p0 - P;
         const double omega = st.omega;
-        Vec3d q;
+        double cos_l, tri_pdf;
         if (omega > 0.0) {
             // Uniform in the triangle's solid angle (Arvo 1995): the integrand left is only the
             // receiver's cosine, which matters for big lights close by.
-            std::array<double, 13> setup;
-            if (!sph) setup = SphericalSetup::make(normalize(a), normalize(a + e1), normalize(a + e2), omega);
-            Vec3d w = SphericalSetup::sample(sph ? *sph : setup, v1, u2);
-            double dn = dot(w, n);
-            if (!(dn < 0.0)) return s;
-            double tq = dot(a, n) / dn;
-            if (!(tq > 0.0) || !std::isfinite(tq)) return s;
-            q = P + w * tq;
+            std::array<float, 13> setup;
+            if (!sph) {
+                const Vec3d a = Vec3d(t.p0) - P;
+                setup = SphericalSetup::to_float(
+                    SphericalSetup::make(normalize(a), normalize(a + Vec3d(t.e1)), normalize(a + Vec3d(t.e2)), omega));
+            }
+            Vec3f w = SphericalSetup::sample(sph ? *sph : setup, float(v1), u2);
+            float dn = dot(w, t.n);
+            if (!(dn < 0.0f)) return s;
+            float tq = dot(t.p0 - p, t.n) / dn;
+            if (!(tq > 0.0f) || !std::isfinite(tq)) return s;
+            s.q = p + w * tq;
+            s.wi = w;
+            s.dist = tq;
+            cos_l = -double(dn);
+            tri_pdf = 1.0 / omega;
         } else {
             // Small or far: uniform by area (square-root parameterisation).
             double su = std::sqrt(v1);
-            q = p0 + e1 * (su * (1.0 - u2)) + e2 * (su * u2);
+            const Vec3d q = Vec3d(t.p0) + Vec3d(t.e1) * (su * (1.0 - u2)) + Vec3d(t.e2) * (su * u2);
+            s.q = Vec3f(q);
+            Vec3d d = q - P;
+            double d2 = dot(d, d);
+            if (!(d2 > 0.0)) return s;
+            double dist = std::sqrt(d2);
+            s.dist = float(dist);
+            s.wi = Vec3f(d / dist);
+            cos_l = -dot(d, Vec3d(t.n)) / dist;
+            if (!(cos_l > 0.0)) return s;
+            tri_pdf = d2 / (double(t.area) * cos_l);
         }
-        s.q = Vec3f(q);
         s.nq = t.n;
-        Vec3d d = q - P;
-        double d2 = dot(d, d);
-        if (!(d2 > 0.0)) return s;
-        double dist = std::sqrt(d2);
-        s.dist = float(dist);
-        s.wi = Vec3f(d / dist);
-        double cos_l = -dot(d, n) / dist;
-        if (!(cos_l > 0.0)) return s;
-        double tri_pdf = omega > 0.0 ? 1.0 / omega : d2 / (double(t.area) * cos_l);
         s.value = light.radiance;
         s.pdf = float(double(m_select_pdf) * select * tri_pdf);
         s.analytic = light.count <= kAnalyticTriangles;

@@ -49,6 +49,8 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
                 const Frame frame(ns);
                 const uint64_t key = (uint64_t(shape) << 40) ^ uint64_t(i) ^ 0x9e3779b97f4a7c15ULL;
                 detail::ReplicatePoints seq(sobol, o.seed, key);
+                // Every ray leaves on the side of ng, so all share one offset origin.
+                const Vec3f origin = trace::Tracer::offset_origin(p, ng, ng);
                 double ref = reference ? double(image::luminance(reference->rgb(x, y))) : 0.0;
                 const double target = double(o.target_noise) * (noise_scale ? double((*noise_scale)[i]) : 1.0);
                 detail::ReplicateMeans bm;
@@ -65,7 +67,7 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
                             detail::cosine_hemisphere(u[0], u[1], &lx, &ly, &lz);
                             Vec3f d = frame.to_world({lx, ly, lz});
                             if (dot(d, ng) <= 0.0f) continue;  // below the surface: no light from there
-                            trace::Hit hit = tracer.intersect({trace::Tracer::offset_origin(p, ng, d), d, 0.0f, INFINITY}, false);
+                            trace::Hit hit = tracer.intersect({origin, d, 0.0f, INFINITY}, false);
                             ++local_rays;
                             if (!hit.valid) continue;
                             inv_dist += 1.0 / std::max(double(hit.t), 1e-12);

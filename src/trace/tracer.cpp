@@ -71,10 +71,21 @@ constexpr std::size_t kStreamChunk = 256;
 
 }  // namespace
 
+/// Unit geometric normal of triangle t, (p1 − p0) × (p2 − p0) normalised (+z if degenerate).
+static Vec3f unit_face_normal(const scene::Mesh& mesh, uint32_t t) {
+    const auto& tri = mesh.triangles[t];
+    const Vec3f& p0 = mesh.positions[tri[0]];
+    Vec3f n = cross(mesh.positions[tri[1]] - p0, mesh.positions[tri[2]] - p0);
+    float len = length(n);
+    return len > 0.0f ? n / len : Vec3f{0.0f, 0.0f, 1.0f};
+}
+
 struct Tracer::Impl {
     ErrorSink errors;
     RTCDevice device = nullptr;
     RTCScene scene = nullptr;
+    /// Per mesh, the unit geometric normal of every triangle (the cheap hit record's ng).
+    std::vector<std::vector<Vec3f>> face_normals;
 
     /// Throws when Embree reported an error since the last check (called after every device or
     /// scene call of the build, never from inside a callback).
@@ -116,6 +127,7 @@ Tracer::Tracer(const scene::Scene& scene) : m_impl(std::make_unique<Impl>()), m_
     rtcSetSceneBuildQuality(im.scene, RTC_BUILD_QUALITY_HIGH);
     im.check("scene setup");
 
+    im.face_normals.resize(scene.meshes.size());
     for (std::size_t i = 0; i < scene.meshes.size(); ++i) {
         const scene::Mesh& mesh = scene.meshes[i];
         if (mesh.triangles.empty() || mesh.positions.empty()) continue;  // nothing to hit
@@ -144,6 +156,9 @@ Tracer::Tracer(const scene::Scene& scene) : m_impl(std::make_unique<Impl>()), m_
             verts[3 * v + 2] = mesh.positions[v].z;
         }
         std::memcpy(idx, mesh.triangles.data(), mesh.triangles.size() * 3 * sizeof(uint32_t));
+        auto& fn = im.face_normals[i];
+        fn.resize(mesh.triangles.size());
+        for (std::size_t t = 0; t < mesh.triangles.size(); ++t) fn[t] = unit_face_normal(mesh, uint32_t(t));
         rtcCommitGeometry(geom);
         rtcAttachGeometryByID(im.scene, geom, unsigned(i));  // geomID = mesh index
         rtcReleaseGeometry(geom);                           // the scene holds it now
@@ -163,9 +178,7 @@ void Tracer::complete(Hit& hit) const {
     const Vec3f& p2 = mesh.positions[tri[2]];
     float b0 = 1.0f - hit.b1 - hit.b2;
     hit.p = p0 * b0 + p1 * hit.b1 + p2 * hit.b2;
-    Vec3f n = cross(p1 - p0, p2 - p0);
-    float len = length(n);
-    hit.ng = len > 0.0f ? n / len : Vec3f{0.0f, 0.0f, 1.0f};
+    hit.ng = m_impl->face_normals[hit.shape][hit.triangle];
     hit.ns = hit.ng;
     if (!mesh.normals.empty() && !mesh.face_normals) {
         Vec3f s = mesh.normals[tri[0]] * b0 + mesh.normals[tri[1]] * hit.b1 + mesh.normals[tri[2]] * hit.b2;
@@ -201,16 +214,8 @@ Hit Tracer::intersect(const TRay& ray, bool full) const {
     Hit hit;
     read_hit(rh, hit);
     if (!hit.valid) return hit;
-    if (full) {
-        complete(hit);
-    } else {
-        const scene::Mesh& mesh = m_scene.meshes[hit.shape];
-        const auto& tri = mesh.triangles[hit.triangle];
-        const Vec3f& p0 = mesh.positions[tri[0]];
-        Vec3f n = cross(mesh.positions[tri[1]] - p0, mesh.positions[tri[2]] - p0);
-        float len = length(n);
-        hit.ng = len > 0.0f ? n / len : Vec3f{0.0f, 0.0f, 1.0f};
-    }
+    if (full) complete(hit);
+    else hit.ng = m_impl->face_normals[hit.shape][hit.triangle];
     return hit;
 }
 

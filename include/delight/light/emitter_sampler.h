@@ -33,7 +33,7 @@ public:
         Vec3f p;
         std::vector<double> total;                 ///< per light: sum of its triangles' weights
         std::vector<double> weight, omega;         ///< per triangle of a small area light
-        std::vector<std::array<double, 13>> sph;   ///< per such triangle: spherical sampling setup
+        std::vector<std::array<float, 13>> sph;    ///< per such triangle: spherical sampling setup
     };
     explicit EmitterSampler(const scene::Scene& scene);
 
