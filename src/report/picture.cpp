@@ -262,7 +262,8 @@ std::string png_data_uri(const Picture& p) {
             bgr.at<cv::Vec3b>(y, x) = cv::Vec3b(s[2], s[1], s[0]);
         }
     std::vector<uchar> buf;
-    if (!cv::imencode(".png", bgr, buf, {cv::IMWRITE_PNG_COMPRESSION, 9}))
+    // zlib level 3: on the cbox report 3.5 s → 0.95 s for 8 % more bytes than level 9.
+    if (!cv::imencode(".png", bgr, buf, {cv::IMWRITE_PNG_COMPRESSION, 3}))
         throw Error(ErrorKind::IO, "cannot encode a PNG for the report");
     return "data:image/png;base64," + base64(buf.data(), buf.size());
 }
