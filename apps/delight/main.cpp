@@ -218,7 +218,7 @@ void add_job_options(CLI::App* cmd, JobArgs& a, bool solving) {
     cmd->add_option("--noise-budget", o.solve.noise_budget,
                     "Irradiance noise as a share of the observed radiance's own noise (default 0: fixed --irradiance-noise)");
     cmd->add_option("--indirect-smoothing", o.solve.indirect_smoothing,
-                    "Smooth gathered E_i over the surface, Gaussian sigma in texels (default 1.5; 0: off)");
+                    "Smooth gathered E_i over the surface, Gaussian sigma in texels (default 3; 0: off)");
 }
 
 void finish_job_options(JobArgs& a, const Common& c) {

@@ -23,6 +23,12 @@ Color lookup_bilinear(const image::Image& map, const atlas::Atlas& at, uint32_t 
     return (map.rgb(x0, y0) * (1 - wx) + map.rgb(x1, y0) * wx) * (1 - wy) + (map.rgb(x0, y1) * (1 - wx) + map.rgb(x1, y1) * wx) * wy;
 }
 
+namespace {
+/// How fast a replicate's error falls with its points, n^−α: 0.5 for plain Monte Carlo; measured
+/// 0.70 for scrambled Sobol points on a 2D integrand with a discontinuity (tests/unit/test_sobol).
+constexpr double kRqmcRate = 0.7;
+}  // namespace
+
 image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tracer, const RadianceField& field,
                              std::size_t shape, const atlas::TexelMap& texels, const SamplingOptions& o,
                              const image::Image* reference, EstimatorStats* stats, const std::vector<float>* noise_scale,
@@ -42,54 +48,105 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
         twosided[s] = m.bsdf >= 0 && scene.bsdfs[std::size_t(m.bsdf)].twosided;
         if (m.emitter >= 0) emission[s] = scene.emitters[std::size_t(m.emitter)].radiance;
     }
+    constexpr int R = detail::ReplicatePoints::R;
+    const uint32_t per = detail::per_round(o.batch);
+    const uint32_t max_per = uint32_t(std::max<int64_t>(per, (int64_t(o.max_samples) + R - 1) / R));
+    const uint32_t min_per = uint32_t(std::clamp<int64_t>((int64_t(o.min_samples) + R - 1) / R, per, max_per));
+    // Traces points [j0, j1) of every replicate of texel i into bm; counts rays and hit distances.
+    auto trace_points = [&](std::size_t i, uint32_t j0, uint32_t j1, detail::ReplicateMeans& bm, uint64_t& rays,
+                            double& inv_dist, uint64_t& hits) {
+        const Vec3f p = texels.position[i], ns = texels.normal[i];
+        const Vec3f ng = mesh.face_normal(std::size_t(texels.triangle[i]));
+        const Frame frame(ns);
+        const uint64_t key = (uint64_t(shape) << 40) ^ uint64_t(i) ^ 0x9e3779b97f4a7c15ULL;
+        const detail::ReplicatePoints seq(sobol, o.seed, key);
+        // Every ray leaves on the side of ng, so all share one offset origin.
+        const Vec3f origin = trace::Tracer::offset_origin(p, ng, ng);
+        for (int r = 0; r < R; ++r)
+            for (uint32_t j = j0; j < j1; ++j) {
+                float u[2];
+                seq.point(r, j, u, 2);
+                float lx, ly, lz;
+                detail::cosine_hemisphere(u[0], u[1], &lx, &ly, &lz);
+                Vec3f d = frame.to_world({lx, ly, lz});
+                if (dot(d, ng) <= 0.0f) continue;  // below the surface: no light from there
+                trace::Hit hit = tracer.intersect({origin, d, 0.0f, INFINITY}, false);
+                ++rays;
+                if (!hit.valid) continue;
+                inv_dist += 1.0 / std::max(double(hit.t), 1e-12);
+                ++hits;
+                const std::size_t s = hit.shape;
+                bool front = dot(d, hit.ng) < 0.0f;
+                if (!front && !twosided[s]) continue;  // the back of a one-sided surface is black
+                const image::Image* map = s < field.radiance.size() ? field.radiance[s] : nullptr;
+                const atlas::Atlas* at = s < field.atlases.size() ? field.atlases[s] : nullptr;
+                if (!map || !at) continue;
+                Color L = lookup_bilinear(*map, *at, hit.triangle, hit.b1, hit.b2);
+                if (front && scene.meshes[s].emitter >= 0) L = vmax(L - emission[s], Color{0.0f});
+                bm.sum[std::size_t(r)] += Vec3d(L);
+            }
+        bm.per = j1;
+    };
+    // Pass 1, a pilot per texel: `per` points of each replicate; what it says of the variance.
+    struct Pilot {
+        Color sum{0.0f};                ///< of the radiance over the pilot's points
+        float var = 0.0f, mean = 0.0f;  ///< per-sample variance and mean of the luminance of E_i
+        float inv_dist = 0.0f;
+        uint32_t hits = 0, rays = 0;
+    };
+    std::vector<Pilot> pilot(texels.kind.size());  // 32 bytes a texel
+    detail::for_surface_texels(texels, [&](int, int, std::size_t i) {
+        detail::ReplicateMeans bm;
+        uint64_t rays = 0, hits = 0;
+        double inv_dist = 0.0;
+        trace_points(i, 0, min_per, bm, rays, inv_dist, hits);
+        double se = bm.std_error(kPi);
+        Pilot& pl = pilot[i];
+        pl.sum = Color(bm.estimate() * double(bm.n()));
+        pl.var = float(se * se * double(bm.n()));
+        pl.mean = float(bm.mean_luminance(kPi));
+        pl.inv_dist = float(inv_dist);
+        pl.hits = uint32_t(hits);
+        pl.rays = uint32_t(rays);
+    });
+    // Pass 2: the sample count of texel i comes from its neighbours' pilots (5×5 texels, itself
+    // left out), never from its own samples, so that stopping cannot favour some outcomes of the
+    // estimate (stopping on a texel's own spread biased E_i low where a few bright directions
+    // dominate and the target was loose). The pilot's points stay in the estimate.
     detail::for_surface_texels(texels, [&](int x, int y, std::size_t i) {
-                uint64_t local_rays = 0, local_capped = 0;
-                const Vec3f p = texels.position[i], ns = texels.normal[i];
-                const Vec3f ng = mesh.face_normal(std::size_t(texels.triangle[i]));
-                const Frame frame(ns);
-                const uint64_t key = (uint64_t(shape) << 40) ^ uint64_t(i) ^ 0x9e3779b97f4a7c15ULL;
-                detail::ReplicatePoints seq(sobol, o.seed, key);
-                // Every ray leaves on the side of ng, so all share one offset origin.
-                const Vec3f origin = trace::Tracer::offset_origin(p, ng, ng);
-                double ref = reference ? double(image::luminance(reference->rgb(x, y))) : 0.0;
-                const double target = double(o.target_noise) * (noise_scale ? double((*noise_scale)[i]) : 1.0);
-                detail::ReplicateMeans bm;
-                constexpr int R = detail::ReplicatePoints::R;
-                const uint32_t per = detail::per_round(o.batch);
-                double inv_dist = 0.0;
-                uint64_t hits = 0;
-                for (;;) {
-                    for (int r = 0; r < R; ++r)
-                        for (uint32_t j = uint32_t(bm.per); j < uint32_t(bm.per) + per; ++j) {
-                            float u[2];
-                            seq.point(r, j, u, 2);
-                            float lx, ly, lz;
-                            detail::cosine_hemisphere(u[0], u[1], &lx, &ly, &lz);
-                            Vec3f d = frame.to_world({lx, ly, lz});
-                            if (dot(d, ng) <= 0.0f) continue;  // below the surface: no light from there
-                            trace::Hit hit = tracer.intersect({origin, d, 0.0f, INFINITY}, false);
-                            ++local_rays;
-                            if (!hit.valid) continue;
-                            inv_dist += 1.0 / std::max(double(hit.t), 1e-12);
-                            ++hits;
-                            const std::size_t s = hit.shape;
-                            bool front = dot(d, hit.ng) < 0.0f;
-                            if (!front && !twosided[s]) continue;  // the back of a one-sided surface is black
-                            const image::Image* map = s < field.radiance.size() ? field.radiance[s] : nullptr;
-                            const atlas::Atlas* at = s < field.atlases.size() ? field.atlases[s] : nullptr;
-                            if (!map || !at) continue;
-                            Color L = lookup_bilinear(*map, *at, hit.triangle, hit.b1, hit.b2);
-                            if (front && scene.meshes[s].emitter >= 0) L = vmax(L - emission[s], Color{0.0f});
-                            bm.sum[std::size_t(r)] += Vec3d(L);
-                        }
-                    bm.per += per;
-                    const uint64_t k = bm.n();
-                    if (k >= uint64_t(o.max_samples)) { ++local_capped; break; }
-                    if (k >= uint64_t(o.min_samples) && bm.std_error(kPi) <= target * (bm.mean_luminance(kPi) + ref)) break;
-                }
-                out.set_rgb(x, y, Color(bm.estimate() * kPi));
-                if (hit_distance && hits) (*hit_distance)[i] = float(double(hits) / inv_dist);
-                counters.add(local_rays, local_rays, 1, local_capped);
+        const Pilot& pl = pilot[i];
+        double var = 0.0, mean = 0.0;
+        int count = 0;
+        for (int dy = -2; dy <= 2; ++dy)
+            for (int dx = -2; dx <= 2; ++dx) {
+                int xx = x + dx, yy = y + dy;
+                if ((dx == 0 && dy == 0) || xx < 0 || yy < 0 || xx >= n || yy >= n) continue;
+                std::size_t j = texels.index(xx, yy);
+                if (texels.kind[j] != atlas::TexelKind::Inside && texels.kind[j] != atlas::TexelKind::Border) continue;
+                var += pilot[j].var;
+                mean += pilot[j].mean;
+                ++count;
+            }
+        if (count == 0) var = pl.var, mean = pl.mean, count = 1;  // an isolated texel: its own pilot
+        var /= count;
+        mean /= count;
+        const double ref = reference ? double(image::luminance(reference->rgb(x, y))) : 0.0;
+        const double target = double(o.target_noise) * (noise_scale ? double((*noise_scale)[i]) : 1.0);
+        // Points per replicate for a standard error of `scale`: the pilot's error (√(var / n0),
+        // n0 = R · min_per) falls like (n / min_per)^−α as each replicate grows (α = kRqmcRate).
+        const double scale = target * (mean + ref);
+        const double se0 = std::sqrt(var / (double(min_per) * R));
+        double want = se0 <= 0.0 ? 0.0 : scale > 0.0 ? double(min_per) * std::pow(se0 / scale, 1.0 / kRqmcRate) : INFINITY;
+        uint32_t need = min_per;
+        if (want > double(min_per)) need = want >= double(max_per) ? max_per : uint32_t(std::ceil(want));
+        uint64_t rays = pl.rays, hits = pl.hits;
+        double inv_dist = pl.inv_dist;
+        detail::ReplicateMeans more;
+        if (need > min_per) trace_points(i, min_per, need, more, rays, inv_dist, hits);
+        const Vec3d sum = Vec3d(pl.sum) + more.estimate() * double(more.n());
+        out.set_rgb(x, y, Color(sum * (kPi / (double(need) * R))));
+        if (hit_distance && hits) (*hit_distance)[i] = float(double(hits) / inv_dist);
+        counters.add(rays, rays, 1, need >= max_per ? 1 : 0);
     });
     counters.write(stats, t0);
     return out;

@@ -22,9 +22,11 @@ float texel_world_size(const atlas::TexelMap& texels) {
     return side[side.size() / 2];
 }
 
-/// Calls f(j, w) for the neighbours j of surface texel i that the smoothing averages.
+/// Calls f(j, w) for the neighbours j of surface texel i that the smoothing averages. With
+/// `reach` (per texel, world units), j only counts where i lies within 3 × j's own reach too: a
+/// texel whose E_i bends close by (a light's back a hair away) is not spread into its neighbours.
 template <class F> void for_neighbours(const atlas::TexelMap& t, std::size_t i, int radius, float inv2s2, float max_d2,
-                                       float min_cos, F&& f) {
+                                       float min_cos, const std::vector<float>* reach, F&& f) {
     const int n = t.size;
     const int x = int(i % std::size_t(n)), y = int(i / std::size_t(n));
     const Vec3f p = t.position[i], nr = t.normal[i];
@@ -39,6 +41,7 @@ template <class F> void for_neighbours(const atlas::TexelMap& t, std::size_t i, 
             Vec3f d = t.position[j] - p;
             float d2 = dot(d, d);
             if (d2 > max_d2 || dot(t.normal[j], nr) < min_cos) continue;
+            if (reach && d2 > 9.0f * (*reach)[j] * (*reach)[j]) continue;
             f(j, std::exp(-d2 * inv2s2));
         }
     }
@@ -68,11 +71,12 @@ Kernel kernel(float h, float sigma_texels, float max_sigma = INFINITY) {
 /// the neighbours and a is taken. Unlike the plain weighted mean it has no first-order bias
 /// where the neighbourhood is one-sided (chart edges, creases, contact with other objects).
 /// Falls back to the weighted mean where the neighbours do not span the plane.
-template <class F> void equivalent_kernel(const atlas::TexelMap& t, std::size_t i, const Kernel& k, F&& f) {
+template <class F>
+void equivalent_kernel(const atlas::TexelMap& t, std::size_t i, const Kernel& k, const std::vector<float>* reach, F&& f) {
     const Vec3f p = t.position[i];
     const Frame frame(t.normal[i]);
     double m[6] = {0, 0, 0, 0, 0, 0};  // Σw, Σw dx, Σw dy, Σw dx², Σw dx dy, Σw dy²
-    for_neighbours(t, i, k.radius, k.inv2s2, k.max_d2, k.min_cos, [&](std::size_t j, float w) {
+    for_neighbours(t, i, k.radius, k.inv2s2, k.max_d2, k.min_cos, reach, [&](std::size_t j, float w) {
         Vec3f d = t.position[j] - p;
         double dx = dot(d, frame.s), dy = dot(d, frame.t);
         m[0] += w; m[1] += w * dx; m[2] += w * dy; m[3] += w * dx * dx; m[4] += w * dx * dy; m[5] += w * dy * dy;
@@ -86,7 +90,7 @@ template <class F> void equivalent_kernel(const atlas::TexelMap& t, std::size_t 
     double q = 0.5 * (m[3] + m[5]);
     bool linear = q > 0 && det > 0.05 * m[0] * q * q;
     double r0 = linear ? c0 / det : 1.0 / m[0], r1 = linear ? c1 / det : 0.0, r2 = linear ? c2 / det : 0.0;
-    for_neighbours(t, i, k.radius, k.inv2s2, k.max_d2, k.min_cos, [&](std::size_t j, float w) {
+    for_neighbours(t, i, k.radius, k.inv2s2, k.max_d2, k.min_cos, reach, [&](std::size_t j, float w) {
         Vec3f d = t.position[j] - p;
         double dx = dot(d, frame.s), dy = dot(d, frame.t);
         f(j, double(w) * (r0 + r1 * dx + r2 * dy));
@@ -103,7 +107,7 @@ std::vector<float> smoothing_gain(const atlas::TexelMap& texels, float sigma_tex
         for (std::size_t i = i0; i < i1; ++i) {
             if (!on_surface(texels.kind[i])) continue;
             double sl2 = 0;
-            equivalent_kernel(texels, i, k, [&](std::size_t, double l) { sl2 += l * l; });
+            equivalent_kernel(texels, i, k, nullptr, [&](std::size_t, double l) { sl2 += l * l; });
             gain[i] = sl2 > 0 ? float(std::max(1.0, 1.0 / std::sqrt(sl2))) : 1.0f;
         }
     });
@@ -123,7 +127,7 @@ image::Image smooth_on_surface(const image::Image& in, const atlas::TexelMap& te
             if (!k.valid) continue;
             Vec3d sum{0, 0, 0};
             bool any = false;
-            equivalent_kernel(texels, i, k, [&](std::size_t j, double l) {
+            equivalent_kernel(texels, i, k, max_sigma, [&](std::size_t j, double l) {
                 sum += Vec3d(in.rgb(int(j % std::size_t(n)), int(j / std::size_t(n)))) * l;
                 any = true;
             });

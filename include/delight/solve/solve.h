@@ -50,9 +50,13 @@ struct SolveOptions {
     /// The gather solver smooths its E_i over the surface (local linear fit under a Gaussian, σ in
     /// texels; 0: not) — E_i varies slowly, so each texel needs fewer rays for the same noise.
     /// Measured on the closed-box test (σ = 5 % of a wall): gather bias −0.26 % → −0.06 %, mean
-    /// |error| 1.94 % → 1.69 %. Not applied in fixed-point: there it moved the (pre-existing)
-    /// offset of that solver from +0.49 % to +0.75 %, not yet understood.
-    float indirect_smoothing = 1.5f;
+    /// |error| 1.94 % → 1.69 %. On datasets/cbox (8 views), with the gather's sample counts taken
+    /// from the neighbours' pilots: σ 1.5 / 2 / 3 / 4 texels → 86 / 61 / 38 / 28 M gather rays,
+    /// observed albedo error 3.142 / 3.144 / 3.140 / 3.135 %, shape biases within 0.03 % of each
+    /// other; 3 is the fastest overall (the kernel's cost grows as σ²). Not applied in
+    /// fixed-point: there it moved the (pre-existing) offset of that solver from +0.49 % to
+    /// +0.75 %, not yet understood.
+    float indirect_smoothing = 3.0f;
     /// …with σ at most this share κ of the harmonic mean distance to the surfaces the gather hit
     /// (Ward's R: E_i bends near other surfaces).
     double smoothing_reach = 0.1;
