@@ -200,3 +200,42 @@ TEST(Irradiance, ControlVariateKeepsPenumbraeUnbiased) {
     EXPECT_NEAR(sum_e / sum_ref, 1.0, 0.004) << n << " texels";
     std::printf("penumbra ratio %.5f over %d texels\n", sum_e / sum_ref, n);
 }
+
+TEST(Irradiance, GatherIsUnbiasedUnderALooseTarget) {
+    // A small bright patch over a plane: a cosine ray hits it with probability ~1 %, so a texel's
+    // first 32 rays usually all miss. Stopping on a texel's own spread then stopped at 0 (E_i
+    // biased low); the count comes from the neighbours' pilots instead, so the mean is right.
+    const double h = 0.06, c = 0.5, L = 100.0;
+    Plane p = plane_with([&](scene::Scene& sc) {
+        sc.meshes.push_back(make_square_z({0, 0, float(c)}, float(h), false, "patch"));
+        sc.meshes.back().bsdf = add_diffuse(sc, Color{0.5f});
+    });
+    trace::Tracer tr(p.sc);
+    atlas::Atlas patch_atlas = atlas::build_atlas(p.sc.meshes[1], 8, atlas::AtlasOptions{});
+    image::Image patch_radiance(8, 8, 3);
+    for (float& v : patch_radiance.data()) v = float(L);
+    light::RadianceField field;
+    field.radiance = {nullptr, &patch_radiance};
+    field.atlases = {&p.at, &patch_atlas};
+    light::SamplingOptions loose;
+    loose.batch = 32;
+    loose.min_samples = 32;
+    loose.max_samples = 1024;
+    loose.target_noise = 0.2f;
+    light::EstimatorStats st;
+    image::Image e = light::gather_indirect(p.sc, tr, field, 0, p.tm, loose, nullptr, &st);
+    double sum_e = 0, sum_ref = 0;
+    int n = 0;
+    for (std::size_t i = 0; i < p.tm.kind.size(); ++i) {
+        if (p.tm.kind[i] != atlas::TexelKind::Inside) continue;
+        const Vec3f q = p.tm.position[i];
+        if (std::abs(q.x) > 0.5f || std::abs(q.y) > 0.5f) continue;
+        sum_e += e.at(int(i % 32), int(i / 32), 0);
+        sum_ref += rect_irradiance(q, -h, h, -h, h, c, L);
+        ++n;
+    }
+    ASSERT_GT(n, 200);
+    std::printf("loose gather: mean ratio %.4f over %d texels, %.0f rays/texel\n", sum_e / sum_ref, n,
+                double(st.rays) / double(st.texels));
+    EXPECT_NEAR(sum_e / sum_ref, 1.0, 0.05);
+}
