@@ -75,11 +75,20 @@ template <class F>
 void equivalent_kernel(const atlas::TexelMap& t, std::size_t i, const Kernel& k, const std::vector<float>* reach, F&& f) {
     const Vec3f p = t.position[i];
     const Frame frame(t.normal[i]);
+    // The neighbours and their weights, found once for both passes.
+    struct Neighbour {
+        std::size_t j;
+        float w;
+        double dx, dy;
+    };
+    thread_local std::vector<Neighbour> nb;
+    nb.clear();
     double m[6] = {0, 0, 0, 0, 0, 0};  // Σw, Σw dx, Σw dy, Σw dx², Σw dx dy, Σw dy²
     for_neighbours(t, i, k.radius, k.inv2s2, k.max_d2, k.min_cos, reach, [&](std::size_t j, float w) {
         Vec3f d = t.position[j] - p;
         double dx = dot(d, frame.s), dy = dot(d, frame.t);
         m[0] += w; m[1] += w * dx; m[2] += w * dy; m[3] += w * dx * dx; m[4] += w * dx * dy; m[5] += w * dy * dy;
+        nb.push_back({j, w, dx, dy});
     });
     if (!(m[0] > 0)) return;
     // Row 0 of the inverse of [[m0 m1 m2] [m1 m3 m4] [m2 m4 m5]] (symmetric).
@@ -90,11 +99,7 @@ void equivalent_kernel(const atlas::TexelMap& t, std::size_t i, const Kernel& k,
     double q = 0.5 * (m[3] + m[5]);
     bool linear = q > 0 && det > 0.05 * m[0] * q * q;
     double r0 = linear ? c0 / det : 1.0 / m[0], r1 = linear ? c1 / det : 0.0, r2 = linear ? c2 / det : 0.0;
-    for_neighbours(t, i, k.radius, k.inv2s2, k.max_d2, k.min_cos, reach, [&](std::size_t j, float w) {
-        Vec3f d = t.position[j] - p;
-        double dx = dot(d, frame.s), dy = dot(d, frame.t);
-        f(j, double(w) * (r0 + r1 * dx + r2 * dy));
-    });
+    for (const Neighbour& e : nb) f(e.j, double(e.w) * (r0 + r1 * e.dx + r2 * e.dy));
 }
 
 }  // namespace
