@@ -22,6 +22,24 @@ float texel_world_size(const atlas::TexelMap& texels) {
     return side[side.size() / 2];
 }
 
+/// exp(−x) on [0, 4.5] (the kernel is cut at 3σ, x = d² / 2σ² ≤ 4.5) from a table with linear
+/// interpolation: relative error < 3e-6, several times cheaper than expf in the inner loop.
+struct ExpTable {
+    static constexpr int kSize = 1024;
+    static constexpr float kMax = 4.5f;
+    float v[kSize + 2];
+    ExpTable() {
+        for (int i = 0; i < kSize + 2; ++i) v[i] = std::exp(-float(i) * (kMax / kSize));
+    }
+    float operator()(float x) const {
+        float f = std::min(x, kMax) * (kSize / kMax);
+        int i = int(f);
+        float t = f - float(i);
+        return v[i] + (v[i + 1] - v[i]) * t;
+    }
+};
+const ExpTable kExp;
+
 /// Calls f(j, w) for the neighbours j of surface texel i that the smoothing averages. With
 /// `reach` (per texel, world units), j only counts where i lies within 3 × j's own reach too: a
 /// texel whose E_i bends close by (a light's back a hair away) is not spread into its neighbours.
@@ -42,7 +60,7 @@ template <class F> void for_neighbours(const atlas::TexelMap& t, std::size_t i, 
             float d2 = dot(d, d);
             if (d2 > max_d2 || dot(t.normal[j], nr) < min_cos) continue;
             if (reach && d2 > 9.0f * (*reach)[j] * (*reach)[j]) continue;
-            f(j, std::exp(-d2 * inv2s2));
+            f(j, kExp(d2 * inv2s2));
         }
     }
 }
