@@ -2,6 +2,7 @@
 #include "delight/atlas/atlas.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 
@@ -224,34 +225,100 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
     co.maxIterations = uint32_t(std::max(1, o.max_iterations));
     auto t_charts = std::chrono::steady_clock::now();
     xatlas::ComputeCharts(h.a, co);
-    log::debug("shape '{}': {} charts in {:.3f} s", mesh.id, h.a->chartCount,
-               std::chrono::duration<double>(std::chrono::steady_clock::now() - t_charts).count());
+    const double charts_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_charts).count();
 
     // Charts are scaled (texelsPerUnit) as large as they can be while all of them still fit one
     // size × size atlas: xatlas packs into that exact resolution and opens a second atlas when
-    // they do not fit, so bisect the scale on "one atlas".
+    // they do not fit, so the scale is searched on "one atlas". Every try is a whole pack (about
+    // a second at 1M triangles), so the search starts from a model of the room the charts need.
     xatlas::PackOptions po;
     po.padding = uint32_t(std::max(0, o.padding));
     po.bilinear = true;
     po.bruteForce = o.brute_force;
     double area = std::max(mesh.area(), 1e-30);
+    int packs = 0;
     auto fits = [&](double tpu) {
         po.texelsPerUnit = float(tpu);
         auto t_pack = std::chrono::steady_clock::now();
         xatlas::PackCharts(h.a, po);
+        ++packs;
         log::debug("shape '{}': packed at {:.5g} texels/unit into {} atlas(es) in {:.3f} s", mesh.id, tpu, h.a->atlasCount,
                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t_pack).count());
         return h.a->atlasCount == 1;
     };
+
+    // The model: one pack into a single atlas that grows as needed (resolution 0) at scale t0
+    // gives every chart's packed box (w_i, h_i per unit of scale) and how densely xatlas packs
+    // (eta: the boxes with their padding g over the atlas area). At scale t the charts need
+    // A(t) = sum (w_i t + g)(h_i t + g) / eta texels; the scale for a side S solves A(t) = S².
+    struct Box { double w = 0, h = 0; };
+    std::vector<Box> boxes;
+    double eta = 0.0;
+    const double g = 2.0 * po.padding + 1.0;
+    {
+        const double t0 = std::sqrt(0.6 * double(size) * size / area);
+        po.resolution = 0;
+        po.texelsPerUnit = float(t0);
+        auto t_pack = std::chrono::steady_clock::now();
+        xatlas::PackCharts(h.a, po);
+        ++packs;
+        for (uint32_t k = 0; k < h.a->meshCount; ++k) {
+            const xatlas::Mesh& xm = h.a->meshes[k];
+            std::vector<std::array<float, 4>> bb(xm.chartCount, {1e30f, 1e30f, -1e30f, -1e30f});
+            for (uint32_t i = 0; i < xm.vertexCount; ++i) {
+                const xatlas::Vertex& v = xm.vertexArray[i];
+                if (v.chartIndex < 0 || uint32_t(v.chartIndex) >= xm.chartCount) continue;
+                auto& b = bb[std::size_t(v.chartIndex)];
+                b = {std::min(b[0], v.uv[0]), std::min(b[1], v.uv[1]), std::max(b[2], v.uv[0]), std::max(b[3], v.uv[1])};
+            }
+            for (const auto& b : bb)
+                if (b[2] >= b[0]) boxes.push_back({double(b[2] - b[0]) / t0, double(b[3] - b[1]) / t0});
+        }
+        double need = 0.0;
+        for (const Box& b : boxes) need += (b.w * t0 + g) * (b.h * t0 + g);
+        if (h.a->width > 0 && h.a->height > 0) eta = need / (double(h.a->width) * h.a->height);
+        log::debug("shape '{}': {} charts in {:.3f} s; packed into one {}×{} atlas at {:.5g} texels/unit in {:.3f} s", mesh.id,
+                   h.a->chartCount, charts_s, h.a->width, h.a->height, t0,
+                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t_pack).count());
+    }
+    // The model's scale for a side; 0 where even points (every chart g × g) would not fit.
+    auto model_scale = [&](int side) {
+        if (!(eta > 0) || boxes.empty()) return -1.0;  // no model: the search starts from the area alone
+        double qa = 0, qb = 0, qc = -eta * double(side) * side;
+        for (const Box& b : boxes) { qa += b.w * b.h; qb += g * (b.w + b.h); qc += g * g; }
+        if (qc >= 0) return 0.0;
+        if (qa <= 0) return qb > 0 ? -qc / qb : -1.0;
+        return (-qb + std::sqrt(qb * qb - 4 * qa * qc)) / (2 * qa);
+    };
+
     auto pack = [&](int side) {
         po.resolution = uint32_t(side);
-        double lo = 0.0, hi = 0.0, tpu = std::sqrt(0.6 * double(side) * side / area);
-        // Bracket: grow or shrink by 1.25× until one side fits and the other does not.
+        const double tpu0 = std::sqrt(0.6 * double(side) * side / area);
+        // The smallest scale the search tries: charts of about a texel. When they do not fit
+        // there, no scale fits (one pack tells, instead of the whole search).
+        const double floor_tpu = tpu0 / std::pow(1.25, 39);
+        const double est = model_scale(side);
+        if (est == 0.0 && !fits(floor_tpu)) return false;
+        double lo = 0.0, hi = 0.0, tpu = est > 0 ? est : tpu0;
+        // Bracket: grow or shrink until one side fits and the other does not; by 1.05× from the
+        // model's scale (it is usually within a few per cent), 1.25× from the area guess or once
+        // the model was clearly off.
+        double step = est > 0 ? 1.05 : 1.25;
+        bool floor_tested = false;
         for (int i = 0; i < 40 && (lo == 0.0 || hi == 0.0); ++i) {
-            if (fits(tpu)) { lo = tpu; tpu *= 1.25; }
-            else { hi = tpu; tpu /= 1.25; }
+            if (i == 3) step = 1.25;
+            if (fits(tpu)) { lo = tpu; tpu *= step; }
+            else {
+                hi = tpu;
+                if (lo == 0.0 && !floor_tested && i >= 3) {
+                    floor_tested = true;
+                    if (!fits(floor_tpu)) return false;
+                }
+                tpu /= step;
+            }
         }
         if (lo == 0.0) return false;
+        // Bisection until the scale is within 1 % of the largest that fits.
         if (hi > 0.0)
             for (int i = 0; i < 6 && hi / lo > 1.01; ++i) {
                 double mid = std::sqrt(lo * hi);
@@ -259,21 +326,20 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
             }
         return double(po.texelsPerUnit) == lo || fits(lo);
     };
-    // An adaptive size (no --texture-size) grows when the charts cannot fit it at any scale:
+    // An adaptive size (no --texture-size) grows ×1.5 when the charts cannot fit it at any scale:
     // every chart needs at least (2 · padding + 1)² texels, so many charts need a bigger atlas
-    // than the pixel density asks for (1M triangles, ~500 charts: 620² is too small).
+    // than the pixel density asks for (1M triangles, ~3300 charts: 620² is too small).
     const bool may_grow = o.texture_size == 0;
     const int largest = std::max(size, o.max_size);
     auto grow = [&](int side) { return std::min(largest, int(std::ceil(side * 1.5))); };
-    const double per_chart = double(2 * po.padding + 1) * double(2 * po.padding + 1);
     const int asked = size;
-    while (may_grow && size < largest && double(h.a->chartCount) * per_chart > 0.25 * double(size) * size) size = grow(size);
     while (!pack(size)) {
         if (!may_grow || size >= largest)
             throw Error(ErrorKind::Solver, fmt::format("shape '{}': {} charts do not fit a {}² atlas{}", mesh.id, h.a->chartCount,
                                                        size, may_grow ? "" : " (--texture-size too small; try a larger one or a smaller --padding)"));
         size = grow(size);
     }
+    log::debug("shape '{}': {}² at {:.5g} texels/unit after {} packs", mesh.id, size, double(po.texelsPerUnit), packs);
     if (size != asked) {
         log::info("shape '{}': {} charts need more room than {}²: atlas {}²", mesh.id, h.a->chartCount, asked, size);
         out.size = size;

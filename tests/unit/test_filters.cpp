@@ -52,3 +52,69 @@ TEST(Filters, MaskedMedianIgnoresUnknownTexels) {
     EXPECT_FLOAT_EQ(img.at(1, 1, 0), 1.0f);
     EXPECT_FLOAT_EQ(img.at(0, 0, 0), 50.0f);
 }
+
+TEST(Filters, InpaintSolvesSeparateHolesAsIfAlone) {
+    // Holes further apart than the neighbourhood are solved one by one (a short marching front
+    // each): the values must be those of a solve with the other hole absent.
+    const int n = 64;
+    image::Image img(n, n, 1);
+    Pcg32 rng(3);
+    for (auto& v : img.data()) v = rng.next_float();
+    auto hole = [&](int x0, int y0, std::vector<uint8_t>& known) {
+        for (int y = y0; y < y0 + 6; ++y)
+            for (int x = x0; x < x0 + 5; ++x) known[std::size_t(y) * n + x] = 0;
+    };
+    std::vector<uint8_t> both(std::size_t(n) * n, 1), first(std::size_t(n) * n, 1), second(std::size_t(n) * n, 1);
+    hole(5, 5, both), hole(40, 30, both), hole(5, 5, first), hole(40, 30, second);
+    image::Image a = img, b = img, c = img;
+    image::inpaint(a, both);
+    image::inpaint(b, first);
+    image::inpaint(c, second);
+    for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x) {
+            const std::size_t i = std::size_t(y) * n + x;
+            if (!first[i]) EXPECT_EQ(a.at(x, y, 0), b.at(x, y, 0));
+            if (!second[i]) EXPECT_EQ(a.at(x, y, 0), c.at(x, y, 0));
+            if (both[i]) EXPECT_EQ(a.at(x, y, 0), img.at(x, y, 0));
+        }
+}
+
+TEST(Filters, FillNearestReachesEveryTexelRingByRing) {
+    image::Image img(7, 1, 1);
+    std::vector<uint8_t> known{1, 0, 0, 0, 0, 0, 1};
+    img.at(0, 0, 0) = 2.0f;
+    img.at(6, 0, 0) = 8.0f;
+    image::fill_nearest(img, known);
+    const float want[7] = {2, 2, 2, 5, 8, 8, 8};  // the middle texel is reached from both sides in the same ring
+    for (int x = 0; x < 7; ++x) {
+        EXPECT_FLOAT_EQ(img.at(x, 0, 0), want[x]) << x;
+        EXPECT_EQ(known[std::size_t(x)], 1);
+    }
+}
+
+TEST(Filters, InpaintWithNeededSolvesOnlyThoseAndFillsTheRestFromTheNearest) {
+    const int n = 40;
+    image::Image img(n, n, 3);
+    std::vector<uint8_t> known(std::size_t(n) * n, 0), needed(std::size_t(n) * n, 0);
+    // A known 10 × 10 patch of value 1 on the left, one of value 3 on the right; a hole inside
+    // the left patch is needed, all other unknown texels are not.
+    for (int y = 5; y < 15; ++y)
+        for (int x = 2; x < 12; ++x) {
+            known[std::size_t(y) * n + x] = 1;
+            img.set_rgb(x, y, Color{1.0f});
+            known[std::size_t(y) * n + x + 25] = 1;
+            img.set_rgb(x + 25, y, Color{3.0f});
+        }
+    for (int y = 8; y < 11; ++y)
+        for (int x = 5; x < 8; ++x) known[std::size_t(y) * n + x] = 0, needed[std::size_t(y) * n + x] = 1;
+    image::Image whole = img;
+    image::inpaint(whole, known, 3.0, &needed);  // small: the whole solve, `needed` unused
+    image::Image plain = img;
+    image::inpaint(plain, known, 3.0);
+    EXPECT_EQ(whole.data(), plain.data());
+    image::inpaint(img, known, 3.0, &needed, 0.0);  // budget 0: only the needed texels are solved
+    EXPECT_NEAR(img.at(6, 9, 0), 1.0f, 1e-4f);   // solved from its surroundings
+    EXPECT_NEAR(img.at(0, 30, 1), 1.0f, 1e-6f);  // far texels: the nearest known value
+    EXPECT_NEAR(img.at(39, 30, 2), 3.0f, 1e-6f);
+    for (float v : img.data()) EXPECT_TRUE(v >= 1.0f - 1e-4f && v <= 3.0f + 1e-4f);
+}
