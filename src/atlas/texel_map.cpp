@@ -9,6 +9,22 @@ namespace delight::atlas {
 
 std::size_t TexelMap::count(TexelKind k) const { return std::size_t(std::count(kind.begin(), kind.end(), k)); }
 
+std::vector<uint8_t> lookup_texels(const TexelMap& texels) {
+    const int n = texels.size;
+    auto surface = [&](int x, int y) {
+        auto k = texels.kind[texels.index(x, y)];
+        return k == TexelKind::Inside || k == TexelKind::Border;
+    };
+    std::vector<uint8_t> out(std::size_t(n) * n, 0);
+    for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x) {
+            if (!surface(x, y)) continue;
+            for (int yy = std::max(0, y - 1); yy <= std::min(n - 1, y + 1); ++yy)
+                for (int xx = std::max(0, x - 1); xx <= std::min(n - 1, x + 1); ++xx) out[texels.index(xx, yy)] = 1;
+        }
+    return out;
+}
+
 namespace {
 
 

@@ -274,26 +274,10 @@ void fill_holes(RadianceMap& map, const atlas::TexelMap& texels, const BakeOptio
     for (std::size_t i = 0; i < count; ++i) known[i] = map.state[i] == TexelState::Observed;
     if (o.median_radius > 0 && near_emitter) image::masked_median(map.radiance, known, known, o.median_radius);
     if (o.hole_fill == HoleFill::Inpaint) {
-        // The solve fills the holes and the gutter ring next to the charts (bilinear lookups at a
-        // chart's edge read it); the rest of the gutter and the empty space between charts, most of
-        // an atlas of many small charts, only get their nearest observed values.
-        const int n = map.size;
-        std::vector<uint8_t> needed(count, 0);
-        for (int y = 0; y < n; ++y)
-            for (int x = 0; x < n; ++x) {
-                const std::size_t i = std::size_t(y) * n + x;
-                if (known[i]) continue;
-                auto kind = texels.kind[i];
-                bool need = kind == atlas::TexelKind::Inside || kind == atlas::TexelKind::Border;
-                for (int dy = -1; dy <= 1 && !need; ++dy)
-                    for (int dx = -1; dx <= 1 && !need; ++dx) {
-                        int xx = x + dx, yy = y + dy;
-                        if (xx < 0 || yy < 0 || xx >= n || yy >= n) continue;
-                        auto k2 = texels.kind[std::size_t(yy) * n + xx];
-                        need = k2 == atlas::TexelKind::Inside || k2 == atlas::TexelKind::Border;
-                    }
-                needed[i] = need;
-            }
+        // Where the whole solve would be slow (an atlas of thousands of small charts), only the
+        // holes and the gutter ring next to the charts (bilinear lookups at a chart's edge read it)
+        // are solved; the rest of the gutter and the empty space get their nearest observed values.
+        const std::vector<uint8_t> needed = atlas::lookup_texels(texels);
         image::inpaint(map.radiance, known, 3.0, &needed);
         for (std::size_t i = 0; i < count; ++i) {
             auto kind = texels.kind[i];

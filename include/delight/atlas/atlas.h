@@ -69,6 +69,11 @@ struct TexelMap {
     std::size_t count(TexelKind k) const;
 };
 
+/// The texels a bilinear lookup on the surface can read: inside and border texels and their
+/// 8-neighbours (the first gutter ring); 1 there, 0 elsewhere. As the `needed` mask of
+/// image::inpaint it spares the gutter and empty space of an atlas of many small charts.
+std::vector<uint8_t> lookup_texels(const TexelMap& texels);
+
 /// Rasterises the atlas: texel centres inside triangles, partly covered border texels, gutters
 /// within `gutter` texels of a chart.
 TexelMap build_texel_map(const scene::Mesh& mesh, const Atlas& atlas, int gutter);
