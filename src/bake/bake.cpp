@@ -274,7 +274,11 @@ void fill_holes(RadianceMap& map, const atlas::TexelMap& texels, const BakeOptio
     for (std::size_t i = 0; i < count; ++i) known[i] = map.state[i] == TexelState::Observed;
     if (o.median_radius > 0 && near_emitter) image::masked_median(map.radiance, known, known, o.median_radius);
     if (o.hole_fill == HoleFill::Inpaint) {
-        image::inpaint(map.radiance, known, 3.0);
+        // Where the whole solve would be slow (an atlas of thousands of small charts), only the
+        // holes and the gutter ring next to the charts (bilinear lookups at a chart's edge read it)
+        // are solved; the rest of the gutter and the empty space get their nearest observed values.
+        const std::vector<uint8_t> needed = atlas::lookup_texels(texels);
+        image::inpaint(map.radiance, known, 3.0, &needed);
         for (std::size_t i = 0; i < count; ++i) {
             auto kind = texels.kind[i];
             if (!known[i] && (kind == atlas::TexelKind::Inside || kind == atlas::TexelKind::Border))
