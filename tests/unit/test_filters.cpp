@@ -73,9 +73,15 @@ TEST(Filters, InpaintSolvesSeparateHolesAsIfAlone) {
     for (int y = 0; y < n; ++y)
         for (int x = 0; x < n; ++x) {
             const std::size_t i = std::size_t(y) * n + x;
-            if (!first[i]) EXPECT_EQ(a.at(x, y, 0), b.at(x, y, 0));
-            if (!second[i]) EXPECT_EQ(a.at(x, y, 0), c.at(x, y, 0));
-            if (both[i]) EXPECT_EQ(a.at(x, y, 0), img.at(x, y, 0));
+            if (!first[i]) {
+                EXPECT_EQ(a.at(x, y, 0), b.at(x, y, 0));
+            }
+            if (!second[i]) {
+                EXPECT_EQ(a.at(x, y, 0), c.at(x, y, 0));
+            }
+            if (both[i]) {
+                EXPECT_EQ(a.at(x, y, 0), img.at(x, y, 0));
+            }
         }
 }
 
