@@ -76,7 +76,10 @@ void albedo_from(ShapeData& s) {
         s.albedo.set_rgb(x, y, rho);
         known[i] = 1;
     }
-    image::inpaint(s.albedo, known, 3.0);
+    // Where the whole solve would be slow (thousands of small charts), only the texels a lookup
+    // reads are inpainted; the rest of the gutter gets its nearest values.
+    const std::vector<uint8_t> needed = atlas::lookup_texels(s.texels);
+    image::inpaint(s.albedo, known, 3.0, &needed);
     for (float& v : s.albedo.data()) v = std::clamp(v, 0.0f, 1.0f);
 }
 
@@ -164,7 +167,8 @@ image::Image model_radiance(const ShapeData& s) {
                                         : s.albedo.rgb(x, y) * (s.direct.rgb(x, y) + s.indirect.rgb(x, y)) * kInvPiF);
         known[i] = 1;
     }
-    image::inpaint(m, known, 3.0);
+    const std::vector<uint8_t> needed = atlas::lookup_texels(s.texels);
+    image::inpaint(m, known, 3.0, &needed);
     return m;
 }
 
