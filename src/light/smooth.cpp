@@ -84,31 +84,26 @@ Kernel kernel(float h, float sigma_texels, float max_sigma = INFINITY) {
     return k;
 }
 
-/// The equivalent kernel of a local linear fit at texel i: value(i) = Σ l_j v_j, where the
-/// Gaussian-weighted least-squares plane v ≈ a + b·(x − x_i) in the tangent plane is fitted to
-/// the neighbours and a is taken. Unlike the plain weighted mean it has no first-order bias
-/// where the neighbourhood is one-sided (chart edges, creases, contact with other objects).
-/// Falls back to the weighted mean where the neighbours do not span the plane.
+/// The local linear fit at texel i: value(i) = Σ l_j v_j, the equivalent kernel l of the
+/// Gaussian-weighted least-squares plane v ≈ a + b·(x − x_i) in the tangent plane, a taken.
+/// Unlike the plain weighted mean it has no first-order bias where the neighbourhood is one-sided
+/// (chart edges, creases, contact with other objects); it falls back to the weighted mean where
+/// the neighbours do not span the plane. l_j = w_j (r0 + r1 dx_j + r2 dy_j), so one pass over
+/// the neighbours suffices: `acc(j, w, dx, dy)` gathers whatever sums the caller combines with
+/// the returned (r0, r1, r2) (false: no neighbour).
 template <class F>
-void equivalent_kernel(const atlas::TexelMap& t, std::size_t i, const Kernel& k, const std::vector<float>* reach, F&& f) {
+bool local_fit(const atlas::TexelMap& t, std::size_t i, const Kernel& k, const std::vector<float>* reach, double r[3],
+               F&& acc) {
     const Vec3f p = t.position[i];
     const Frame frame(t.normal[i]);
-    // The neighbours and their weights, found once for both passes.
-    struct Neighbour {
-        std::size_t j;
-        float w;
-        double dx, dy;
-    };
-    thread_local std::vector<Neighbour> nb;
-    nb.clear();
     double m[6] = {0, 0, 0, 0, 0, 0};  // Σw, Σw dx, Σw dy, Σw dx², Σw dx dy, Σw dy²
     for_neighbours(t, i, k.radius, k.inv2s2, k.max_d2, k.min_cos, reach, [&](std::size_t j, float w) {
         Vec3f d = t.position[j] - p;
         double dx = dot(d, frame.s), dy = dot(d, frame.t);
         m[0] += w; m[1] += w * dx; m[2] += w * dy; m[3] += w * dx * dx; m[4] += w * dx * dy; m[5] += w * dy * dy;
-        nb.push_back({j, w, dx, dy});
+        acc(j, double(w), dx, dy);
     });
-    if (!(m[0] > 0)) return;
+    if (!(m[0] > 0)) return false;
     // Row 0 of the inverse of [[m0 m1 m2] [m1 m3 m4] [m2 m4 m5]] (symmetric).
     double c0 = m[3] * m[5] - m[4] * m[4], c1 = m[2] * m[4] - m[1] * m[5], c2 = m[1] * m[4] - m[2] * m[3];
     double det = m[0] * c0 + m[1] * c1 + m[2] * c2;
@@ -116,8 +111,10 @@ void equivalent_kernel(const atlas::TexelMap& t, std::size_t i, const Kernel& k,
     // for a full disc, ≈ 0.36 for a half disc, → 0 for a strip one texel wide.
     double q = 0.5 * (m[3] + m[5]);
     bool linear = q > 0 && det > 0.05 * m[0] * q * q;
-    double r0 = linear ? c0 / det : 1.0 / m[0], r1 = linear ? c1 / det : 0.0, r2 = linear ? c2 / det : 0.0;
-    for (const Neighbour& e : nb) f(e.j, double(e.w) * (r0 + r1 * e.dx + r2 * e.dy));
+    r[0] = linear ? c0 / det : 1.0 / m[0];
+    r[1] = linear ? c1 / det : 0.0;
+    r[2] = linear ? c2 / det : 0.0;
+    return true;
 }
 
 }  // namespace
@@ -129,8 +126,15 @@ std::vector<float> smoothing_gain(const atlas::TexelMap& texels, float sigma_tex
     parallel_for(texels.kind.size(), 4096, [&](std::size_t i0, std::size_t i1) {
         for (std::size_t i = i0; i < i1; ++i) {
             if (!on_surface(texels.kind[i])) continue;
-            double sl2 = 0;
-            equivalent_kernel(texels, i, k, nullptr, [&](std::size_t, double l) { sl2 += l * l; });
+            // Σ l² = Σ w² (r0 + r1 dx + r2 dy)², from the w²-weighted moments.
+            double q[6] = {0, 0, 0, 0, 0, 0}, r[3];
+            bool any = local_fit(texels, i, k, nullptr, r, [&](std::size_t, double w, double dx, double dy) {
+                double w2 = w * w;
+                q[0] += w2; q[1] += w2 * dx; q[2] += w2 * dy; q[3] += w2 * dx * dx; q[4] += w2 * dx * dy; q[5] += w2 * dy * dy;
+            });
+            double sl2 = any ? r[0] * r[0] * q[0] + 2 * r[0] * r[1] * q[1] + 2 * r[0] * r[2] * q[2] + r[1] * r[1] * q[3] +
+                                   2 * r[1] * r[2] * q[4] + r[2] * r[2] * q[5]
+                             : 0.0;
             gain[i] = sl2 > 0 ? float(std::max(1.0, 1.0 / std::sqrt(sl2))) : 1.0f;
         }
     });
@@ -148,14 +152,19 @@ image::Image smooth_on_surface(const image::Image& in, const atlas::TexelMap& te
             if (!on_surface(texels.kind[i])) continue;
             Kernel k = kernel(h, sigma_texels, max_sigma ? (*max_sigma)[i] : INFINITY);
             if (!k.valid) continue;
-            Vec3d sum{0, 0, 0};
-            bool any = false;
-            equivalent_kernel(texels, i, k, max_sigma, [&](std::size_t j, double l) {
-                sum += Vec3d(in.rgb(int(j % std::size_t(n)), int(j / std::size_t(n)))) * l;
-                any = true;
+            Vec3d v0{0, 0, 0}, v1{0, 0, 0}, v2{0, 0, 0};  // Σ w v, Σ w v dx, Σ w v dy
+            double r[3];
+            bool any = local_fit(texels, i, k, max_sigma, r, [&](std::size_t j, double w, double dx, double dy) {
+                Vec3d v = Vec3d(in.rgb(int(j % std::size_t(n)), int(j / std::size_t(n)))) * w;
+                v0 += v;
+                v1 += v * dx;
+                v2 += v * dy;
             });
             // A linear fit may extrapolate below zero next to a steep drop: irradiance is not negative.
-            if (any) out.set_rgb(int(i % std::size_t(n)), int(i / std::size_t(n)), vmax(Color(sum), Color{0.0f}));
+            if (any) {
+                Vec3d sum = v0 * r[0] + v1 * r[1] + v2 * r[2];
+                out.set_rgb(int(i % std::size_t(n)), int(i / std::size_t(n)), vmax(Color(sum), Color{0.0f}));
+            }
         }
     });
     return out;
