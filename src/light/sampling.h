@@ -56,12 +56,6 @@ struct ReplicateMeans {
         }
         return std::sqrt(m2 / (R - 1) / R);
     }
-    /// True when every replicate's sum is the same (e.g. all zeros, or a constant integrand).
-    bool all_equal() const {
-        for (const Vec3d& v : sum)
-            if (!(v.x == sum[0].x && v.y == sum[0].y && v.z == sum[0].z)) return false;
-        return true;
-    }
     static double luminance_of(const Vec3d& c) { return 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z; }
 };
 
