@@ -13,8 +13,8 @@
 
 namespace delight::light {
 
-/// Adaptive sample counts: rounds of `batch` samples until the relative standard error of the
-/// texel's estimate is below `target_noise`, between min and max samples.
+/// Adaptive sample counts between min and max samples, aiming at a relative standard error of
+/// `target_noise`; a round adds `batch` samples (batch / 8 points to each of 8 Sobol replicates).
 struct SamplingOptions {
     int batch = 64;
     int min_samples = 128;
@@ -53,9 +53,12 @@ struct RadianceField {
 
 /// E_i per texel = ∫ L(hit(p, ω)) cos θ dω over the hemisphere of the texel's normal, by
 /// cosine-weighted low-discrepancy rays: π · mean of L at the hits. Hits on back faces of
-/// one-sided surfaces and escaping rays give 0 (the environment is direct light). Sampling stops
-/// when the standard error is below target_noise × noise_scale[texel] × (E_i + reference),
-/// reference = E_d if given, noise_scale (if given) e.g. the `smoothing_gain` of a later smoothing.
+/// one-sided surfaces and escaping rays give 0 (the environment is direct light). A pilot of
+/// min_samples rays per texel first; then each texel gets the rays that its 5×5 neighbours'
+/// pilots (itself left out) say make the standard error target_noise × noise_scale[texel] ×
+/// (E_i + reference) — never decided from its own samples, so the estimate is unbiased at any
+/// target. reference = E_d if given, noise_scale (if given) e.g. the `smoothing_gain` of a later
+/// smoothing.
 /// hit_distance (if given) receives per texel the harmonic mean distance to what the rays hit
 /// (Ward's R: E_i changes by about d / R over a distance d; INFINITY where nothing was hit).
 image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tracer, const RadianceField& field,
