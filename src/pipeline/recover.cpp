@@ -8,6 +8,7 @@
 
 #include "delight/bake/captures.h"
 #include "delight/core/error.h"
+#include "delight/core/parallel.h"
 #include "delight/core/log.h"
 #include "delight/core/progress.h"
 #include "delight/export/mitsuba_xml.h"
@@ -148,25 +149,29 @@ RecoverResult recover(const RecoverOptions& o) {
     // Outputs.
     t0 = Clock::now();
     fs::path out(o.out);
-    std::vector<exporter::ExportedShape> exported;
-    for (const auto& sd : shapes) {
-        const scene::Mesh& m = sc.meshes[sd.shape];
-        std::string mesh_rel = "meshes/" + m.id + ".obj";
-        exporter::write_obj((out / mesh_rel).string(), m, sd.atlas);
-        exporter::ExportedShape es{sd.shape, mesh_rel, ""};
-        if (sd.solved) {
-            es.texture_file = "textures/" + m.id + ".exr";
-            image::write(sd.albedo, (out / es.texture_file).string());
-            image::write(sd.albedo, (out / "textures" / (m.id + ".png")).string());
-            fs::path maps = out / "maps";
-            image::write(sd.observed.radiance, (maps / (m.id + "_radiance.exr")).string());
-            image::write(sd.direct, (maps / (m.id + "_direct.exr")).string());
-            image::write(sd.indirect, (maps / (m.id + "_indirect.exr")).string());
-            image::write(sd.error, (maps / (m.id + "_error.exr")).string());
-            image::write(coverage_image(sd.observed), (maps / (m.id + "_coverage.exr")).string());
+    // One shape's files per task (each written atomically; EXR compression dominates).
+    std::vector<exporter::ExportedShape> exported(shapes.size());
+    parallel_for(shapes.size(), 1, [&](std::size_t k0, std::size_t k1) {
+        for (std::size_t k = k0; k < k1; ++k) {
+            const solve::ShapeData& sd = shapes[k];
+            const scene::Mesh& m = sc.meshes[sd.shape];
+            std::string mesh_rel = "meshes/" + m.id + ".obj";
+            exporter::write_obj((out / mesh_rel).string(), m, sd.atlas);
+            exporter::ExportedShape es{sd.shape, mesh_rel, ""};
+            if (sd.solved) {
+                es.texture_file = "textures/" + m.id + ".exr";
+                image::write(sd.albedo, (out / es.texture_file).string());
+                image::write(sd.albedo, (out / "textures" / (m.id + ".png")).string());
+                fs::path maps = out / "maps";
+                image::write(sd.observed.radiance, (maps / (m.id + "_radiance.exr")).string());
+                image::write(sd.direct, (maps / (m.id + "_direct.exr")).string());
+                image::write(sd.indirect, (maps / (m.id + "_indirect.exr")).string());
+                image::write(sd.error, (maps / (m.id + "_error.exr")).string());
+                image::write(coverage_image(sd.observed), (maps / (m.id + "_coverage.exr")).string());
+            }
+            exported[k] = es;
         }
-        exported.push_back(es);
-    }
+    });
     exporter::write_atomically((out / "scene.xml").string(), exporter::mitsuba_scene_xml(sc, exported));
     result.timings["write"] = since(t0);
     result.timings["total"] = since(t_all);
