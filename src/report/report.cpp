@@ -18,8 +18,10 @@
 
 #include "delight/core/error.h"
 #include "delight/core/log.h"
+#include "delight/core/parallel.h"
 #include "delight/export/obj.h"
 #include "delight/image/image.h"
+#include "json_text.h"
 #include "picture.h"
 #include "style.h"
 #include "svg.h"
@@ -31,93 +33,6 @@ using json = nlohmann::json;
 
 namespace {
 
-// --- reading JSON defensively -----------------------------------------------------------------
-
-/// j[k0][k1]… or nullptr when any step is missing or not an object.
-const json* at(const json* j, std::initializer_list<const char*> path) {
-    for (const char* k : path) {
-        if (!j || !j->is_object()) return nullptr;
-        auto it = j->find(k);
-        if (it == j->end()) return nullptr;
-        j = &*it;
-    }
-    return j;
-}
-const json* at(const json& j, std::initializer_list<const char*> path) { return at(&j, path); }
-
-std::optional<double> number(const json* j) {
-    if (j && j->is_number()) return j->get<double>();
-    return std::nullopt;
-}
-/// The first of several spellings of a key that is a number.
-std::optional<double> number_of(const json* j, std::initializer_list<const char*> keys) {
-    for (const char* k : keys)
-        if (auto v = number(at(j, {k}))) return v;
-    return std::nullopt;
-}
-std::string text(const json* j, const std::string& fallback = "") {
-    if (!j) return fallback;
-    if (j->is_string()) return j->get<std::string>();
-    if (j->is_null()) return fallback;
-    return j->dump();
-}
-
-std::optional<json> read_json(const fs::path& p, std::string* problem) {
-    std::ifstream f(p);
-    if (!f) {
-        if (problem) *problem = "not found";
-        return std::nullopt;
-    }
-    json j = json::parse(f, nullptr, false);
-    if (j.is_discarded()) {
-        if (problem) *problem = "not valid JSON";
-        return std::nullopt;
-    }
-    return j;
-}
-
-// --- formatting -------------------------------------------------------------------------------
-
-std::string num(std::optional<double> v, int sig = 4) {
-    if (!v) return "–";
-    if (!std::isfinite(*v)) return fmt::format("{}", *v);
-    double a = std::abs(*v);
-    if (a != 0 && (a >= 1e7 || a < 1e-4)) return tick_label(*v, false);
-    if (a == std::floor(a) && a < 1e7) return fmt::format("{:.0f}", *v);
-    return fmt::format("{:.{}g}", *v, sig);
-}
-std::string pct(std::optional<double> v, int sig = 3) { return v ? fmt::format("{:.{}g} %", *v * 100.0, sig) : "–"; }
-std::string count_text(double v) {
-    if (v >= 1e9) return fmt::format("{:.3g} G", v * 1e-9);
-    if (v >= 1e6) return fmt::format("{:.3g} M", v * 1e-6);
-    if (v >= 1e4) return fmt::format("{:.3g} k", v * 1e-3);
-    return fmt::format("{:.0f}", v);
-}
-std::string seconds_text(double s) {
-    if (s < 1e-3) return fmt::format("{:.0f} µs", s * 1e6);
-    if (s < 1) return fmt::format("{:.0f} ms", s * 1e3);
-    if (s < 120) return fmt::format("{:.2f} s", s);
-    return fmt::format("{:.0f} min {:.0f} s", std::floor(s / 60), std::fmod(s, 60));
-}
-/// A JSON value as short text: numbers formatted, arrays of numbers as (a, b, c).
-std::string value_text(const json& v) {
-    if (v.is_number()) return num(v.get<double>());
-    if (v.is_string()) return v.get<std::string>();
-    if (v.is_boolean()) return v.get<bool>() ? "yes" : "no";
-    if (v.is_array()) {
-        std::string s;
-        for (const auto& e : v) s += (s.empty() ? "" : ", ") + value_text(e);
-        return "(" + s + ")";
-    }
-    if (v.is_object()) {
-        std::string s;
-        for (auto it = v.begin(); it != v.end(); ++it) s += (s.empty() ? "" : ", ") + it.key() + " " + value_text(it.value());
-        return s;
-    }
-    return "–";
-}
-
-/// "cornell-box/scene.xml": the file and its folder, which usually names the scene.
 std::string scene_title(const std::string& scene) {
     fs::path p(scene);
     std::string dir = p.parent_path().filename().string();
@@ -182,6 +97,23 @@ struct Page {
     std::string eval_problem;
     std::vector<std::string> notes;  // problems met while reading, shown at the end
 };
+
+/// make(page, k) for k in [0, n), in parallel (PNG encoding dominates a report): each call gets its
+/// own copy of the page so that the notes it adds are collected per item and appended in order.
+template <class T, class F> std::vector<T> in_parallel(Page& pg, std::size_t n, F&& make) {
+    std::vector<T> out(n);
+    std::vector<std::vector<std::string>> notes(n);
+    parallel_for(n, 1, [&](std::size_t a, std::size_t b) {
+        for (std::size_t k = a; k < b; ++k) {
+            Page local = pg;
+            local.notes.clear();
+            out[k] = make(local, k);
+            notes[k] = std::move(local.notes);
+        }
+    });
+    for (auto& v : notes) pg.notes.insert(pg.notes.end(), v.begin(), v.end());
+    return out;
+}
 
 std::string stats_row(const std::string& label, const json* s) {
     return fmt::format("<tr><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n", label,
@@ -545,7 +477,12 @@ std::string shapes_section(Page& pg) {
                      pg.opt.max_image_side, pg.opt.max_map_side);
     const json* shapes = at(pg.rep, {"shapes"});
     if (!shapes || !shapes->is_object() || shapes->empty()) return s + "<p class=\"note\">report.json lists no shapes.</p></section>\n";
-    for (auto it = shapes->begin(); it != shapes->end(); ++it) s += shape_section(pg, it.key(), it.value());
+    std::vector<std::pair<std::string, const json*>> items;
+    for (auto it = shapes->begin(); it != shapes->end(); ++it) items.emplace_back(it.key(), &it.value());
+    for (const std::string& part : in_parallel<std::string>(pg, items.size(), [&](Page& page, std::size_t k) {
+             return shape_section(page, items[k].first, *items[k].second);
+         }))
+        s += part;
     return s + "</section>\n";
 }
 
@@ -657,10 +594,23 @@ std::string views_section(Page& pg) {
     const int side = caps->size() > 6 ? std::min(256, pg.opt.max_image_side) : pg.opt.max_image_side;
     // One row per view when there is more than the input to show; else one gallery of the inputs.
     std::vector<std::string> rows, gallery;
+    struct View {
+        std::string figs;
+        bool extra = false;
+    };
+    std::vector<const json*> list;
+    for (const json& c : *caps) list.push_back(&c);
+    std::vector<View> made = in_parallel<View>(pg, list.size(), [&](Page& page, std::size_t k) {
+        View v;
+        v.figs = view_figures(page, text(at(*list[k], {"sensor"}), "?"), text(at(*list[k], {"file"})), side, &v.extra);
+        return v;
+    });
     bool any_extra = false;
-    for (const json& c : *caps) {
+    for (std::size_t k = 0; k < list.size(); ++k) {
+        const json& c = *list[k];
         std::string name = text(at(c, {"sensor"}), "?");
-        std::string figs = view_figures(pg, name, text(at(c, {"file"})), side, &any_extra);
+        const std::string& figs = made[k].figs;
+        any_extra = any_extra || made[k].extra;
         std::string metrics;
         if (pg.eval)
             if (const json* v = at(*pg.eval, {"views", name.c_str()})) metrics = metrics_row(v, {"mean_rel_error", "psnr", "rel_bias"});
