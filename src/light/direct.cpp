@@ -39,7 +39,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
     const scene::Mesh& mesh = scene.meshes[shape];
     const int n = texels.size;
     image::Image out(n, n, 3);
-    const bool has_lights = !lights.empty(), has_env = lights.has_environment();
+    const bool has_lights = !lights.empty(), has_env = lights.has_environment(), one_light = lights.size() == 1;
     const Color env = lights.environment();
     detail::Counters counters;
     if (!has_lights && !has_env) return out;
@@ -88,8 +88,10 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                         for (uint32_t j = i0; j < i0 + count; ++j) {
                             float u[3];
                             if (has_lights) {
-                                seq_light.point(r, j, u);
-                                LightSample ls = lights.sample(local, u[0], u[1], u[2]);
+                                // One light: its point takes the first two (best stratified) dimensions.
+                                if (one_light) seq_light.point(r, j, u + 1, 2);
+                                else seq_light.point(r, j, u);
+                                LightSample ls = lights.sample(local, one_light ? 0.5f : u[0], u[1], u[2]);
                                 float cos_s = dot(ns, ls.wi), cos_g = dot(ng, ls.wi);
                                 if (ls.pdf > 0.0f && cos_s > 0.0f && cos_g > 0.0f) {
                                     float tmax = ls.delta ? ls.dist * (1.0f - 1e-5f) : ls.dist * (1.0f - 1e-4f);

@@ -121,22 +121,50 @@ bool local_fit(const atlas::TexelMap& t, std::size_t i, const Kernel& k, const s
 
 std::vector<float> smoothing_gain(const atlas::TexelMap& texels, float sigma_texels) {
     std::vector<float> gain(texels.kind.size(), 1.0f);
-    Kernel k = kernel(texel_world_size(texels), sigma_texels);
+    const float h = texel_world_size(texels);
+    Kernel k = kernel(h, sigma_texels);
     if (!k.valid) return gain;
-    parallel_for(texels.kind.size(), 4096, [&](std::size_t i0, std::size_t i1) {
-        for (std::size_t i = i0; i < i1; ++i) {
-            if (!on_surface(texels.kind[i])) continue;
-            // Σ l² = Σ w² (r0 + r1 dx + r2 dy)², from the w²-weighted moments.
-            double q[6] = {0, 0, 0, 0, 0, 0}, r[3];
-            bool any = local_fit(texels, i, k, nullptr, r, [&](std::size_t, double w, double dx, double dy) {
-                double w2 = w * w;
-                q[0] += w2; q[1] += w2 * dx; q[2] += w2 * dy; q[3] += w2 * dx * dx; q[4] += w2 * dx * dy; q[5] += w2 * dy * dy;
-            });
-            double sl2 = any ? r[0] * r[0] * q[0] + 2 * r[0] * r[1] * q[1] + 2 * r[0] * r[2] * q[2] + r[1] * r[1] * q[3] +
-                                   2 * r[1] * r[2] * q[4] + r[2] * r[2] * q[5]
-                             : 0.0;
-            gain[i] = sl2 > 0 ? float(std::max(1.0, 1.0 / std::sqrt(sl2))) : 1.0f;
-        }
+    auto exact = [&](std::size_t i) {
+        // Σ l² = Σ w² (r0 + r1 dx + r2 dy)², from the w²-weighted moments.
+        double q[6] = {0, 0, 0, 0, 0, 0}, r[3];
+        bool any = local_fit(texels, i, k, nullptr, r, [&](std::size_t, double w, double dx, double dy) {
+            double w2 = w * w;
+            q[0] += w2; q[1] += w2 * dx; q[2] += w2 * dy; q[3] += w2 * dx * dx; q[4] += w2 * dx * dy; q[5] += w2 * dy * dy;
+        });
+        double sl2 = any ? r[0] * r[0] * q[0] + 2 * r[0] * r[1] * q[1] + 2 * r[0] * r[2] * q[2] + r[1] * r[1] * q[3] +
+                               2 * r[1] * r[2] * q[4] + r[2] * r[2] * q[5]
+                         : 0.0;
+        return sl2 > 0 ? float(std::max(1.0, 1.0 / std::sqrt(sl2))) : 1.0f;
+    };
+    // The gain varies slowly (it is a property of the neighbourhood's shape): exact on every other
+    // texel in x and y, elsewhere the least of the up to four such texels around that lie on the
+    // same surface (normal within the kernel's cut, within 3 texels), exact where none does.
+    const int n = texels.size;
+    std::vector<uint8_t> done(gain.size(), 0);
+    parallel_for(std::size_t(n + 1) / 2, 1, [&](std::size_t r0, std::size_t r1) {
+        for (std::size_t r = r0; r < r1; ++r)
+            for (int x = 0; x < n; x += 2) {
+                std::size_t i = texels.index(x, int(2 * r));
+                if (on_surface(texels.kind[i])) gain[i] = exact(i), done[i] = 1;
+            }
+    });
+    parallel_for(std::size_t(n), 1, [&](std::size_t y0, std::size_t y1) {
+        for (std::size_t y = y0; y < y1; ++y)
+            for (int x = 0; x < n; ++x) {
+                std::size_t i = texels.index(x, int(y));
+                if (done[i] || !on_surface(texels.kind[i])) continue;
+                float g = INFINITY;
+                for (int yy = int(y) & ~1; yy <= (int(y) & ~1) + 2; yy += 2)
+                    for (int xx = x & ~1; xx <= (x & ~1) + 2; xx += 2) {
+                        if (xx >= n || yy >= n) continue;
+                        std::size_t j = texels.index(xx, yy);
+                        if (!done[j] || dot(texels.normal[j], texels.normal[i]) < k.min_cos) continue;
+                        Vec3f d = texels.position[j] - texels.position[i];
+                        if (dot(d, d) > 9.0f * h * h) continue;
+                        g = std::min(g, gain[j]);
+                    }
+                gain[i] = std::isfinite(g) ? g : exact(i);
+            }
     });
     return gain;
 }

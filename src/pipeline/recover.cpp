@@ -64,26 +64,43 @@ std::vector<solve::ShapeData> bake_shapes(const Inputs& in, const trace::Tracer&
     if (o.bake.reject_mixed)
         for (const auto& cap : in.captures)
             owners.push_back(bake::pixel_owners(sc, tracer, cap.sensor, o.bake.crease_cos, o.bake.mixed_dilation));
-    std::vector<solve::ShapeData> shapes;
-    for (std::size_t i = 0; i < sc.meshes.size(); ++i) {
-        const scene::Mesh& m = sc.meshes[i];
-        if (m.triangles.empty()) continue;
-        auto ta = Clock::now();
-        solve::ShapeData sd;
-        sd.shape = i;
-        sd.solved = m.emitter < 0;
-        ShapeSummary sum;
-        sum.id = m.id;
-        atlas::AtlasOptions ao = o.atlas;
-        if (!sd.solved) ao.texture_size = std::min(o.atlas.texture_size > 0 ? o.atlas.texture_size : 256, 256);
-        sum.texture_size = atlas::choose_texture_size(m, sc.sensors, ao, &sum.size_reason);
-        sd.atlas = atlas::build_atlas(m, sum.texture_size, ao);
-        if (sd.atlas.size != sum.texture_size) {  // grown to fit the charts
-            sum.texture_size = sd.atlas.size;
-            sum.size_reason += "; " + sd.atlas.size_reason;
+    // Atlases and texel maps of all shapes at once (one shape per task: small meshes spend their
+    // time in xatlas's packing tries), then the bakes one shape after the other (each parallel).
+    std::vector<std::size_t> meshes;
+    for (std::size_t i = 0; i < sc.meshes.size(); ++i)
+        if (!sc.meshes[i].triangles.empty()) meshes.push_back(i);
+    std::vector<solve::ShapeData> made(meshes.size());
+    std::vector<ShapeSummary> sums(meshes.size());
+    std::vector<atlas::AtlasOptions> aos(meshes.size(), o.atlas);
+    auto ta = Clock::now();
+    parallel_for(meshes.size(), 1, [&](std::size_t k0, std::size_t k1) {
+        for (std::size_t k = k0; k < k1; ++k) {
+            const std::size_t i = meshes[k];
+            const scene::Mesh& m = sc.meshes[i];
+            solve::ShapeData& sd = made[k];
+            ShapeSummary& sum = sums[k];
+            atlas::AtlasOptions& ao = aos[k];
+            sd.shape = i;
+            sd.solved = m.emitter < 0;
+            sum.id = m.id;
+            if (!sd.solved) ao.texture_size = std::min(o.atlas.texture_size > 0 ? o.atlas.texture_size : 256, 256);
+            sum.texture_size = atlas::choose_texture_size(m, sc.sensors, ao, &sum.size_reason);
+            sd.atlas = atlas::build_atlas(m, sum.texture_size, ao);
+            if (sd.atlas.size != sum.texture_size) {  // grown to fit the charts
+                sum.texture_size = sd.atlas.size;
+                sum.size_reason += "; " + sd.atlas.size_reason;
+            }
+            sd.texels = atlas::build_texel_map(m, sd.atlas, ao.padding);
         }
-        sd.texels = atlas::build_texel_map(m, sd.atlas, ao.padding);
-        *atlas_seconds += since(ta);
+    });
+    *atlas_seconds += since(ta);
+    std::vector<solve::ShapeData> shapes;
+    for (std::size_t k = 0; k < meshes.size(); ++k) {
+        const std::size_t i = meshes[k];
+        const scene::Mesh& m = sc.meshes[i];
+        solve::ShapeData& sd = made[k];
+        ShapeSummary& sum = sums[k];
+        const atlas::AtlasOptions& ao = aos[k];
         bake::BakeStats st;
         ProgressScope scope("bake " + m.id, "rows");
         sd.observed = bake::bake_radiance(sc, tracer, i, sd.atlas, sd.texels, in.captures, owners, o.bake, &st);

@@ -39,6 +39,8 @@ public:
 
     /// True when there is at least one light to sample.
     bool empty() const { return m_lights.empty(); }
+    /// Number of lights `sample` chooses among (u0 is not needed when it is 1).
+    std::size_t size() const { return m_lights.size(); }
     /// Samples a light and a point on it as seen from `p`; u0 chooses the light, (u1, u2) the point.
     /// pdf = 0 when the sample is useless (back of an area light, degenerate).
     LightSample sample(const Vec3f& p, float u0, float u1, float u2) const;
