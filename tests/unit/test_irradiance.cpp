@@ -28,6 +28,22 @@ Plane plane_with(std::function<void(scene::Scene&)> lights) {
     return p;
 }
 
+/// Σ e / Σ ref over the inside texels of p within |x| ≤ hx, |y| ≤ hy (count in *n): how a map
+/// compares with a reference on average over a region.
+template <class Ref> double mean_ratio(const Plane& p, const image::Image& e, float hx, float hy, Ref&& ref, int* n) {
+    double sum_e = 0, sum_ref = 0;
+    *n = 0;
+    for (std::size_t i = 0; i < p.tm.kind.size(); ++i) {
+        if (p.tm.kind[i] != atlas::TexelKind::Inside) continue;
+        const Vec3f q = p.tm.position[i];
+        if (std::abs(q.x) > hx || std::abs(q.y) > hy) continue;
+        sum_e += e.at(int(i % std::size_t(p.tm.size)), int(i / std::size_t(p.tm.size)), 0);
+        sum_ref += ref(q);
+        ++*n;
+    }
+    return sum_e / sum_ref;
+}
+
 }  // namespace
 
 TEST(Irradiance, PointLightOverAPlaneIsICosOverR2) {
@@ -173,32 +189,26 @@ TEST(Irradiance, ControlVariateKeepsPenumbraeUnbiased) {
     image::Image e = light::direct_irradiance(p.sc, tr, lights, 0, p.tm, fast);
     // Reference per texel by dense quadrature over the light; compared summed over the texels
     // under and beside the strip (most of them in its penumbra).
-    double sum_e = 0, sum_ref = 0;
     int n = 0;
-    for (std::size_t i = 0; i < p.tm.kind.size(); ++i) {
-        if (p.tm.kind[i] != atlas::TexelKind::Inside) continue;
-        const Vec3f q = p.tm.position[i];
-        if (std::abs(q.x) > 0.35f || std::abs(q.y) > 0.5f) continue;
-        // Midpoint quadrature over the light (800² points: 200² is off by +0.2 %), visibility against the strip.
+    const double ratio = mean_ratio(p, e, 0.35f, 0.5f, [&](const Vec3f& q) {
+        // Midpoint quadrature over the light (800² points: 200² is off by +0.2 %), visibility
+        // against the strip.
         double ref = 0;
         const int m = 800;
         for (int a = 0; a < m; ++a)
             for (int b = 0; b < m; ++b) {
                 double lx = -h + 2 * h * (a + 0.5) / m, ly = -h + 2 * h * (b + 0.5) / m;
                 double dx = lx - q.x, dy = ly - q.y, dz = c;
-                double t = 0.4 / c;  // where the segment crosses z = 0.4
-                double sx = q.x + dx * t;
+                double sx = q.x + dx * (0.4 / c);  // where the segment crosses z = 0.4
                 if (std::abs(sx) < 0.05) continue;
                 double r2 = dx * dx + dy * dy + dz * dz;
                 ref += dz * dz / (r2 * r2) * (2 * h / m) * (2 * h / m);
             }
-        sum_e += e.at(int(i % 32), int(i / 32), 0);
-        sum_ref += ref;
-        ++n;
-    }
+        return ref;
+    }, &n);
     ASSERT_GT(n, 100);
-    EXPECT_NEAR(sum_e / sum_ref, 1.0, 0.004) << n << " texels";
-    std::printf("penumbra ratio %.5f over %d texels\n", sum_e / sum_ref, n);
+    EXPECT_NEAR(ratio, 1.0, 0.004) << n << " texels";
+    std::printf("penumbra ratio %.5f over %d texels\n", ratio, n);
 }
 
 TEST(Irradiance, GatherIsUnbiasedUnderALooseTarget) {
@@ -224,18 +234,9 @@ TEST(Irradiance, GatherIsUnbiasedUnderALooseTarget) {
     loose.target_noise = 0.2f;
     light::EstimatorStats st;
     image::Image e = light::gather_indirect(p.sc, tr, field, 0, p.tm, loose, nullptr, &st);
-    double sum_e = 0, sum_ref = 0;
     int n = 0;
-    for (std::size_t i = 0; i < p.tm.kind.size(); ++i) {
-        if (p.tm.kind[i] != atlas::TexelKind::Inside) continue;
-        const Vec3f q = p.tm.position[i];
-        if (std::abs(q.x) > 0.5f || std::abs(q.y) > 0.5f) continue;
-        sum_e += e.at(int(i % 32), int(i / 32), 0);
-        sum_ref += rect_irradiance(q, -h, h, -h, h, c, L);
-        ++n;
-    }
+    const double ratio = mean_ratio(p, e, 0.5f, 0.5f, [&](const Vec3f& q) { return rect_irradiance(q, -h, h, -h, h, c, L); }, &n);
     ASSERT_GT(n, 200);
-    std::printf("loose gather: mean ratio %.4f over %d texels, %.0f rays/texel\n", sum_e / sum_ref, n,
-                double(st.rays) / double(st.texels));
-    EXPECT_NEAR(sum_e / sum_ref, 1.0, 0.05);
+    std::printf("loose gather: mean ratio %.4f over %d texels, %.0f rays/texel\n", ratio, n, double(st.rays) / double(st.texels));
+    EXPECT_NEAR(ratio, 1.0, 0.05);
 }
