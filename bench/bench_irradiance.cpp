@@ -5,8 +5,9 @@
 //   gather: cosine-distributed closest-hit rays from every texel point (Tracer::intersect with
 //           the cheap hit record, as the gather uses it).
 // Sample counts are fixed (min = max) so that both sides trace the same number of rays.
-//   build/bench/bench_irradiance [--scene PATH] [--size S] [--samples N] [--repeat R]
+//   build/bench/bench_irradiance [--scene PATH] [--size S] [--samples N] [--repeat R] [--only ed|gather|smooth]
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -20,6 +21,7 @@
 #include "delight/atlas/atlas.h"
 #include "delight/core/parallel.h"
 #include "delight/core/random.h"
+#include "delight/core/sobol.h"
 #include "delight/light/emitter_sampler.h"
 #include "delight/light/irradiance.h"
 #include "delight/scene/scene.h"
@@ -44,11 +46,13 @@ template <class F> static double median_time(int repeat, F&& f) {
 int main(int argc, char** argv) {
     std::string path = "datasets/cbox/scene.xml";
     int size = 128, samples = 256, repeat = 3;
+    std::string only;  // "ed" or "gather": time only that estimator and its baseline (for profiling)
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--scene") && i + 1 < argc) path = argv[++i];
         else if (!std::strcmp(argv[i], "--size") && i + 1 < argc) size = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--samples") && i + 1 < argc) samples = std::max(16, std::atoi(argv[++i]) / 16 * 16);
         else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = std::max(1, std::atoi(argv[++i]));
+        else if (!std::strcmp(argv[i], "--only") && i + 1 < argc) only = argv[++i];
         else { std::fprintf(stderr, "unknown argument %s\n", argv[i]); return 1; }
     }
     std::printf("command:");
@@ -80,7 +84,32 @@ int main(int argc, char** argv) {
     }
 
     light::SamplingOptions so{.batch = 16, .min_samples = samples, .max_samples = samples, .target_noise = 0.0f, .seed = 1};
+    if (only == "smooth") {
+        // The indirect smoothing alone (σ = 3 texels, the default), on a noisy field.
+        std::vector<image::Image> noisy(sc.meshes.size());
+        Pcg32 nr(3);
+        for (std::size_t s : shapes) {
+            noisy[s] = image::Image(size, size, 3);
+            for (float& v : noisy[s].data()) v = 0.5f + 0.1f * nr.next_float();
+        }
+        double checksum = 0.0;
+        double sm_t = median_time(repeat, [&] {
+            checksum = 0.0;
+            for (std::size_t s : shapes) {
+                const image::Image sm = light::smooth_on_surface(noisy[s], maps[s], 3.0f);
+                for (float v : sm.data()) checksum += double(v);
+            }
+        });
+        double gain_t = median_time(repeat, [&] {
+            for (std::size_t s : shapes) (void)light::smoothing_gain(maps[s], 3.0f);
+        });
+        std::printf("smoothing (sigma 3 texels) of %zu shapes at %d²: %.3f s (sum of the results %.9g); its gain map: %.3f s\n",
+                    shapes.size(), size, sm_t, checksum, gain_t);
+        return 0;
+    }
+    Pcg32 rng(5);
     // --- E_d as delight computes it.
+    if (only != "gather") {
     uint64_t ed_rays = 0;
     double ed_t = median_time(repeat, [&] {
         ed_rays = 0;
@@ -97,7 +126,6 @@ int main(int argc, char** argv) {
     for (const auto& m : sc.meshes)
         if (m.emitter >= 0)
             for (const auto& t : m.triangles) tris.push_back({m.positions[t[0]], m.positions[t[1]], m.positions[t[2]]});
-    Pcg32 rng(5);
     for (std::size_t s : shapes) {
         const atlas::TexelMap& tm = maps[s];
         for (std::size_t i = 0; i < tm.kind.size(); ++i) {
@@ -114,6 +142,42 @@ int main(int argc, char** argv) {
                 shadow.push_back({trace::Tracer::offset_origin(p, n, d), d, 0.0f, dist * (1.0f - 1e-4f)});
             }
         }
+    }
+    // --- What E_d spends besides tracing: its light samples alone (Sobol point + EmitterSampler::sample).
+    {
+        const Sobol3 sobol;
+        std::atomic<uint64_t> count{0};
+        double acc_all = 0.0;
+        double samp_t = median_time(repeat, [&] {
+            count = 0;
+            for (std::size_t s : shapes) {
+                const atlas::TexelMap& tm = maps[s];
+                std::vector<float> acc(std::size_t(tm.size), 0.0f);
+                parallel_for(std::size_t(tm.size), 1, [&](std::size_t y0, std::size_t y1) {
+                    light::EmitterSampler::Local local;
+                    uint64_t c = 0;
+                    for (std::size_t y = y0; y < y1; ++y)
+                        for (int x = 0; x < tm.size; ++x) {
+                            std::size_t i = tm.index(x, int(y));
+                            if (tm.kind[i] != atlas::TexelKind::Inside && tm.kind[i] != atlas::TexelKind::Border) continue;
+                            lights.prepare(tm.position[i], local);
+                            Sobol3::Scramble sc = Sobol3::scramble(uint32_t(i));
+                            for (int k = 0; k < samples; ++k) {
+                                float u[2];
+                                sobol.point(uint32_t(k), sc, u, 2);
+                                light::LightSample ls = lights.sample(local, 0.5f, u[0], u[1]);
+                                acc[y] += ls.pdf > 0.0f ? ls.value.x / ls.pdf * ls.wi.z : 0.0f;
+                                ++c;
+                            }
+                        }
+                    count += c;
+                });
+                for (float a : acc) acc_all += a;
+            }
+        });
+        std::printf("E_d sampling alone (prepare + Sobol point + EmitterSampler::sample, no rays): %.1f ns per sample "
+                    "per thread (checksum %.3g)\n",
+                    samp_t / double(count) * 1e9 * double(std::thread::hardware_concurrency()), acc_all);
     }
     std::vector<uint8_t> occ(shadow.size());
     double single_t = median_time(repeat, [&] {
@@ -132,6 +196,8 @@ int main(int argc, char** argv) {
                 "Mrays/s (%zu rays); ratio %.3f\n",
                 ed_rate * 1e-6, (unsigned long long)ed_rays, ed_t, double(shadow.size()) / single_t * 1e-6,
                 double(shadow.size()) / stream_t * 1e-6, shadow.size(), ed_rate / plain_best);
+    }
+    if (only == "ed") return 0;
 
     // --- Gather as delight computes it.
     uint64_t g_rays = 0;
@@ -167,9 +233,17 @@ int main(int argc, char** argv) {
     double gb_t = median_time(repeat, [&] {
         parallel_for(rays.size() / 256, 4, [&](std::size_t a, std::size_t b) {
             tracer.intersect(std::span<const trace::TRay>(rays.data() + a * 256, (b - a) * 256),
-                             std::span<trace::Hit>(hits.data() + a * 256, (b - a) * 256));
+                             std::span<trace::Hit>(hits.data() + a * 256, (b - a) * 256), false);
         });
     });
+    double gc_t = median_time(repeat, [&] {
+        parallel_for(rays.size() / 16, 64, [&](std::size_t a, std::size_t b) {
+            for (std::size_t k = a; k < b; ++k)
+                tracer.intersect(std::span<const trace::TRay>(rays.data() + k * 16, 16), std::span<trace::Hit>(hits.data() + k * 16, 16),
+                                 false, true);
+        });
+    });
+    std::printf("(coherent streams of 16: %.2f Mrays/s)\n", double(rays.size()) / gc_t * 1e-6);
     double g_rate = double(g_rays) / g_t, g_best = double(rays.size()) / std::min(gs_t, gb_t);
     std::printf("gather: delight %.2f Mrays/s (%llu rays, %.2f s); plain intersect: one by one %.2f, streams %.2f Mrays/s "
                 "(%zu rays); ratio %.3f\n",

@@ -212,14 +212,28 @@ void EmitterSampler::prepare_light(std::size_t k, Local& local) const {
         }
     }
     local.total[k] = total;
+    double run = 0.0;
+    for (uint32_t j = 0; j < light.count; ++j) {
+        const std::size_t e = light.local + j;
+        const double select = total > 0.0 ? local.weight[e] / total : 0.0;
+        run += select;
+        local.cum[e] = j + 1 == light.count ? 1.0f : float(run);
+        local.inv_select[e] = select > 0.0 ? float(1.0 / select) : 0.0f;
+        const double per = local.omega[e] > 0.0 ? 1.0 / local.omega[e] : 1.0 / double(m_triangles[light.first + j].area);
+        local.pdf[e] = float(double(m_select_pdf) * select * per);
+    }
+}
+
+void EmitterSampler::size_local(Local& local) const {
+    if (local.total.size() != m_lights.size()) local.total.assign(m_lights.size(), 0.0);
+    for (auto* v : {&local.weight, &local.omega}) v->resize(m_local_triangles);
+    for (auto* v : {&local.cum, &local.inv_select, &local.pdf}) v->resize(m_local_triangles);
+    local.sph.resize(m_local_triangles);
 }
 
 void EmitterSampler::prepare(const Vec3f& p, Local& local) const {
     local.p = p;
-    local.total.assign(m_lights.size(), 0.0);
-    local.weight.resize(m_local_triangles);
-    local.omega.resize(m_local_triangles);
-    local.sph.resize(m_local_triangles);
+    size_local(local);
     for (std::size_t k = 0; k < m_lights.size(); ++k) prepare_light(k, local);
 }
 
@@ -228,10 +242,7 @@ LightSample EmitterSampler::sample(const Vec3f& p, float u0, float u1, float u2)
     thread_local Local local;
     if (m_lights.empty()) return {};
     local.p = p;
-    if (local.total.size() != m_lights.size()) local.total.assign(m_lights.size(), 0.0);
-    local.weight.resize(m_local_triangles);
-    local.omega.resize(m_local_triangles);
-    local.sph.resize(m_local_triangles);
+    size_local(local);
     prepare_light(std::min(m_lights.size() - 1, std::size_t(u0 * float(m_lights.size()))), local);
     return sample(local, u0, u1, u2);
 }
@@ -243,50 +254,68 @@ LightSample EmitterSampler::sample(const Local& local, float u0, float u1, float
     std::size_t n = m_lights.size();
     std::size_t k = std::min(n - 1, std::size_t(u0 * float(n)));
     const Light& light = m_lights[k];
-    if (light.type == scene::Emitter::Type::Area) {
-        const Vec3d P(p);
-        std::size_t i = 0;
-        double v1 = 0.5, select = 0.0;
-        Strategy st;
-        const std::array<float, 13>* sph = nullptr;
-        if (light.count <= kSmallLight) {
-            // Few triangles (rectangles, cube faces): choose one by its (estimated) solid angle
-            // seen from p, so that near and far halves of a big quad are not chosen alike.
-            const double* w = local.weight.data() + light.local;
-            double total = local.total[k];
-            if (!(total > 0.0)) return s;
-            double target = double(u1) * total, run = 0.0;
-            for (i = 0; i + 1 < light.count && run + w[i] <= target; ++i) run += w[i];
-            if (!(w[i] > 0.0)) return s;
-            v1 = std::clamp((target - run) / w[i], 0.0, 1.0);
-            select = w[i] / total;
-            st.weight = w[i];
-            st.omega = local.omega[light.local + i];
-            sph = &local.sph[light.local + i];
+    if (light.type == scene::Emitter::Type::Area && light.count <= kSmallLight) {
+        // Few triangles (rectangles, cube faces): one chosen by its (estimated) solid angle seen
+        // from p, so that near and far halves of a big quad are not chosen alike; all in float
+        // from what `prepare` set up for p.
+        if (!(local.total[k] > 0.0)) return s;
+        const float* cum = local.cum.data() + light.local;
+        uint32_t i = 0;
+        while (i + 1 < light.count && cum[i] <= u1) ++i;
+        const std::size_t e = light.local + i;
+        if (!(local.inv_select[e] > 0.0f)) return s;
+        const float v1 = std::clamp((u1 - (i ? cum[i - 1] : 0.0f)) * local.inv_select[e], 0.0f, 1.0f);
+        const Triangle& t = m_triangles[light.first + i];
+        if (local.omega[e] > 0.0) {
+            const Vec3f w = SphericalSetup::sample(local.sph[e], v1, u2);
+            const float dn = dot(w, t.n);
+            if (!(dn < 0.0f)) return s;
+            const float tq = dot(t.p0 - p, t.n) / dn;
+            if (!(tq > 0.0f) || !std::isfinite(tq)) return s;
+            s.q = p + w * tq;
+            s.wi = w;
+            s.dist = tq;
+            s.pdf = local.pdf[e];
         } else {
-            // Triangle by area (u1 is reused inside the chosen CDF bin, so the pair stays uniform).
-            const float* cdf = m_cdf.data() + light.first;
-            i = std::size_t(std::upper_bound(cdf, cdf + light.count, u1) - cdf);
-            i = std::min<std::size_t>(i, light.count - 1);
-            float lo = i == 0 ? 0.0f : cdf[i - 1], hi = cdf[i];
-            v1 = hi > lo ? std::clamp(double(u1 - lo) / double(hi - lo), 0.0, 1.0) : 0.5;
-            select = double(m_triangles[light.first + i].area) * double(light.inv_area);
-            st = strategy(m_triangles[light.first + i], P);
-            if (!(st.weight > 0.0)) return s;  // behind the triangle: it emits away from p
+            const float su = std::sqrt(v1);
+            s.q = t.p0 + t.e1 * (su * (1.0f - u2)) + t.e2 * (su * u2);
+            const Vec3f d = s.q - p;
+            const float d2 = dot(d, d);
+            if (!(d2 > 0.0f)) return s;
+            const float inv = 1.0f / std::sqrt(d2);
+            s.dist = d2 * inv;
+            s.wi = d * inv;
+            const float cos_l = -dot(d, t.n);  // × dist
+            if (!(cos_l > 0.0f)) return s;
+            s.pdf = local.pdf[e] * d2 * s.dist / cos_l;
         }
+        s.nq = t.n;
+        s.value = light.radiance;
+        s.analytic = light.count <= kAnalyticTriangles;
+        return s;
+    }
+    if (light.type == scene::Emitter::Type::Area) {
+        // Many triangles: one by area (u1 is reused inside the chosen CDF bin, so the pair stays
+        // uniform), then its strategy from p.
+        const Vec3d P(p);
+        const float* cdf = m_cdf.data() + light.first;
+        std::size_t i = std::size_t(std::upper_bound(cdf, cdf + light.count, u1) - cdf);
+        i = std::min<std::size_t>(i, light.count - 1);
+        const float lo = i == 0 ? 0.0f : cdf[i - 1], hi = cdf[i];
+        const double v1 = hi > lo ? std::clamp(double(u1 - lo) / double(hi - lo), 0.0, 1.0) : 0.5;
+        const double select = double(m_triangles[light.first + i].area) * double(light.inv_area);
+        const Strategy st = strategy(m_triangles[light.first + i], P);
+        if (!(st.weight > 0.0)) return s;  // behind the triangle: it emits away from p
         const Triangle& t = m_triangles[light.first + i];
         const double omega = st.omega;
         double cos_l, tri_pdf;
         if (omega > 0.0) {
             // Uniform in the triangle's solid angle (Arvo 1995): the integrand left is only the
             // receiver's cosine, which matters for big lights close by.
-            std::array<float, 13> setup;
-            if (!sph) {
-                const Vec3d a = Vec3d(t.p0) - P;
-                setup = SphericalSetup::to_float(
-                    SphericalSetup::make(normalize(a), normalize(a + Vec3d(t.e1)), normalize(a + Vec3d(t.e2)), omega));
-            }
-            Vec3f w = SphericalSetup::sample(sph ? *sph : setup, float(v1), u2);
+            const Vec3d a = Vec3d(t.p0) - P;
+            const std::array<float, 13> setup = SphericalSetup::to_float(
+                SphericalSetup::make(normalize(a), normalize(a + Vec3d(t.e1)), normalize(a + Vec3d(t.e2)), omega));
+            Vec3f w = SphericalSetup::sample(setup, float(v1), u2);
             float dn = dot(w, t.n);
             if (!(dn < 0.0f)) return s;
             float tq = dot(t.p0 - p, t.n) / dn;

@@ -10,17 +10,25 @@
 
 namespace delight::light {
 
-Color lookup_bilinear(const image::Image& map, const atlas::Atlas& at, uint32_t triangle, float b1, float b2) {
+namespace {
+/// Bilinear lookup of `map` at barycentrics (b1, b2) of atlas triangle `triangle` (clamped at the
+/// map's edges); no call for the floor (fx ≥ −0.5 after the clamp, so truncation of fx + 1 is it).
+inline Color bilinear(const image::Image& map, const atlas::Atlas& at, uint32_t triangle, float b1, float b2) {
     if (triangle >= at.triangles.size() || map.empty()) return Color{0.0f};
     const auto& t = at.triangles[triangle];
-    Vec2f uv = at.uvs[t[0]] * (1 - b1 - b2) + at.uvs[t[1]] * b1 + at.uvs[t[2]] * b2;
+    const Vec2f uv = at.uvs[t[0]] * (1 - b1 - b2) + at.uvs[t[1]] * b1 + at.uvs[t[2]] * b2;
     const int w = map.width(), h = map.height();
-    float fx = uv.x * float(w) - 0.5f, fy = uv.y * float(h) - 0.5f;
-    float x0f = std::floor(fx), y0f = std::floor(fy);
-    float wx = fx - x0f, wy = fy - y0f;
-    int x0 = std::clamp(int(x0f), 0, w - 1), x1 = std::clamp(int(x0f) + 1, 0, w - 1);
-    int y0 = std::clamp(int(y0f), 0, h - 1), y1 = std::clamp(int(y0f) + 1, 0, h - 1);
+    const float fx = std::clamp(uv.x * float(w) - 0.5f, -0.5f, float(w) - 0.5f);
+    const float fy = std::clamp(uv.y * float(h) - 0.5f, -0.5f, float(h) - 0.5f);
+    const int xf = int(fx + 1.0f) - 1, yf = int(fy + 1.0f) - 1;
+    const float wx = fx - float(xf), wy = fy - float(yf);
+    const int x0 = std::max(xf, 0), x1 = std::min(xf + 1, w - 1), y0 = std::max(yf, 0), y1 = std::min(yf + 1, h - 1);
     return (map.rgb(x0, y0) * (1 - wx) + map.rgb(x1, y0) * wx) * (1 - wy) + (map.rgb(x0, y1) * (1 - wx) + map.rgb(x1, y1) * wx) * wy;
+}
+}  // namespace
+
+Color lookup_bilinear(const image::Image& map, const atlas::Atlas& at, uint32_t triangle, float b1, float b2) {
+    return bilinear(map, at, triangle, b1, b2);
 }
 
 namespace {
@@ -63,6 +71,13 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
         const detail::ReplicatePoints seq(sobol, o.seed, key);
         // Every ray leaves on the side of ng, so all share one offset origin.
         const Vec3f origin = trace::Tracer::offset_origin(p, ng, ng);
+        // All of the texel's rays first, then one Embree stream for them (cheaper per ray than
+        // one call each), then their radiance.
+        thread_local std::vector<trace::TRay> rays_buf;
+        thread_local std::vector<trace::Hit> hits_buf;
+        thread_local std::vector<uint8_t> owner;
+        rays_buf.clear();
+        owner.clear();
         for (int r = 0; r < R; ++r)
             for (uint32_t j = j0; j < j1; ++j) {
                 float u[2];
@@ -71,21 +86,27 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
                 detail::cosine_hemisphere(u[0], u[1], &lx, &ly, &lz);
                 Vec3f d = frame.to_world({lx, ly, lz});
                 if (dot(d, ng) <= 0.0f) continue;  // below the surface: no light from there
-                trace::Hit hit = tracer.intersect({origin, d, 0.0f, INFINITY}, false);
-                ++rays;
-                if (!hit.valid) continue;
-                inv_dist += 1.0 / std::max(double(hit.t), 1e-12);
-                ++hits;
-                const std::size_t s = hit.shape;
-                bool front = dot(d, hit.ng) < 0.0f;
-                if (!front && !twosided[s]) continue;  // the back of a one-sided surface is black
-                const image::Image* map = s < field.radiance.size() ? field.radiance[s] : nullptr;
-                const atlas::Atlas* at = s < field.atlases.size() ? field.atlases[s] : nullptr;
-                if (!map || !at) continue;
-                Color L = lookup_bilinear(*map, *at, hit.triangle, hit.b1, hit.b2);
-                if (front && scene.meshes[s].emitter >= 0) L = vmax(L - emission[s], Color{0.0f});
-                bm.sum[std::size_t(r)] += Vec3d(L);
+                rays_buf.push_back({origin, d, 0.0f, INFINITY});
+                owner.push_back(uint8_t(r));
             }
+        hits_buf.resize(rays_buf.size());
+        tracer.intersect(rays_buf, hits_buf, false);
+        rays += rays_buf.size();
+        for (std::size_t k = 0; k < rays_buf.size(); ++k) {
+            const trace::Hit& hit = hits_buf[k];
+            if (!hit.valid) continue;
+            inv_dist += 1.0 / std::max(double(hit.t), 1e-12);
+            ++hits;
+            const std::size_t s = hit.shape;
+            bool front = dot(rays_buf[k].d, hit.ng) < 0.0f;
+            if (!front && !twosided[s]) continue;  // the back of a one-sided surface is black
+            const image::Image* map = s < field.radiance.size() ? field.radiance[s] : nullptr;
+            const atlas::Atlas* at = s < field.atlases.size() ? field.atlases[s] : nullptr;
+            if (!map || !at) continue;
+            Color L = bilinear(*map, *at, hit.triangle, hit.b1, hit.b2);
+            if (front && scene.meshes[s].emitter >= 0) L = vmax(L - emission[s], Color{0.0f});
+            bm.sum[owner[k]] += Vec3d(L);
+        }
         bm.per = j1;
     };
     // Pass 1, a pilot per texel: `per` points of each replicate; what it says of the variance.

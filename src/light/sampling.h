@@ -89,15 +89,30 @@ template <class Body> void for_surface_texels(const atlas::TexelMap& texels, Bod
     });
 }
 
-/// Cosine-weighted direction in the local frame (z up) from two uniform numbers (concentric map).
+/// sin and cos of t ∈ [−π/4, π/4] from their Taylor polynomials (degrees 9 and 10: truncation
+/// below 2e-9, under float rounding), without the range reduction and call of sincosf.
+inline void sincos_octant(float t, float* s, float* c) {
+    const float t2 = t * t;
+    *s = t * (1.0f + t2 * (-1.0f / 6 + t2 * (1.0f / 120 + t2 * (-1.0f / 5040 + t2 * (1.0f / 362880)))));
+    *c = 1.0f + t2 * (-0.5f + t2 * (1.0f / 24 + t2 * (-1.0f / 720 + t2 * (1.0f / 40320 + t2 * (-1.0f / 3628800)))));
+}
+
+/// Cosine-weighted direction in the local frame (z up) from two uniform numbers (Shirley and
+/// Chiu's concentric map: the angle within each octant-pair is ±π/4 · ratio, so its sine and
+/// cosine need no range reduction).
 inline void cosine_hemisphere(float u1, float u2, float* x, float* y, float* z) {
     float a = 2.0f * u1 - 1.0f, b = 2.0f * u2 - 1.0f;
-    float r, phi;
     if (a == 0.0f && b == 0.0f) { *x = *y = 0.0f; *z = 1.0f; return; }
-    if (a * a > b * b) { r = a; phi = 0.78539816f * (b / a); }
-    else { r = b; phi = 1.57079633f - 0.78539816f * (a / b); }
-    *x = r * std::cos(phi);
-    *y = r * std::sin(phi);
+    float s, c;
+    if (a * a > b * b) {  // φ = π/4 · b/a
+        sincos_octant(0.78539816f * (b / a), &s, &c);
+        *x = a * c;
+        *y = a * s;
+    } else {  // φ = π/2 − π/4 · a/b
+        sincos_octant(0.78539816f * (a / b), &s, &c);
+        *x = b * s;
+        *y = b * c;
+    }
     *z = std::sqrt(std::max(0.0f, 1.0f - *x * *x - *y * *y));
 }
 

@@ -1,6 +1,7 @@
 // Smoothing of a slowly varying per-texel quantity (the indirect irradiance) over the surface.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "delight/core/parallel.h"
 #include "delight/light/irradiance.h"
@@ -22,48 +23,62 @@ float texel_world_size(const atlas::TexelMap& texels) {
     return side[side.size() / 2];
 }
 
-/// exp(−x) on [0, 4.5] (the kernel is cut at 3σ, x = d² / 2σ² ≤ 4.5) from a table with linear
-/// interpolation: relative error < 3e-6, several times cheaper than expf in the inner loop.
-struct ExpTable {
-    static constexpr int kSize = 1024;
-    static constexpr float kMax = 4.5f;
-    float v[kSize + 2];
-    ExpTable() {
-        for (int i = 0; i < kSize + 2; ++i) v[i] = std::exp(-float(i) * (kMax / kSize));
-    }
-    float operator()(float x) const {
-        float f = std::min(x, kMax) * (kSize / kMax);
-        int i = int(f);
-        float t = f - float(i);
-        return v[i] + (v[i + 1] - v[i]) * t;
+/// Four floats (GCC / Clang vector extensions: SSE on x86-64, NEON on ARM, portable C elsewhere).
+typedef float v4f __attribute__((vector_size(16)));
+typedef int v4i __attribute__((vector_size(16)));
+inline v4f load4(const float* p) {
+    v4f v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+}
+inline float hsum(v4f v) { return (v[0] + v[1]) + (v[2] + v[3]); }
+
+/// exp(−x) for x ∈ [0, 4.5] (the kernel is cut at 3σ, x = d² / 2σ² ≤ 4.5) as (e^(−x/8))⁸, the
+/// inner exponential by its degree-7 Taylor polynomial: relative error < 4e-6, no table, four
+/// at a time. Lanes beyond 4.5 are garbage that the caller masks out.
+inline v4f exp_neg(v4f x) {
+    const v4f y = x * 0.125f;
+    v4f e = 1.0f - y * (1.0f / 7);
+    e = 1.0f - y * (1.0f / 6) * e;
+    e = 1.0f - y * (1.0f / 5) * e;
+    e = 1.0f - y * (1.0f / 4) * e;
+    e = 1.0f - y * (1.0f / 3) * e;
+    e = 1.0f - y * (1.0f / 2) * e;
+    e = 1.0f - y * e;
+    e *= e;
+    e *= e;
+    return e * e;
+}
+
+/// The texel map as structure-of-arrays floats, rows padded to a multiple of four columns plus
+/// four (off-surface, weight 0), so that a row of neighbours is whole vectors in every quantity:
+/// positions, normals, 1 on the surface / 0 elsewhere, 9 × reach² (the squared world distance
+/// within which a texel lets others average it) and, for smoothing, the RGB values.
+struct Soa {
+    int n = 0, stride = 0;
+    std::vector<float> px, py, pz, nx, ny, nz, on, reach9, r, g, b;
+    Soa(const atlas::TexelMap& t, const std::vector<float>* reach, const image::Image* values) : n(t.size) {
+        stride = (n + 3) / 4 * 4 + 4;
+        const std::size_t m = std::size_t(stride) * std::size_t(n);
+        for (auto* v : {&px, &py, &pz, &nx, &ny, &nz, &on}) v->assign(m, 0.0f);
+        reach9.assign(m, INFINITY);
+        if (values)
+            for (auto* v : {&r, &g, &b}) v->assign(m, 0.0f);
+        for (int y = 0; y < n; ++y)
+            for (int x = 0; x < n; ++x) {
+                const std::size_t i = t.index(x, y), o = std::size_t(y) * std::size_t(stride) + std::size_t(x);
+                if (!on_surface(t.kind[i])) continue;
+                px[o] = t.position[i].x, py[o] = t.position[i].y, pz[o] = t.position[i].z;
+                nx[o] = t.normal[i].x, ny[o] = t.normal[i].y, nz[o] = t.normal[i].z;
+                on[o] = 1.0f;
+                if (reach) reach9[o] = 9.0f * (*reach)[i] * (*reach)[i];
+                if (values) {
+                    const Color c = values->rgb(x, y);
+                    r[o] = c.x, g[o] = c.y, b[o] = c.z;
+                }
+            }
     }
 };
-const ExpTable kExp;
-
-/// Calls f(j, w) for the neighbours j of surface texel i that the smoothing averages. With
-/// `reach` (per texel, world units), j only counts where i lies within 3 × j's own reach too: a
-/// texel whose E_i bends close by (a light's back a hair away) is not spread into its neighbours.
-template <class F> void for_neighbours(const atlas::TexelMap& t, std::size_t i, int radius, float inv2s2, float max_d2,
-                                       float min_cos, const std::vector<float>* reach, F&& f) {
-    const int n = t.size;
-    const int x = int(i % std::size_t(n)), y = int(i / std::size_t(n));
-    const Vec3f p = t.position[i], nr = t.normal[i];
-    for (int dy = -radius; dy <= radius; ++dy) {
-        int yy = y + dy;
-        if (yy < 0 || yy >= n) continue;
-        for (int dx = -radius; dx <= radius; ++dx) {
-            int xx = x + dx;
-            if (xx < 0 || xx >= n) continue;
-            std::size_t j = t.index(xx, yy);
-            if (!on_surface(t.kind[j])) continue;
-            Vec3f d = t.position[j] - p;
-            float d2 = dot(d, d);
-            if (d2 > max_d2 || dot(t.normal[j], nr) < min_cos) continue;
-            if (reach && d2 > 9.0f * (*reach)[j] * (*reach)[j]) continue;
-            f(j, kExp(d2 * inv2s2));
-        }
-    }
-}
 
 struct Kernel {
     int radius = 0;
@@ -84,25 +99,67 @@ Kernel kernel(float h, float sigma_texels, float max_sigma = INFINITY) {
     return k;
 }
 
-/// The local linear fit at texel i: value(i) = Σ l_j v_j, the equivalent kernel l of the
-/// Gaussian-weighted least-squares plane v ≈ a + b·(x − x_i) in the tangent plane, a taken.
-/// Unlike the plain weighted mean it has no first-order bias where the neighbourhood is one-sided
-/// (chart edges, creases, contact with other objects); it falls back to the weighted mean where
-/// the neighbours do not span the plane. l_j = w_j (r0 + r1 dx_j + r2 dy_j), so one pass over
-/// the neighbours suffices: `acc(j, w, dx, dy)` gathers whatever sums the caller combines with
-/// the returned (r0, r1, r2) (false: no neighbour).
-template <class F>
-bool local_fit(const atlas::TexelMap& t, std::size_t i, const Kernel& k, const std::vector<float>* reach, double r[3],
-               F&& acc) {
-    const Vec3f p = t.position[i];
-    const Frame frame(t.normal[i]);
-    double m[6] = {0, 0, 0, 0, 0, 0};  // Σw, Σw dx, Σw dy, Σw dx², Σw dx dy, Σw dy²
-    for_neighbours(t, i, k.radius, k.inv2s2, k.max_d2, k.min_cos, reach, [&](std::size_t j, float w) {
-        Vec3f d = t.position[j] - p;
-        double dx = dot(d, frame.s), dy = dot(d, frame.t);
-        m[0] += w; m[1] += w * dx; m[2] += w * dy; m[3] += w * dx * dx; m[4] += w * dx * dy; m[5] += w * dy * dy;
-        acc(j, double(w), dx, dy);
-    });
+/// Sums over the neighbours j of surface texel i that the smoothing averages (within `radius`
+/// texels, within the cut at 3σ, normal within the kernel's cone, and i within 3 × j's own reach,
+/// so that a texel whose E_i bends close by, a light's back a hair away, is not spread into its
+/// neighbours), with weights w_j and tangent-plane offsets (dx, dy): the moments m = Σ w (1, dx,
+/// dy, dx², dx dy, dy²); with values, v = Σ w · value (1, dx, dy) per channel; without, q = the
+/// moments of w² (for the gain). Four neighbours at a time; reduced once at the end.
+struct Sums {
+    float m[6] = {0, 0, 0, 0, 0, 0};
+    float v[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+    float q[6] = {0, 0, 0, 0, 0, 0};
+};
+void neighbour_sums(const atlas::TexelMap& t, const Soa& a, std::size_t i, const Kernel& k, bool values, Sums& out) {
+    const int n = t.size;
+    const int x = int(i % std::size_t(n)), y = int(i / std::size_t(n));
+    const Vec3f p = t.position[i], nr = t.normal[i];
+    const Frame f(nr);
+    const float inv2s2 = k.inv2s2, max_d2 = k.max_d2, min_cos = k.min_cos;
+    v4f acc[15];
+    for (v4f& v : acc) v = v4f{0, 0, 0, 0};
+    for (int dy = -k.radius; dy <= k.radius; ++dy) {
+        const int yy = y + dy;
+        if (yy < 0 || yy >= n) continue;
+        const int x0 = std::max(x - k.radius, 0), x1 = std::min(x + k.radius, n - 1);
+        const std::size_t row = std::size_t(yy) * std::size_t(a.stride);
+        for (int xx = x0; xx <= x1; xx += 4) {  // up to 3 lanes past x1: padding or beyond the radius
+            const std::size_t o = row + std::size_t(xx);
+            const v4f ex = load4(&a.px[o]) - p.x, ey = load4(&a.py[o]) - p.y, ez = load4(&a.pz[o]) - p.z;
+            const v4f d2 = ex * ex + ey * ey + ez * ez;
+            const v4f c = load4(&a.nx[o]) * nr.x + load4(&a.ny[o]) * nr.y + load4(&a.nz[o]) * nr.z;
+            const v4i lane = v4i{xx, xx + 1, xx + 2, xx + 3};
+            const v4i ok = (load4(&a.on[o]) > 0.0f) & (d2 <= max_d2) & (c >= min_cos) & (d2 <= load4(&a.reach9[o])) & (lane <= x1);
+            const v4f w = (v4f)((v4i)exp_neg(d2 * inv2s2) & ok);
+            const v4f dx = ex * f.s.x + ey * f.s.y + ez * f.s.z, dyv = ex * f.t.x + ey * f.t.y + ez * f.t.z;
+            const v4f wx = w * dx, wy = w * dyv;
+            acc[0] += w; acc[1] += wx; acc[2] += wy; acc[3] += wx * dx; acc[4] += wx * dyv; acc[5] += wy * dyv;
+            if (values) {
+                const v4f vr = load4(&a.r[o]), vg = load4(&a.g[o]), vb = load4(&a.b[o]);
+                acc[6] += w * vr; acc[7] += w * vg; acc[8] += w * vb;
+                acc[9] += wx * vr; acc[10] += wx * vg; acc[11] += wx * vb;
+                acc[12] += wy * vr; acc[13] += wy * vg; acc[14] += wy * vb;
+            } else {
+                const v4f w2 = w * w, w2x = w2 * dx, w2y = w2 * dyv;
+                acc[6] += w2; acc[7] += w2x; acc[8] += w2y; acc[9] += w2x * dx; acc[10] += w2x * dyv; acc[11] += w2y * dyv;
+            }
+        }
+    }
+    for (int j = 0; j < 6; ++j) out.m[j] = hsum(acc[j]);
+    if (values)
+        for (int j = 0; j < 9; ++j) out.v[j] = hsum(acc[6 + j]);
+    else
+        for (int j = 0; j < 6; ++j) out.q[j] = hsum(acc[6 + j]);
+}
+
+/// The local linear fit at texel i from its moments: value(i) = Σ l_j v_j, the equivalent kernel
+/// l of the Gaussian-weighted least-squares plane v ≈ a + b·(x − x_i) in the tangent plane, a
+/// taken. Unlike the plain weighted mean it has no first-order bias where the neighbourhood is
+/// one-sided (chart edges, creases, contact with other objects); it falls back to the weighted
+/// mean where the neighbours do not span the plane. l_j = w_j (r0 + r1 dx_j + r2 dy_j), so one
+/// pass over the neighbours suffices (false: no neighbour).
+bool local_fit(const float (&mf)[6], double r[3]) {
+    const double m[6] = {mf[0], mf[1], mf[2], mf[3], mf[4], mf[5]};
     if (!(m[0] > 0)) return false;
     // Row 0 of the inverse of [[m0 m1 m2] [m1 m3 m4] [m2 m4 m5]] (symmetric).
     double c0 = m[3] * m[5] - m[4] * m[4], c1 = m[2] * m[4] - m[1] * m[5], c2 = m[1] * m[4] - m[2] * m[3];
@@ -124,13 +181,14 @@ std::vector<float> smoothing_gain(const atlas::TexelMap& texels, float sigma_tex
     const float h = texel_world_size(texels);
     Kernel k = kernel(h, sigma_texels);
     if (!k.valid) return gain;
+    const Soa soa(texels, nullptr, nullptr);
     auto exact = [&](std::size_t i) {
         // Σ l² = Σ w² (r0 + r1 dx + r2 dy)², from the w²-weighted moments.
-        double q[6] = {0, 0, 0, 0, 0, 0}, r[3];
-        bool any = local_fit(texels, i, k, nullptr, r, [&](std::size_t, double w, double dx, double dy) {
-            double w2 = w * w;
-            q[0] += w2; q[1] += w2 * dx; q[2] += w2 * dy; q[3] += w2 * dx * dx; q[4] += w2 * dx * dy; q[5] += w2 * dy * dy;
-        });
+        Sums sums;
+        neighbour_sums(texels, soa, i, k, false, sums);
+        double r[3];
+        const double q[6] = {sums.q[0], sums.q[1], sums.q[2], sums.q[3], sums.q[4], sums.q[5]};
+        bool any = local_fit(sums.m, r);
         double sl2 = any ? r[0] * r[0] * q[0] + 2 * r[0] * r[1] * q[1] + 2 * r[0] * r[2] * q[2] + r[1] * r[1] * q[3] +
                                2 * r[1] * r[2] * q[4] + r[2] * r[2] * q[5]
                          : 0.0;
@@ -175,22 +233,19 @@ image::Image smooth_on_surface(const image::Image& in, const atlas::TexelMap& te
     if (!kernel(h, sigma_texels).valid) return in;
     image::Image out = in;
     const int n = texels.size;
+    const Soa soa(texels, max_sigma, &in);
     parallel_for(texels.kind.size(), 4096, [&](std::size_t i0, std::size_t i1) {
         for (std::size_t i = i0; i < i1; ++i) {
             if (!on_surface(texels.kind[i])) continue;
             Kernel k = kernel(h, sigma_texels, max_sigma ? (*max_sigma)[i] : INFINITY);
             if (!k.valid) continue;
-            Vec3d v0{0, 0, 0}, v1{0, 0, 0}, v2{0, 0, 0};  // Σ w v, Σ w v dx, Σ w v dy
+            Sums sums;
+            neighbour_sums(texels, soa, i, k, true, sums);
             double r[3];
-            bool any = local_fit(texels, i, k, max_sigma, r, [&](std::size_t j, double w, double dx, double dy) {
-                Vec3d v = Vec3d(in.rgb(int(j % std::size_t(n)), int(j / std::size_t(n)))) * w;
-                v0 += v;
-                v1 += v * dx;
-                v2 += v * dy;
-            });
             // A linear fit may extrapolate below zero next to a steep drop: irradiance is not negative.
-            if (any) {
-                Vec3d sum = v0 * r[0] + v1 * r[1] + v2 * r[2];
+            if (local_fit(sums.m, r)) {
+                const float* v = sums.v;
+                Vec3d sum = Vec3d(v[0], v[1], v[2]) * r[0] + Vec3d(v[3], v[4], v[5]) * r[1] + Vec3d(v[6], v[7], v[8]) * r[2];
                 out.set_rgb(int(i % std::size_t(n)), int(i / std::size_t(n)), vmax(Color(sum), Color{0.0f}));
             }
         }

@@ -228,11 +228,12 @@ bool Tracer::occluded(const TRay& ray) const {
     return r.tfar < 0.0f;  // Embree sets tfar to −inf on a hit
 }
 
-void Tracer::intersect(std::span<const TRay> rays, std::span<Hit> hits) const {
+void Tracer::intersect(std::span<const TRay> rays, std::span<Hit> hits, bool full, bool coherent) const {
     if (hits.size() != rays.size())
         throw Error(ErrorKind::Usage, fmt::format("Tracer::intersect: {} rays but {} hits", rays.size(), hits.size()));
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
+    if (coherent) ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     alignas(64) RTCRayHit buf[kStreamChunk];
     for (std::size_t base = 0; base < rays.size(); base += kStreamChunk) {
         std::size_t n = std::min(kStreamChunk, rays.size() - base);
@@ -241,7 +242,9 @@ void Tracer::intersect(std::span<const TRay> rays, std::span<Hit> hits) const {
         for (std::size_t i = 0; i < n; ++i) {
             Hit& h = hits[base + i];
             read_hit(buf[i], h);
-            if (h.valid) complete(h);
+            if (!h.valid) continue;
+            if (full) complete(h);
+            else h.ng = m_impl->face_normals[h.shape][h.triangle];
         }
     }
 }

@@ -34,6 +34,11 @@ public:
         std::vector<double> total;                 ///< per light: sum of its triangles' weights
         std::vector<double> weight, omega;         ///< per triangle of a small area light
         std::vector<std::array<float, 13>> sph;    ///< per such triangle: spherical sampling setup
+        /// Per such triangle, what a sample needs in float: the running sum of the selection
+        /// probabilities (to choose it), 1 / its own (to reuse u1), and the sample's pdf without
+        /// the per-sample factor (spherical: selection / solid angle, complete; by area:
+        /// selection / area, times d² / cos to come).
+        std::vector<float> cum, inv_select, pdf;
     };
     explicit EmitterSampler(const scene::Scene& scene);
 
@@ -98,6 +103,8 @@ private:
     static Strategy strategy(const Triangle& t, const Vec3d& p);
     /// Fills local's entries of light k (a small area light; others need nothing) for local.p.
     void prepare_light(std::size_t k, Local& local) const;
+    /// Sizes local's arrays for this sampler.
+    void size_local(Local& local) const;
     /// Probability of choosing triangle i of `light` from p (weight_i: its strategy weight).
     double select_pdf(const Light& light, uint32_t i, const Vec3d& p, double weight_i) const;
 

@@ -43,8 +43,9 @@ public:
     Hit intersect(const TRay& ray, bool full = true) const;
     /// True when anything lies along the ray within [tmin, tmax].
     bool occluded(const TRay& ray) const;
-    /// Batched closest hits (Embree streams); hits.size() must equal rays.size().
-    void intersect(std::span<const TRay> rays, std::span<Hit> hits) const;
+    /// Batched closest hits (Embree streams); hits.size() must equal rays.size(). `full` as for
+    /// one ray; `coherent`: the rays share an origin or direction (Embree packets them).
+    void intersect(std::span<const TRay> rays, std::span<Hit> hits, bool full = true, bool coherent = false) const;
     /// Batched occlusion; result[i] = 1 when occluded. `coherent`: the rays share an origin or
     /// a direction (Embree then traces them as packets).
     void occluded(std::span<const TRay> rays, std::span<uint8_t> result, bool coherent = false) const;
