@@ -83,7 +83,8 @@ int main(int argc, char** argv) {
         if (sc.meshes[s].emitter < 0) shapes.push_back(s);
     }
 
-    light::SamplingOptions so{.batch = 16, .min_samples = samples, .max_samples = samples, .target_noise = 0.0f, .seed = 1};
+    // Rounds of 32 samples, as recover's defaults (SolveOptions::direct_sampling and gather_sampling).
+    light::SamplingOptions so{.batch = 32, .min_samples = samples, .max_samples = samples, .target_noise = 0.0f, .seed = 1};
     if (only == "smooth") {
         // The indirect smoothing alone (σ = 3 texels, the default), on a noisy field.
         std::vector<image::Image> noisy(sc.meshes.size());
@@ -243,7 +244,8 @@ int main(int argc, char** argv) {
                                  false, true);
         });
     });
-    std::printf("(coherent streams of 16: %.2f Mrays/s)\n", double(rays.size()) / gc_t * 1e-6);
+    std::printf("gather: plain intersect as coherent streams of 16 (Embree packets): %.2f Mrays/s (slower for hemisphere rays; not used)\n",
+                double(rays.size()) / gc_t * 1e-6);
     double g_rate = double(g_rays) / g_t, g_best = double(rays.size()) / std::min(gs_t, gb_t);
     std::printf("gather: delight %.2f Mrays/s (%llu rays, %.2f s); plain intersect: one by one %.2f, streams %.2f Mrays/s "
                 "(%zu rays); ratio %.3f\n",

@@ -16,6 +16,7 @@
 #include "delight/core/parallel.h"
 #include "delight/core/random.h"
 #include "photon_emitter.h"
+#include "sampling.h"
 
 namespace delight::light {
 
@@ -162,8 +163,8 @@ struct Context {
             ns = -ns;
         }
         float u1 = st.rng.next_float(), u2 = st.rng.next_float();
-        float r = std::sqrt(u1), phi = 2.0f * kPiF * u2;
-        Vec3f local{r * std::cos(phi), r * std::sin(phi), std::sqrt(std::max(0.0f, 1.0f - u1))};
+        Vec3f local;
+        detail::cosine_hemisphere(u1, u2, &local.x, &local.y, &local.z);
         Vec3f wi = normalize(Frame(ns).to_world(local));
         // A shading normal can tilt the lobe below the surface: that part is lost, not leaked.
         if (!(dot(wi, ng) > 0.0f)) return false;

@@ -1,4 +1,5 @@
 #include "photon_emitter.h"
+#include "sampling.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,11 +12,11 @@ using Type = scene::Emitter::Type;
 
 inline float luminance(const Color& c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
 
-/// Cosine-weighted direction about +z: r = sqrt(u1) on the unit disk, lifted to the hemisphere.
+/// Cosine-weighted direction about +z (the concentric map of sampling.h).
 inline Vec3f cosine_hemisphere(float u1, float u2) {
-    float r = std::sqrt(u1), phi = 2.0f * kPiF * u2;
-    float z = std::sqrt(std::max(0.0f, 1.0f - u1));
-    return {r * std::cos(phi), r * std::sin(phi), z};
+    Vec3f d;
+    detail::cosine_hemisphere(u1, u2, &d.x, &d.y, &d.z);
+    return d;
 }
 
 /// Uniform direction on the unit sphere.
