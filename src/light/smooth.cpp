@@ -103,8 +103,8 @@ Kernel kernel(float h, float sigma_texels, float max_sigma = INFINITY) {
 /// texels, within the cut at 3σ, normal within the kernel's cone, and i within 3 × j's own reach,
 /// so that a texel whose E_i bends close by, a light's back a hair away, is not spread into its
 /// neighbours), with weights w_j and tangent-plane offsets (dx, dy): the moments m = Σ w (1, dx,
-/// dy, dx², dx dy, dy²); with values, v = Σ w · value (1, dx, dy) per channel; without, q = the
-/// moments of w² (for the gain). Four neighbours at a time; reduced once at the end.
+/// dy, dx², dx dy, dy²); with values, v = Σ w · (value − value_i) (1, dx, dy) per channel; without,
+/// q = the moments of w² (for the gain). Four neighbours at a time; reduced once at the end.
 struct Sums {
     float m[6] = {0, 0, 0, 0, 0, 0};
     float v[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
@@ -118,6 +118,10 @@ void neighbour_sums(const atlas::TexelMap& t, const Soa& a, std::size_t i, const
     const float inv2s2 = k.inv2s2, max_d2 = k.max_d2, min_cos = k.min_cos;
     v4f acc[15];
     for (v4f& v : acc) v = v4f{0, 0, 0, 0};
+    // Values relative to texel i's own (added back by the caller): smaller summands, so the float
+    // sums lose less to the linear fit's cancellations.
+    const std::size_t self = std::size_t(y) * std::size_t(a.stride) + std::size_t(x);
+    const float cr = values ? a.r[self] : 0.0f, cg = values ? a.g[self] : 0.0f, cb = values ? a.b[self] : 0.0f;
     for (int dy = -k.radius; dy <= k.radius; ++dy) {
         const int yy = y + dy;
         if (yy < 0 || yy >= n) continue;
@@ -135,7 +139,7 @@ void neighbour_sums(const atlas::TexelMap& t, const Soa& a, std::size_t i, const
             const v4f wx = w * dx, wy = w * dyv;
             acc[0] += w; acc[1] += wx; acc[2] += wy; acc[3] += wx * dx; acc[4] += wx * dyv; acc[5] += wy * dyv;
             if (values) {
-                const v4f vr = load4(&a.r[o]), vg = load4(&a.g[o]), vb = load4(&a.b[o]);
+                const v4f vr = load4(&a.r[o]) - cr, vg = load4(&a.g[o]) - cg, vb = load4(&a.b[o]) - cb;
                 acc[6] += w * vr; acc[7] += w * vg; acc[8] += w * vb;
                 acc[9] += wx * vr; acc[10] += wx * vg; acc[11] += wx * vb;
                 acc[12] += wy * vr; acc[13] += wy * vg; acc[14] += wy * vb;
@@ -245,8 +249,12 @@ image::Image smooth_on_surface(const image::Image& in, const atlas::TexelMap& te
             // A linear fit may extrapolate below zero next to a steep drop: irradiance is not negative.
             if (local_fit(sums.m, r)) {
                 const float* v = sums.v;
-                Vec3d sum = Vec3d(v[0], v[1], v[2]) * r[0] + Vec3d(v[3], v[4], v[5]) * r[1] + Vec3d(v[6], v[7], v[8]) * r[2];
-                out.set_rgb(int(i % std::size_t(n)), int(i / std::size_t(n)), vmax(Color(sum), Color{0.0f}));
+                // Σ l_j v_j = v_i Σ l_j + Σ l_j (v_j − v_i), Σ l_j = r · (m0, m1, m2) (1 but for rounding).
+                const double sum_l = r[0] * sums.m[0] + r[1] * sums.m[1] + r[2] * sums.m[2];
+                const int x = int(i % std::size_t(n)), y = int(i / std::size_t(n));
+                Vec3d sum = Vec3d(in.rgb(x, y)) * sum_l + Vec3d(v[0], v[1], v[2]) * r[0] + Vec3d(v[3], v[4], v[5]) * r[1] +
+                            Vec3d(v[6], v[7], v[8]) * r[2];
+                out.set_rgb(x, y, vmax(Color(sum), Color{0.0f}));
             }
         }
     });
