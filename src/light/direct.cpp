@@ -44,7 +44,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
     detail::Counters counters;
     if (!has_lights && !has_env) return out;
     const Sobol3 sobol;
-    detail::for_surface_texels(texels, [&](int x, int y, std::size_t i) {
+    detail::for_surface_texels(texels, counters, [&](int x, int y, std::size_t i, detail::Counters::Tally& tally) {
                 uint64_t local_rays = 0;
                 const Vec3f p = texels.position[i], ns = texels.normal[i];
                 const Vec3f ng = mesh.face_normal(std::size_t(texels.triangle[i]));
@@ -143,7 +143,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                 }
                 const uint64_t k = conv.n() + spent;
                 out.set_rgb(x, y, Color(conv.estimate()));
-                counters.add(local_rays, k, 1, k >= uint64_t(o.max_samples) ? 1 : 0);
+                tally.add(local_rays, k, 1, k >= uint64_t(o.max_samples) ? 1 : 0);
     });
     counters.write(stats, t0);
     return out;

@@ -135,7 +135,7 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
     // left out), never from its own samples, so that stopping cannot favour some outcomes of the
     // estimate (stopping on a texel's own spread biased E_i low where a few bright directions
     // dominate and the target was loose). The pilot's points stay in the estimate.
-    detail::for_surface_texels(texels, [&](int x, int y, std::size_t i) {
+    detail::for_surface_texels(texels, counters, [&](int x, int y, std::size_t i, detail::Counters::Tally& tally) {
         const Pilot& pl = pilot[i];
         double var = 0.0, mean = 0.0;
         int count = 0;
@@ -168,7 +168,7 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
         const Vec3d sum = Vec3d(pl.sum) + more.estimate() * double(more.n());
         out.set_rgb(x, y, Color(sum * (kPi / (double(need) * R))));
         if (hit_distance && hits) (*hit_distance)[i] = float(double(hits) / inv_dist);
-        counters.add(rays, rays, 1, need >= max_per ? 1 : 0);
+        tally.add(rays, rays, 1, need >= max_per ? 1 : 0);
     });
     counters.write(stats, t0);
     return out;

@@ -64,8 +64,15 @@ inline uint32_t per_round(int batch) { return uint32_t(std::max(1, batch / Repli
 
 /// Counters of one estimator run, summed over the threads' ranges.
 struct Counters {
+    /// One range's counts, added to the run's once at the range's end (atomic adds per texel,
+    /// on one cache line shared by the threads, cost a few ns per ray).
+    struct Tally {
+        uint64_t rays = 0, samples = 0, texels = 0, capped = 0;
+        void add(uint64_t r, uint64_t s, uint64_t t, uint64_t c) { rays += r; samples += s; texels += t; capped += c; }
+    };
     std::atomic<uint64_t> rays{0}, samples{0}, texels{0}, capped{0};
     void add(uint64_t r, uint64_t s, uint64_t t, uint64_t c) { rays += r; samples += s; texels += t; capped += c; }
+    void add(const Tally& t) { add(t.rays, t.samples, t.texels, t.capped); }
     void write(EstimatorStats* out, std::chrono::steady_clock::time_point t0) const {
         if (!out) return;
         out->rays = rays;
@@ -86,6 +93,20 @@ template <class Body> void for_surface_texels(const atlas::TexelMap& texels, Bod
                 std::size_t i = texels.index(x, int(y));
                 if (texels.kind[i] == atlas::TexelKind::Inside || texels.kind[i] == atlas::TexelKind::Border) body(x, int(y), i);
             }
+    });
+}
+
+/// The same with a tally per range of rows: body(x, y, i, tally), the tally added to `counters`.
+template <class Body> void for_surface_texels(const atlas::TexelMap& texels, Counters& counters, Body&& body) {
+    const int n = texels.size;
+    parallel_for(std::size_t(n), 1, [&](std::size_t y0, std::size_t y1) {
+        Counters::Tally tally;
+        for (std::size_t y = y0; y < y1; ++y)
+            for (int x = 0; x < n; ++x) {
+                std::size_t i = texels.index(x, int(y));
+                if (texels.kind[i] == atlas::TexelKind::Inside || texels.kind[i] == atlas::TexelKind::Border) body(x, int(y), i, tally);
+            }
+        counters.add(tally);
     });
 }
 
