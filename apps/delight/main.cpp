@@ -216,7 +216,7 @@ void add_job_options(CLI::App* cmd, JobArgs& a, bool solving) {
     cmd->add_option("--irradiance-noise", o.solve.direct_sampling.target_noise,
                     "Relative noise E_d and E_i are sampled to at least (default 0.003); see --noise-budget");
     cmd->add_option("--noise-budget", o.solve.noise_budget,
-                    "Irradiance noise as a share of the observed radiance's own noise (default 0: fixed --irradiance-noise)");
+                    "Irradiance noise as a share of the observed radiance's own noise (default 0.25; 0: fixed --irradiance-noise)");
     cmd->add_option("--indirect-smoothing", o.solve.indirect_smoothing,
                     "Smooth gathered E_i over the surface, Gaussian sigma in texels (default 3; 0: off)");
 }

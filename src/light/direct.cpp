@@ -14,21 +14,19 @@ namespace delight::light {
 
 namespace {
 
-/// Enough samples: at most max_samples, at least min_samples (both counting `spent`, the pilot's),
-/// then until the standard error is below target × max(E_d, floor); a texel in full shadow stops
-/// as soon as it is all zeros.
-bool converged(const detail::ReplicateMeans& b, const SamplingOptions& o, double target, double floor, uint64_t spent) {
-    if (b.n() + spent >= uint64_t(o.max_samples)) return true;
-    if (b.n() + spent < uint64_t(o.min_samples) || b.per == 0) return false;
-    double y = b.mean_luminance(), se = b.std_error();
-    if (y <= 0.0 && floor <= 0.0) return se == 0.0;
-    return se <= target * std::max(y, floor);
-}
-
 double lum(const Vec3d& c) { return 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z; }
 
 /// Samples of the control variate's pilot (a net of Sobol points).
 constexpr uint32_t kPilot = 8;
+
+/// What pass 1 leaves of a texel for pass 2.
+struct Pilot {
+    Vec3d sum{0, 0, 0};             ///< of the estimator's samples over the pilot's points
+    Color A{0.0f};                  ///< the lights' unoccluded irradiance (the control variate's mean)
+    float beta = 0.0f;              ///< the control variate's coefficient
+    float var = 0.0f, mean = 0.0f;  ///< per-sample variance and mean of the luminance
+    uint32_t rays = 0;
+};
 
 }  // namespace
 
@@ -44,106 +42,165 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
     detail::Counters counters;
     if (!has_lights && !has_env) return out;
     const Sobol3 sobol;
+    constexpr int R = detail::ReplicatePoints::R;
+    const uint32_t max_per = uint32_t(std::max<int64_t>(1, (int64_t(o.max_samples) + R - 1) / R));
+    const uint32_t min_per = uint32_t(std::clamp<int64_t>((int64_t(o.min_samples) + R - 1) / R, 1, max_per));
+
+    // Traces points [j0, j1) of replicates [r0, r1) of texel i (r = R: the pilot's own sequence)
+    // as one coherent stream (every ray leaves p on the side of ng, so they share an origin), and
+    // calls f(r, visible, f, g) per sample: its replicate, whether nothing was in the way, its
+    // unoccluded value f and the part g of it that `unoccluded` integrates (the control variate).
+    struct Texel {
+        Vec3f p, ns, ng;
+        Frame frame;
+        Vec3f origin;
+    };
+    auto texel = [&](std::size_t i) {
+        Texel t;
+        t.p = texels.position[i];
+        t.ns = texels.normal[i];
+        t.ng = mesh.face_normal(std::size_t(texels.triangle[i]));
+        t.frame = Frame(t.ns);
+        t.origin = trace::Tracer::offset_origin(t.p, t.ng, t.ng);
+        return t;
+    };
+    auto trace_points = [&](std::size_t i, const Texel& tx, const EmitterSampler::Local& local, int r0, int r1, uint32_t j0,
+                            uint32_t j1, auto&& f) {
+        const uint64_t key = (uint64_t(shape) << 40) ^ uint64_t(i);
+        detail::ReplicatePoints seq_light(sobol, o.seed, key * 2 + 0), seq_env(sobol, o.seed, key * 2 + 1);
+        thread_local std::vector<trace::TRay> rays;
+        thread_local std::vector<Vec3d> contrib, analytic;
+        thread_local std::vector<uint8_t> hit, owner;
+        rays.clear();
+        contrib.clear();
+        analytic.clear();
+        owner.clear();
+        for (int r = r0; r < r1; ++r)
+            for (uint32_t j = j0; j < j1; ++j) {
+                float u[3];
+                if (has_lights) {
+                    // One light: its point takes the first two (best stratified) dimensions.
+                    if (one_light) seq_light.point(r, j, u + 1, 2);
+                    else seq_light.point(r, j, u);
+                    LightSample ls = lights.sample(local, one_light ? 0.5f : u[0], u[1], u[2]);
+                    float cos_s = dot(tx.ns, ls.wi), cos_g = dot(tx.ng, ls.wi);
+                    if (ls.pdf > 0.0f && cos_s > 0.0f && cos_g > 0.0f) {
+                        float tmax = ls.delta ? ls.dist * (1.0f - 1e-5f) : ls.dist * (1.0f - 1e-4f);
+                        rays.push_back({tx.origin, ls.wi, 0.0f, tmax});
+                        const Vec3d c = Vec3d(ls.value) * double(cos_s / ls.pdf);
+                        contrib.push_back(c);
+                        analytic.push_back(ls.analytic ? c : Vec3d{0, 0, 0});
+                        owner.push_back(uint8_t(r));
+                    }
+                }
+                if (has_env) {
+                    seq_env.point(r, j, u, 2);
+                    float lx, ly, lz;
+                    detail::cosine_hemisphere(u[0], u[1], &lx, &ly, &lz);
+                    Vec3f d = tx.frame.to_world({lx, ly, lz});
+                    if (dot(d, tx.ng) > 0.0f) {
+                        rays.push_back({tx.origin, d, 0.0f, INFINITY});
+                        contrib.push_back(Vec3d(env) * kPi);
+                        analytic.push_back(Vec3d(env) * kPi);
+                        owner.push_back(uint8_t(r));
+                    }
+                }
+            }
+        hit.resize(rays.size());
+        if (!rays.empty()) tracer.occluded(std::span<const trace::TRay>(rays), std::span<uint8_t>(hit), true);
+        for (std::size_t k = 0; k < rays.size(); ++k) f(owner[k], !hit[k], contrib[k], analytic[k]);
+        return rays.size();
+    };
+
+    // Pass 1, per texel: the control variate's mean A (closed form) and coefficient β (from its
+    // own pilot of kPilot points, not in the estimate), then min_per points of every replicate.
+    std::vector<Pilot> pilot(texels.kind.size());
+    detail::for_surface_texels(texels, [&](int, int, std::size_t i) {
+        const Texel tx = texel(i);
+        thread_local EmitterSampler::Local local;
+        if (has_lights) lights.prepare(tx.p, local);
+        // Control variate: A, the unoccluded irradiance of the lights integrated in closed form,
+        // and per sample g, its unoccluded integrand. The estimate per sample is β·A + f·V − β·g,
+        // unbiased for any β chosen apart from the samples: the pilot sets β to the visible share
+        // of g. Fully lit: β = 1 and every sample is worth A exactly; in full shadow β = 0;
+        // penumbrae keep their noise.
+        Vec3d A{0, 0, 0};
+        if (has_lights) A += Vec3d(lights.unoccluded(local, tx.ns, tx.ng));
+        if (has_env) A += Vec3d(env) * (kPi * 0.5 * (1.0 + std::clamp(double(dot(tx.ns, tx.ng)), -1.0, 1.0)));
+        Pilot& pl = pilot[i];
+        double beta = 0.0;
+        if (lum(A) > 0.0) {
+            double seen = 0.0, all = 0.0;
+            pl.rays += uint32_t(trace_points(i, tx, local, R, R + 1, 0, kPilot, [&](int, bool visible, const Vec3d&, const Vec3d& g) {
+                all += lum(g);
+                if (visible) seen += lum(g);
+            }));
+            beta = all > 0.0 ? std::clamp(seen / all, 0.0, 1.0) : 0.0;
+        }
+        detail::ReplicateMeans bm;
+        pl.rays += uint32_t(trace_points(i, tx, local, 0, R, 0, min_per, [&](int r, bool visible, const Vec3d& f, const Vec3d& g) {
+            bm.sum[std::size_t(r)] += (visible ? f : Vec3d{0, 0, 0}) - g * beta;
+        }));
+        for (Vec3d& v : bm.sum) v += A * (beta * double(min_per));
+        bm.per = min_per;
+        const double se = bm.std_error();
+        pl.sum = bm.estimate() * double(bm.n());
+        pl.A = Color(A);
+        pl.beta = float(beta);
+        pl.var = float(se * se * double(bm.n()));
+        pl.mean = float(bm.mean_luminance());
+    });
+
+    // Pass 2: the point count of texel i from its neighbours' pilots (5×5 texels, itself left
+    // out), never from its own samples, so that stopping cannot favour some outcomes of the
+    // estimate (stopping on the texel's own spread biased penumbrae: +0.22 ± 0.07 % at a 5 %
+    // target over 40 seeds, now −0.03 ± 0.07 %); the pilot's points stay in the estimate. A
+    // texel whose own samples did not vary at all (fully lit: every sample worth A; in full
+    // shadow: 0) keeps the minimum: it is exact but where all of its pilot's points missed a
+    // penumbra's edge, and the neighbours' rule would spend the penumbra's count on it.
     detail::for_surface_texels(texels, counters, [&](int x, int y, std::size_t i, detail::Counters::Tally& tally) {
-                uint64_t local_rays = 0;
-                const Vec3f p = texels.position[i], ns = texels.normal[i];
-                const Vec3f ng = mesh.face_normal(std::size_t(texels.triangle[i]));
-                const Frame frame(ns);
-                const uint64_t key = (uint64_t(shape) << 40) ^ uint64_t(i);
-                detail::ReplicatePoints seq_light(sobol, o.seed, key * 2 + 0), seq_env(sobol, o.seed, key * 2 + 1);
-                detail::ReplicateMeans conv;
-                constexpr int R = detail::ReplicatePoints::R;
-                const uint32_t per = detail::per_round(o.batch);
-                thread_local EmitterSampler::Local local;
-                thread_local std::vector<trace::TRay> rays;
-                thread_local std::vector<Vec3d> contrib, analytic;
-                thread_local std::vector<uint8_t> hit, owner;
-                const std::size_t cap = std::size_t(2 * std::max<uint32_t>(per * R, kPilot));
-                rays.resize(cap);
-                contrib.resize(cap);
-                analytic.resize(cap);
-                hit.resize(cap);
-                owner.resize(cap);
-                if (has_lights) lights.prepare(p, local);
-                // Every ray leaves on the side of ng (cos_g > 0), so all share one offset origin.
-                const Vec3f origin = trace::Tracer::offset_origin(p, ng, ng);
-                // Control variate: A, the unoccluded irradiance of the lights integrated in closed
-                // form, and per sample g, its unoccluded integrand. The estimate per sample is
-                // β·A + f·V − β·g, unbiased for any β chosen apart from the samples: a pilot (its
-                // own points, not in the estimate) sets β to the visible share of g. Fully lit:
-                // β = 1 and every sample is worth A exactly; in full shadow β = 0; penumbrae keep
-                // their noise.
-                Vec3d A{0, 0, 0};
-                if (has_lights) A += Vec3d(lights.unoccluded(local, ns, ng));
-                if (has_env) A += Vec3d(env) * (kPi * 0.5 * (1.0 + std::clamp(double(dot(ns, ng)), -1.0, 1.0)));
-                const bool use_cv = lum(A) > 0.0;
-                double beta = 0.0;
-                uint64_t spent = 0;
-                const double fl = floor ? double(image::luminance(floor->rgb(x, y))) : 0.0;
-                // Rays of one round (pilot: replicate R's first kPilot points; then `per` more points
-                // of every replicate), traced together as they share the origin.
-                auto trace_round = [&](int r0, int r1, uint32_t i0, uint32_t count) {
-                    std::size_t nr = 0;
-                    for (int r = r0; r < r1; ++r)
-                        for (uint32_t j = i0; j < i0 + count; ++j) {
-                            float u[3];
-                            if (has_lights) {
-                                // One light: its point takes the first two (best stratified) dimensions.
-                                if (one_light) seq_light.point(r, j, u + 1, 2);
-                                else seq_light.point(r, j, u);
-                                LightSample ls = lights.sample(local, one_light ? 0.5f : u[0], u[1], u[2]);
-                                float cos_s = dot(ns, ls.wi), cos_g = dot(ng, ls.wi);
-                                if (ls.pdf > 0.0f && cos_s > 0.0f && cos_g > 0.0f) {
-                                    float tmax = ls.delta ? ls.dist * (1.0f - 1e-5f) : ls.dist * (1.0f - 1e-4f);
-                                    rays[nr] = {origin, ls.wi, 0.0f, tmax};
-                                    contrib[nr] = Vec3d(ls.value) * double(cos_s / ls.pdf);
-                                    analytic[nr] = ls.analytic ? contrib[nr] : Vec3d{0, 0, 0};
-                                    owner[nr++] = uint8_t(r - r0);
-                                }
-                            }
-                            if (has_env) {
-                                seq_env.point(r, j, u, 2);
-                                float lx, ly, lz;
-                                detail::cosine_hemisphere(u[0], u[1], &lx, &ly, &lz);
-                                Vec3f d = frame.to_world({lx, ly, lz});
-                                if (dot(d, ng) > 0.0f) {
-                                    rays[nr] = {origin, d, 0.0f, INFINITY};
-                                    contrib[nr] = analytic[nr] = Vec3d(env) * kPi;
-                                    owner[nr++] = uint8_t(r - r0);
-                                }
-                            }
-                        }
-                    if (nr) {
-                        tracer.occluded(std::span<const trace::TRay>(rays.data(), nr), std::span<uint8_t>(hit.data(), nr), true);
-                        local_rays += nr;
-                    }
-                    return nr;
-                };
-                if (use_cv) {
-                    std::size_t nr = trace_round(R, R + 1, 0, kPilot);
-                    double seen = 0.0, all = 0.0;
-                    for (std::size_t r = 0; r < nr; ++r) {
-                        all += lum(analytic[r]);
-                        if (!hit[r]) seen += lum(analytic[r]);
-                    }
-                    beta = all > 0.0 ? std::clamp(seen / all, 0.0, 1.0) : 0.0;
-                    spent = kPilot;
+        const Pilot& pl = pilot[i];
+        uint32_t need = min_per;
+        if (pl.var > 0.0f) {
+            double var = 0.0, mean = 0.0;
+            int count = 0;
+            for (int dy = -2; dy <= 2; ++dy)
+                for (int dx = -2; dx <= 2; ++dx) {
+                    int xx = x + dx, yy = y + dy;
+                    if ((dx == 0 && dy == 0) || xx < 0 || yy < 0 || xx >= n || yy >= n) continue;
+                    std::size_t j = texels.index(xx, yy);
+                    if (texels.kind[j] != atlas::TexelKind::Inside && texels.kind[j] != atlas::TexelKind::Border) continue;
+                    var += pilot[j].var;
+                    mean += pilot[j].mean;
+                    ++count;
                 }
-                const double target = double(o.target_noise) * (noise_scale ? double((*noise_scale)[i]) : 1.0);
-                while (!converged(conv, o, target, fl, spent)) {
-                    std::size_t nr = trace_round(0, R, uint32_t(conv.per), per);
-                    for (std::size_t r = 0; r < nr; ++r) {
-                        Vec3d v = hit[r] ? Vec3d{0, 0, 0} : contrib[r];
-                        if (use_cv) v -= analytic[r] * beta;
-                        conv.sum[owner[r]] += v;
-                    }
-                    if (use_cv)
-                        for (Vec3d& v : conv.sum) v += A * (beta * double(per));
-                    conv.per += per;
-                }
-                const uint64_t k = conv.n() + spent;
-                out.set_rgb(x, y, Color(conv.estimate()));
-                tally.add(local_rays, k, 1, k >= uint64_t(o.max_samples) ? 1 : 0);
+            if (count == 0) var = pl.var, mean = pl.mean, count = 1;  // no varying neighbour: its own pilot
+            var /= count;
+            mean /= count;
+            const double fl = floor ? double(image::luminance(floor->rgb(x, y))) : 0.0;
+            const double target = double(o.target_noise) * (noise_scale ? double((*noise_scale)[i]) : 1.0);
+            // Points per replicate for a standard error of `scale`: the pilot's error falls like
+            // (n / min_per)^−α as each replicate grows (α = detail::kRqmcRate).
+            const double scale = target * std::max(mean, fl);
+            const double se0 = std::sqrt(var / (double(min_per) * R));
+            const double want = scale > 0.0 ? double(min_per) * std::pow(se0 / scale, 1.0 / detail::kRqmcRate) : INFINITY;
+            if (want > double(min_per)) need = want >= double(max_per) ? max_per : uint32_t(std::ceil(want));
+        }
+        uint64_t rays = pl.rays;
+        Vec3d sum = pl.sum;
+        if (need > min_per) {
+            const Texel tx = texel(i);
+            thread_local EmitterSampler::Local local;
+            if (has_lights) lights.prepare(tx.p, local);
+            const double beta = pl.beta;
+            rays += trace_points(i, tx, local, 0, R, min_per, need, [&](int, bool visible, const Vec3d& f, const Vec3d& g) {
+                sum += (visible ? f : Vec3d{0, 0, 0}) - g * beta;
+            });
+            sum += Vec3d(pl.A) * (beta * double(need - min_per) * R);
+        }
+        const uint64_t k = uint64_t(need) * R + (lum(Vec3d(pl.A)) > 0.0 ? kPilot : 0);
+        out.set_rgb(x, y, Color(sum / (double(need) * R)));
+        tally.add(rays, k, 1, need >= max_per ? 1 : 0);
     });
     counters.write(stats, t0);
     return out;

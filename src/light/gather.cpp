@@ -31,12 +31,7 @@ Color lookup_bilinear(const image::Image& map, const atlas::Atlas& at, uint32_t 
     return bilinear(map, at, triangle, b1, b2);
 }
 
-namespace {
-/// How fast a replicate's error falls with its points, n^−α: 0.5 for plain Monte Carlo; measured
-/// 0.70 for these scrambled Sobol points on a 2D integrand with a straight discontinuity (a
-/// smooth weight times a half-plane; std of 400 repeats, 1024 points as 64×16 vs 8×128).
-constexpr double kRqmcRate = 0.7;
-}  // namespace
+using detail::kRqmcRate;
 
 image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tracer, const RadianceField& field,
                              std::size_t shape, const atlas::TexelMap& texels, const SamplingOptions& o,

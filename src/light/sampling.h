@@ -59,6 +59,11 @@ struct ReplicateMeans {
     static double luminance_of(const Vec3d& c) { return 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z; }
 };
 
+/// How fast a replicate's error falls with its points, n^−α: 0.5 for plain Monte Carlo; measured
+/// 0.70 for these scrambled Sobol points on a 2D integrand with a straight discontinuity (a
+/// smooth weight times a half-plane; std of 400 repeats, 1024 points as 64×16 vs 8×128).
+constexpr double kRqmcRate = 0.7;
+
 /// Points per replicate and round for a round of about `batch` samples.
 inline uint32_t per_round(int batch) { return uint32_t(std::max(1, batch / ReplicatePoints::R)); }
 

@@ -14,9 +14,10 @@
 namespace delight::light {
 
 /// Adaptive sample counts between min and max samples, aiming at a relative standard error of
-/// `target_noise`; a round adds `batch` samples (batch / 8 points to each of 8 Sobol replicates).
+/// `target_noise`: a pilot of min_samples per texel (8 Sobol replicates of min_samples / 8 points),
+/// then the count its neighbours' pilots call for.
 struct SamplingOptions {
-    int batch = 64;
+    int batch = 64;  ///< the gather's pilot has at least this many samples (E_d: min_samples only)
     int min_samples = 128;
     int max_samples = 4096;
     float target_noise = 0.003f;  ///< relative standard error of the estimate (0.3 %)
@@ -31,9 +32,11 @@ struct EstimatorStats {
 
 /// E_d per texel (RGB, size × size) of shape `shape`: area, point and spot lights by next-event
 /// estimation with shadow rays, the constant environment by cosine-weighted rays that escape.
-/// Sampling stops when the standard error is below target_noise × max(E_d, floor), floor (if
-/// given, luminance per texel) being a lower bound of the total irradiance, e.g. π × the observed
-/// radiance (ρ ≤ 1): where indirect light dominates, E_d need not be known as finely.
+/// Each texel takes a pilot (min_samples), then as many samples as make the standard error
+/// target_noise × max(E_d, floor) by its neighbours' pilots (never its own: unbiased), at most
+/// max_samples; floor (if given, luminance per texel) is a lower bound of the total irradiance,
+/// e.g. π × the observed radiance (ρ ≤ 1): where indirect light dominates, E_d need not be
+/// known as finely. Texels whose pilot did not vary (fully lit, fully shadowed) stop there.
 /// noise_scale (if given, per texel) multiplies target_noise, e.g. > 1 where no camera saw the surface.
 /// Lights that `EmitterSampler::unoccluded` integrates serve as a control variate (exact where
 /// nothing is in the way); every estimator is a prefix of R scrambled Sobol replicates.

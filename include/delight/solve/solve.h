@@ -38,14 +38,14 @@ struct SolveOptions {
     double first_guess_share = 0.5;  ///< paper: E_i⁰ = share · E_d (share of the scene mean where E_d = 0)
     bool outlier_fences = true;      ///< paper: quartile fences exclude outliers from the correction
     IndirectSource fixed_point_source = IndirectSource::Gather;
-    /// Irradiance error budget (off by default): E_d and E_i sampled until their relative
-    /// standard error is below noise_budget × the observed radiance's own relative noise (the
-    /// shape's median spread between cameras), within [sampling target_noise, max_target_noise].
-    /// 0 (default): the fixed target_noise. Measured (bench/accuracy, cbox-blue-ceiling, gather):
-    /// 0.25 relaxed the ceiling's gather to ~1 % and its albedo came out +3.56 % (early-stopping
-    /// bias of the adaptive per-texel sampling: batches that missed the bright hits also look
-    /// converged); 0 gives +0.46 %.
-    double noise_budget = 0.0;
+    /// Irradiance error budget: E_d and E_i sampled until their relative standard error is below
+    /// noise_budget × the observed radiance's own relative noise (the shape's median spread
+    /// between cameras), within [sampling target_noise, max_target_noise]; 0: the fixed
+    /// target_noise. Measured (bench/accuracy, gather, 5 datasets): 0.25 is 12–43 % faster than
+    /// 0 for +0.03–0.05 points of mean albedo error, shape biases unchanged. (Before E_d and the
+    /// gather chose their counts from the neighbours' pilots, their per-texel stopping made 0.25
+    /// bias the blue ceiling's albedo by +3.56 %.)
+    double noise_budget = 0.25;
     float max_target_noise = 0.01f;
     /// The gather solver smooths its E_i over the surface (local linear fit under a Gaussian, σ in
     /// texels; 0: not) — E_i varies slowly, so each texel needs fewer rays for the same noise.
