@@ -153,15 +153,15 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
 
     // Pass 2: the point count of texel i from its neighbours' pilots (5×5 texels, itself left
     // out), never from its own samples, so that stopping cannot favour some outcomes of the
-    // estimate (stopping on the texel's own spread biased penumbrae: +0.22 ± 0.07 % at a 5 %
-    // target over 40 seeds, now −0.03 ± 0.07 %); the pilot's points stay in the estimate. A
-    // texel whose own samples did not vary at all (fully lit: every sample worth A; in full
-    // shadow: 0) keeps the minimum: it is exact but where all of its pilot's points missed a
-    // penumbra's edge, and the neighbours' rule would spend the penumbra's count on it.
+    // estimate; the pilot's points stay in the estimate. Stopping on a texel's own spread biased
+    // E_d where few samples get through (`Irradiance.DirectIsUnbiasedThroughAGrille`: 0.885, now
+    // 0.995) and in penumbrae (+0.22 ± 0.07 % at a 5 % target over 40 seeds, now −0.03 ± 0.07 %).
+    // Where every neighbour's pilot was exact (fully lit: each sample worth A; full shadow) the
+    // texel keeps the minimum.
     detail::for_surface_texels(texels, counters, [&](int x, int y, std::size_t i, detail::Counters::Tally& tally) {
         const Pilot& pl = pilot[i];
         uint32_t need = min_per;
-        if (pl.var > 0.0f) {
+        {
             double var = 0.0, mean = 0.0;
             int count = 0;
             for (int dy = -2; dy <= 2; ++dy)
@@ -174,7 +174,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                     mean += pilot[j].mean;
                     ++count;
                 }
-            if (count == 0) var = pl.var, mean = pl.mean, count = 1;  // no varying neighbour: its own pilot
+            if (count == 0) var = pl.var, mean = pl.mean, count = 1;  // an isolated texel: its own pilot
             var /= count;
             mean /= count;
             const double fl = floor ? double(image::luminance(floor->rgb(x, y))) : 0.0;
@@ -183,7 +183,9 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
             // (n / min_per)^−α as each replicate grows (α = detail::kRqmcRate).
             const double scale = target * std::max(mean, fl);
             const double se0 = std::sqrt(var / (double(min_per) * R));
-            const double want = scale > 0.0 ? double(min_per) * std::pow(se0 / scale, 1.0 / detail::kRqmcRate) : INFINITY;
+            const double want = se0 <= 0.0 ? 0.0
+                                : scale > 0.0 ? double(min_per) * std::pow(se0 / scale, 1.0 / detail::kRqmcRate)
+                                              : INFINITY;
             if (want > double(min_per)) need = want >= double(max_per) ? max_per : uint32_t(std::ceil(want));
         }
         uint64_t rays = pl.rays;

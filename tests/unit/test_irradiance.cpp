@@ -240,3 +240,49 @@ TEST(Irradiance, GatherIsUnbiasedUnderALooseTarget) {
     std::printf("loose gather: mean ratio %.4f over %d texels, %.0f rays/texel\n", ratio, n, double(st.rays) / double(st.texels));
     EXPECT_NEAR(ratio, 1.0, 0.05);
 }
+
+TEST(Irradiance, DirectIsUnbiasedThroughAGrille) {
+    // A square light seen through a grille of strips (3 % open): from a texel a light sample gets
+    // through with probability ~3 %, so a texel's pilot often sees none. Stopping on a texel's own
+    // spread (or keeping the minimum where its pilot did not vary) then stopped at 0 (E_d biased
+    // low); the counts come from the neighbours' pilots, so the mean is right. Reference: the
+    // light's x-intervals seen through each gap, integrated in closed form.
+    const double h = 0.3, c = 0.8, zo = 0.4, period = 0.1, gap = 0.003;
+    Plane p = plane_with([&](scene::Scene& sc) {
+        sc.meshes.push_back(make_square_z({0, 0, float(c)}, float(h), false, "light"));
+        make_area_light(sc, 1, Color{1.0f});
+        for (int k = -12; k < 12; ++k) {
+            const float x0 = float(k * period + gap / 2), x1 = float((k + 1) * period - gap / 2);
+            sc.meshes.push_back(make_quad({x0, -1.5f, float(zo)}, {x1 - x0, 0.0f, 0.0f}, {0.0f, 3.0f, 0.0f}, "strip"));
+            sc.meshes.back().bsdf = add_diffuse(sc, Color{0.5f});
+        }
+    });
+    trace::Tracer tr(p.sc);
+    light::EmitterSampler lights(p.sc);
+    light::SamplingOptions loose;
+    loose.min_samples = 64;
+    loose.max_samples = 1024;
+    loose.target_noise = 0.05f;
+    auto reference = [&](const Vec3f& q) {
+        double e = 0;
+        for (int k = -12; k <= 12; ++k) {
+            // Gap k spans [k·period − gap/2, k·period + gap/2] at z = zo; seen from q, on the light.
+            const double g0 = k * period - gap / 2, g1 = k * period + gap / 2;
+            const double l0 = std::max(-h, q.x + (g0 - q.x) * (c / zo)), l1 = std::min(h, q.x + (g1 - q.x) * (c / zo));
+            if (l1 > l0) e += rect_irradiance(q, l0, l1, -h, h, c, 1.0);
+        }
+        return e;
+    };
+    double sum = 0.0;
+    int n = 0;
+    const int seeds = 4;
+    for (int s = 0; s < seeds; ++s) {
+        loose.seed = uint64_t(s) + 1;
+        image::Image e = light::direct_irradiance(p.sc, tr, lights, 0, p.tm, loose);
+        sum += mean_ratio(p, e, 0.5f, 0.5f, reference, &n);
+    }
+    ASSERT_GT(n, 100);
+    const double ratio = sum / seeds;
+    std::printf("grille E_d: mean ratio %.4f over %d texels × %d seeds\n", ratio, n, seeds);
+    EXPECT_NEAR(ratio, 1.0, 0.02);
+}

@@ -36,7 +36,8 @@ struct EstimatorStats {
 /// target_noise × max(E_d, floor) by its neighbours' pilots (never its own: unbiased), at most
 /// max_samples; floor (if given, luminance per texel) is a lower bound of the total irradiance,
 /// e.g. π × the observed radiance (ρ ≤ 1): where indirect light dominates, E_d need not be
-/// known as finely. Texels whose pilot did not vary (fully lit, fully shadowed) stop there.
+/// known as finely. Texels whose neighbours' pilots did not vary (fully lit, fully shadowed, by
+/// the control variate exact) stop there.
 /// noise_scale (if given, per texel) multiplies target_noise, e.g. > 1 where no camera saw the surface.
 /// Lights that `EmitterSampler::unoccluded` integrates serve as a control variate (exact where
 /// nothing is in the way); every estimator is a prefix of R scrambled Sobol replicates.
