@@ -1,6 +1,5 @@
 // Direct irradiance per texel by next-event estimation, with adaptive, low-discrepancy sampling.
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <span>
@@ -46,10 +45,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
     const uint32_t max_per = uint32_t(std::max<int64_t>(1, (int64_t(o.max_samples) + R - 1) / R));
     const uint32_t min_per = uint32_t(std::clamp<int64_t>((int64_t(o.min_samples) + R - 1) / R, 1, max_per));
 
-    // Traces points [j0, j1) of replicates [r0, r1) of texel i (r = R: the pilot's own sequence)
-    // as one coherent stream (every ray leaves p on the side of ng, so they share an origin), and
-    // calls f(r, visible, f, g) per sample: its replicate, whether nothing was in the way, its
-    // unoccluded value f and the part g of it that `unoccluded` integrates (the control variate).
+    // A texel's point, normals, frame and the one ray origin its samples share.
     struct Texel {
         Vec3f p, ns, ng;
         Frame frame;
@@ -64,6 +60,10 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
         t.origin = trace::Tracer::offset_origin(t.p, t.ng, t.ng);
         return t;
     };
+    // Traces points [j0, j1) of replicates [r0, r1) of texel i (r = R: the pilot's own sequence)
+    // as one coherent stream (every ray leaves p on the side of ng, so they share an origin), and
+    // calls f(r, visible, f, g) per sample: its replicate, whether nothing was in the way, its
+    // unoccluded value f and the part g of it that `unoccluded` integrates (the control variate).
     auto trace_points = [&](std::size_t i, const Texel& tx, const EmitterSampler::Local& local, int r0, int r1, uint32_t j0,
                             uint32_t j1, auto&& f) {
         const uint64_t key = (uint64_t(shape) << 40) ^ uint64_t(i);
