@@ -160,34 +160,11 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
     // texel keeps the minimum.
     detail::for_surface_texels(texels, counters, [&](int x, int y, std::size_t i, detail::Counters::Tally& tally) {
         const Pilot& pl = pilot[i];
-        uint32_t need = min_per;
-        {
-            double var = 0.0, mean = 0.0;
-            int count = 0;
-            for (int dy = -2; dy <= 2; ++dy)
-                for (int dx = -2; dx <= 2; ++dx) {
-                    int xx = x + dx, yy = y + dy;
-                    if ((dx == 0 && dy == 0) || xx < 0 || yy < 0 || xx >= n || yy >= n) continue;
-                    std::size_t j = texels.index(xx, yy);
-                    if (texels.kind[j] != atlas::TexelKind::Inside && texels.kind[j] != atlas::TexelKind::Border) continue;
-                    var += pilot[j].var;
-                    mean += pilot[j].mean;
-                    ++count;
-                }
-            if (count == 0) var = pl.var, mean = pl.mean, count = 1;  // an isolated texel: its own pilot
-            var /= count;
-            mean /= count;
-            const double fl = floor ? double(image::luminance(floor->rgb(x, y))) : 0.0;
-            const double target = double(o.target_noise) * (noise_scale ? double((*noise_scale)[i]) : 1.0);
-            // Points per replicate for a standard error of `scale`: the pilot's error falls like
-            // (n / min_per)^−α as each replicate grows (α = detail::kRqmcRate).
-            const double scale = target * std::max(mean, fl);
-            const double se0 = std::sqrt(var / (double(min_per) * R));
-            const double want = se0 <= 0.0 ? 0.0
-                                : scale > 0.0 ? double(min_per) * std::pow(se0 / scale, 1.0 / detail::kRqmcRate)
-                                              : INFINITY;
-            if (want > double(min_per)) need = want >= double(max_per) ? max_per : uint32_t(std::ceil(want));
-        }
+        const detail::NeighbourPilot np = detail::neighbour_pilot(
+            texels, x, y, [&](std::size_t j) { return pilot[j].var; }, [&](std::size_t j) { return pilot[j].mean; });
+        const double fl = floor ? double(image::luminance(floor->rgb(x, y))) : 0.0;
+        const double target = double(o.target_noise) * (noise_scale ? double((*noise_scale)[i]) : 1.0);
+        const uint32_t need = detail::points_needed(np.var, target * std::max(np.mean, fl), min_per, max_per);
         uint64_t rays = pl.rays;
         Vec3d sum = pl.sum;
         if (need > min_per) {

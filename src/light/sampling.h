@@ -64,6 +64,42 @@ struct ReplicateMeans {
 /// smooth weight times a half-plane; std of 400 repeats, 1024 points as 64×16 vs 8×128).
 constexpr double kRqmcRate = 0.7;
 
+/// A texel's pilot as its neighbours see it: the mean per-sample variance and mean of the pilots
+/// of the surface texels in the 5×5 block around (x, y), itself left out (its own where it has no
+/// such neighbour). `var(j)`, `mean(j)`: texel j's pilot.
+struct NeighbourPilot {
+    double var = 0.0, mean = 0.0;
+};
+template <class Var, class Mean>
+NeighbourPilot neighbour_pilot(const atlas::TexelMap& t, int x, int y, Var&& var, Mean&& mean) {
+    NeighbourPilot np;
+    int count = 0;
+    for (int dy = -2; dy <= 2; ++dy)
+        for (int dx = -2; dx <= 2; ++dx) {
+            const int xx = x + dx, yy = y + dy;
+            if ((dx == 0 && dy == 0) || xx < 0 || yy < 0 || xx >= t.size || yy >= t.size) continue;
+            const std::size_t j = t.index(xx, yy);
+            if (t.kind[j] != atlas::TexelKind::Inside && t.kind[j] != atlas::TexelKind::Border) continue;
+            np.var += var(j);
+            np.mean += mean(j);
+            ++count;
+        }
+    if (count == 0) return {double(var(t.index(x, y))), double(mean(t.index(x, y)))};  // an isolated texel
+    np.var /= count;
+    np.mean /= count;
+    return np;
+}
+
+/// Points per replicate (in [min_per, max_per]) for a standard error of `scale`, from a pilot of
+/// min_per points in each of R replicates with per-sample variance `var`: its error √(var / n0),
+/// n0 = R · min_per, falls like (n / min_per)^−α as each replicate grows (α = kRqmcRate).
+inline uint32_t points_needed(double var, double scale, uint32_t min_per, uint32_t max_per) {
+    const double se0 = std::sqrt(var / (double(min_per) * ReplicatePoints::R));
+    const double want = se0 <= 0.0 ? 0.0 : scale > 0.0 ? double(min_per) * std::pow(se0 / scale, 1.0 / kRqmcRate) : INFINITY;
+    if (!(want > double(min_per))) return min_per;
+    return want >= double(max_per) ? max_per : uint32_t(std::ceil(want));
+}
+
 /// Points per replicate and round for a round of about `batch` samples.
 inline uint32_t per_round(int batch) { return uint32_t(std::max(1, batch / ReplicatePoints::R)); }
 
