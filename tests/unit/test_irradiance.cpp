@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <utility>
+#include <vector>
 
 #include "delight/core/random.h"
 #include "delight/light/irradiance.h"
@@ -26,6 +28,19 @@ Plane plane_with(std::function<void(scene::Scene&)> lights) {
     p.at = atlas::build_atlas(p.sc.meshes[0], 32, atlas::AtlasOptions{});
     p.tm = atlas::build_texel_map(p.sc.meshes[0], p.at, 2);
     return p;
+}
+
+/// The plane under a square light of half-side h at height c (radiance 1, facing down), with
+/// occluding strips at height z: each (x0, width), long in y (half-length `half_y`), diffuse grey.
+Plane plane_under_light(double h, double c, double z, const std::vector<std::pair<float, float>>& strips, float half_y) {
+    return plane_with([&](scene::Scene& sc) {
+        sc.meshes.push_back(make_square_z({0, 0, float(c)}, float(h), false, "light"));
+        make_area_light(sc, 1, Color{1.0f});
+        for (const auto& [x0, w] : strips) {
+            sc.meshes.push_back(make_quad({x0, -half_y, float(z)}, {w, 0.0f, 0.0f}, {0.0f, 2.0f * half_y, 0.0f}, "strip"));
+            sc.meshes.back().bsdf = add_diffuse(sc, Color{0.5f});
+        }
+    });
 }
 
 /// Σ e / Σ ref over the inside texels of p within |x| ≤ hx, |y| ≤ hy (count in *n): how a map
@@ -173,12 +188,7 @@ TEST(Irradiance, ControlVariateKeepsPenumbraeUnbiased) {
     // An occluding strip between a square light and the plane: texels in its penumbra must
     // average to the same E_d as a plain high-count estimate (the pilot's β is not in the estimate).
     const double h = 0.3, c = 0.8;
-    Plane p = plane_with([&](scene::Scene& sc) {
-        sc.meshes.push_back(make_square_z({0, 0, float(c)}, float(h), false, "light"));
-        make_area_light(sc, 1, Color{1.0f});
-        sc.meshes.push_back(make_quad({-0.05f, -1.0f, 0.4f}, {0.1f, 0.0f, 0.0f}, {0.0f, 2.0f, 0.0f}, "strip"));
-        sc.meshes.back().bsdf = add_diffuse(sc, Color{0.5f});
-    });
+    Plane p = plane_under_light(h, c, 0.4, {{-0.05f, 0.1f}}, 1.0f);
     trace::Tracer tr(p.sc);
     light::EmitterSampler lights(p.sc);
     light::SamplingOptions fast;
@@ -248,15 +258,12 @@ TEST(Irradiance, DirectIsUnbiasedThroughAGrille) {
     // low); the counts come from the neighbours' pilots, so the mean is right. Reference: the
     // light's x-intervals seen through each gap, integrated in closed form.
     const double h = 0.3, c = 0.8, zo = 0.4, period = 0.1, gap = 0.003;
-    Plane p = plane_with([&](scene::Scene& sc) {
-        sc.meshes.push_back(make_square_z({0, 0, float(c)}, float(h), false, "light"));
-        make_area_light(sc, 1, Color{1.0f});
-        for (int k = -12; k < 12; ++k) {
-            const float x0 = float(k * period + gap / 2), x1 = float((k + 1) * period - gap / 2);
-            sc.meshes.push_back(make_quad({x0, -1.5f, float(zo)}, {x1 - x0, 0.0f, 0.0f}, {0.0f, 3.0f, 0.0f}, "strip"));
-            sc.meshes.back().bsdf = add_diffuse(sc, Color{0.5f});
-        }
-    });
+    std::vector<std::pair<float, float>> strips;
+    for (int k = -12; k < 12; ++k) {
+        const float x0 = float(k * period + gap / 2), x1 = float((k + 1) * period - gap / 2);
+        strips.push_back({x0, x1 - x0});
+    }
+    Plane p = plane_under_light(h, c, zo, strips, 1.5f);
     trace::Tracer tr(p.sc);
     light::EmitterSampler lights(p.sc);
     light::SamplingOptions loose;
