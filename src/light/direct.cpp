@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "delight/core/parallel.h"
+#include "delight/core/simd.h"
 #include "delight/light/irradiance.h"
 #include "sampling.h"
 
@@ -64,51 +65,80 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
     // as one coherent stream (every ray leaves p on the side of ng, so they share an origin), and
     // calls f(r, visible, f, g) per sample: its replicate, whether nothing was in the way, its
     // unoccluded value f and the part g of it that `unoccluded` integrates (the control variate).
+    // Samples are made four at a time: four replicates of one point index, or four consecutive
+    // points of one replicate (the pilot); each replicate still sees its points in order.
     auto trace_points = [&](std::size_t i, const Texel& tx, const EmitterSampler::Local& local, int r0, int r1, uint32_t j0,
                             uint32_t j1, auto&& f) {
+        using namespace simd;
         const uint64_t key = (uint64_t(shape) << 40) ^ uint64_t(i);
         detail::ReplicatePoints seq_light(sobol, o.seed, key * 2 + 0), seq_env(sobol, o.seed, key * 2 + 1);
         thread_local std::vector<trace::TRay> rays;
-        thread_local std::vector<Vec3d> contrib, analytic;
-        thread_local std::vector<uint8_t> hit, owner;
+        thread_local std::vector<Vec3d> contrib;
+        thread_local std::vector<uint8_t> hit, owner, analytic;
         rays.clear();
         contrib.clear();
         analytic.clear();
         owner.clear();
-        for (int r = r0; r < r1; ++r)
-            for (uint32_t j = j0; j < j1; ++j) {
-                float u[3];
-                if (has_lights) {
-                    // One light: its point takes the first two (best stratified) dimensions.
-                    if (one_light) seq_light.point(r, j, u + 1, 2);
-                    else seq_light.point(r, j, u);
-                    LightSample ls = lights.sample(local, one_light ? 0.5f : u[0], u[1], u[2]);
-                    float cos_s = dot(tx.ns, ls.wi), cos_g = dot(tx.ng, ls.wi);
-                    if (ls.pdf > 0.0f && cos_s > 0.0f && cos_g > 0.0f) {
-                        float tmax = ls.delta ? ls.dist * (1.0f - 1e-5f) : ls.dist * (1.0f - 1e-4f);
-                        rays.push_back({tx.origin, ls.wi, 0.0f, tmax});
-                        const Vec3d c = Vec3d(ls.value) * double(cos_s / ls.pdf);
-                        contrib.push_back(c);
-                        analytic.push_back(ls.analytic ? c : Vec3d{0, 0, 0});
-                        owner.push_back(uint8_t(r));
-                    }
+        // One group: lane l is point idx[l] of replicate rep[l] (lanes with active[l] = 0 are not used).
+        auto group = [&](v4u idx, const int (&rep)[4], v4i active) {
+            auto pack = [&](const detail::ReplicatePoints& seq) {
+                return Sobol3::pack(seq.scramble[std::size_t(rep[0])], seq.scramble[std::size_t(rep[1])],
+                                    seq.scramble[std::size_t(rep[2])], seq.scramble[std::size_t(rep[3])]);
+            };
+            if (has_lights) {
+                v4f u[3];
+                // One light: its point takes the first two (best stratified) dimensions.
+                if (one_light) {
+                    sobol.point4(idx, pack(seq_light), u + 1, 2);
+                    u[0] = v4f{} + 0.5f;
+                } else {
+                    sobol.point4(idx, pack(seq_light), u, 3);
                 }
-                if (has_env) {
-                    seq_env.point(r, j, u, 2);
-                    float lx, ly, lz;
-                    detail::cosine_hemisphere(u[0], u[1], &lx, &ly, &lz);
-                    Vec3f d = tx.frame.to_world({lx, ly, lz});
-                    if (dot(d, tx.ng) > 0.0f) {
-                        rays.push_back({tx.origin, d, 0.0f, INFINITY});
+                EmitterSampler::Sample4 ls;
+                lights.sample4(local, u[0], u[1], u[2], ls);
+                const v4f cos_s = tx.ns.x * ls.wx + tx.ns.y * ls.wy + tx.ns.z * ls.wz;
+                const v4f cos_g = tx.ng.x * ls.wx + tx.ng.y * ls.wy + tx.ng.z * ls.wz;
+                const v4i ok = active & (ls.pdf > 0.0f) & (cos_s > 0.0f) & (cos_g > 0.0f);
+                const v4f tmax = select(ls.delta, ls.dist * (1.0f - 1e-5f), ls.dist * (1.0f - 1e-4f));
+                const v4f w = cos_s / select(ok, ls.pdf, v4f{} + 1.0f);
+                for (int l = 0; l < 4; ++l) {
+                    if (!ok[l]) continue;
+                    rays.push_back({tx.origin, {ls.wx[l], ls.wy[l], ls.wz[l]}, 0.0f, tmax[l]});
+                    contrib.push_back(Vec3d(double(ls.vr[l]), double(ls.vg[l]), double(ls.vb[l])) * double(w[l]));
+                    analytic.push_back(ls.analytic[l] ? 1 : 0);
+                    owner.push_back(uint8_t(rep[l]));
+                }
+            }
+            if (has_env) {
+                v4f u[2], lx, ly, lz;
+                sobol.point4(idx, pack(seq_env), u, 2);
+                detail::cosine_hemisphere4(u[0], u[1], &lx, &ly, &lz);
+                const Frame& fr = tx.frame;
+                const v4f dx = fr.s.x * lx + fr.t.x * ly + fr.n.x * lz, dy = fr.s.y * lx + fr.t.y * ly + fr.n.y * lz,
+                          dz = fr.s.z * lx + fr.t.z * ly + fr.n.z * lz;
+                const v4i above = active & (dx * tx.ng.x + dy * tx.ng.y + dz * tx.ng.z > 0.0f);
+                for (int l = 0; l < 4; ++l) {
+                    if (above[l]) {
+                        rays.push_back({tx.origin, {dx[l], dy[l], dz[l]}, 0.0f, INFINITY});
                         contrib.push_back(Vec3d(env) * kPi);
-                        analytic.push_back(Vec3d(env) * kPi);
-                        owner.push_back(uint8_t(r));
+                        analytic.push_back(1);
+                        owner.push_back(uint8_t(rep[l]));
                     }
                 }
             }
+        };
+        if ((r1 - r0) % 4 == 0) {
+            for (uint32_t j = j0; j < j1; ++j)
+                for (int r = r0; r < r1; r += 4) group(v4u{} + j, {r, r + 1, r + 2, r + 3}, v4i{} - 1);
+        } else {
+            for (int r = r0; r < r1; ++r)
+                for (uint32_t j = j0; j < j1; j += 4)
+                    group(v4u{j, j + 1, j + 2, j + 3}, {r, r, r, r}, v4i{0, 1, 2, 3} < int(j1 - j));
+        }
         hit.resize(rays.size());
         if (!rays.empty()) tracer.occluded(std::span<const trace::TRay>(rays), std::span<uint8_t>(hit), true);
-        for (std::size_t k = 0; k < rays.size(); ++k) f(owner[k], !hit[k], contrib[k], analytic[k]);
+        static const Vec3d zero{0, 0, 0};
+        for (std::size_t k = 0; k < rays.size(); ++k) f(owner[k], !hit[k], contrib[k], analytic[k] ? contrib[k] : zero);
         return rays.size();
     };
 

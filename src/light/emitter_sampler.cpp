@@ -212,6 +212,7 @@ void EmitterSampler::prepare_light(std::size_t k, Local& local) const {
         }
     }
     local.total[k] = total;
+    uint8_t by_area = 1;
     double run = 0.0;
     for (uint32_t j = 0; j < light.count; ++j) {
         const std::size_t e = light.local + j;
@@ -221,11 +222,14 @@ void EmitterSampler::prepare_light(std::size_t k, Local& local) const {
         local.inv_select[e] = select > 0.0 ? float(1.0 / select) : 0.0f;
         const double per = local.omega[e] > 0.0 ? 1.0 / local.omega[e] : 1.0 / double(m_triangles[light.first + j].area);
         local.pdf[e] = float(double(m_select_pdf) * select * per);
+        if (local.omega[e] > 0.0) by_area = 0;
     }
+    local.by_area[k] = by_area;
 }
 
 void EmitterSampler::size_local(Local& local) const {
     if (local.total.size() != m_lights.size()) local.total.assign(m_lights.size(), 0.0);
+    local.by_area.assign(m_lights.size(), 0);  // set again by prepare_light (a Local may have served another sampler)
     for (auto* v : {&local.weight, &local.omega}) v->resize(m_local_triangles);
     for (auto* v : {&local.cum, &local.inv_select, &local.pdf}) v->resize(m_local_triangles);
     local.sph.resize(m_local_triangles);
@@ -365,6 +369,61 @@ LightSample EmitterSampler::sample(const Local& local, float u0, float u1, float
     s.pdf = m_select_pdf;
     s.analytic = true;
     return s;
+}
+
+void EmitterSampler::sample4(const Local& local, simd::v4f u0, simd::v4f u1, simd::v4f u2, Sample4& out) const {
+    using namespace simd;
+    if (m_lights.empty()) {
+        out = Sample4{v4f{}, v4f{}, v4f{}, v4f{}, v4f{}, v4f{}, v4f{}, v4f{}, v4i{}, v4i{}};
+        return;
+    }
+    const std::size_t n = m_lights.size();
+    std::size_t k = std::min(n - 1, std::size_t(u0[0] * float(n)));
+    bool together = k < local.by_area.size() && local.by_area[k] && local.total[k] > 0.0;
+    for (int l = 1; l < 4 && together && n > 1; ++l) together = std::min(n - 1, std::size_t(u0[l] * float(n))) == k;
+    if (!together) {
+        for (int l = 0; l < 4; ++l) {
+            const LightSample s = sample(local, u0[l], u1[l], u2[l]);
+            out.wx[l] = s.wi.x, out.wy[l] = s.wi.y, out.wz[l] = s.wi.z;
+            out.dist[l] = s.dist, out.pdf[l] = s.pdf;
+            out.vr[l] = s.value.x, out.vg[l] = s.value.y, out.vb[l] = s.value.z;
+            out.delta[l] = s.delta ? -1 : 0;
+            out.analytic[l] = s.analytic ? -1 : 0;
+        }
+        return;
+    }
+    // The small-light area path of `sample`, four lanes at once (same operations, same order).
+    const Light& light = m_lights[k];
+    const float* cum = local.cum.data() + light.local;
+    v4i tri = v4i{} + 0;
+    for (uint32_t t = 0; t + 1 < light.count; ++t) tri -= (v4f{} + cum[t]) <= u1;  // the first cum > u1
+    v4f lo{}, isel{}, pe{}, p0x{}, p0y{}, p0z{}, e1x{}, e1y{}, e1z{}, e2x{}, e2y{}, e2z{}, nx{}, ny{}, nz{};
+    for (uint32_t t = 0; t < light.count; ++t) {
+        const v4i m = tri == int(t);
+        if (!any(m)) continue;
+        const std::size_t e = light.local + t;
+        const Triangle& tr = m_triangles[light.first + t];
+        auto put = [&](v4f& v, float x) { v = select(m, v4f{} + x, v); };
+        put(lo, t ? cum[t - 1] : 0.0f), put(isel, local.inv_select[e]), put(pe, local.pdf[e]);
+        put(p0x, tr.p0.x), put(p0y, tr.p0.y), put(p0z, tr.p0.z);
+        put(e1x, tr.e1.x), put(e1y, tr.e1.y), put(e1z, tr.e1.z);
+        put(e2x, tr.e2.x), put(e2y, tr.e2.y), put(e2z, tr.e2.z);
+        put(nx, tr.n.x), put(ny, tr.n.y), put(nz, tr.n.z);
+    }
+    const v4f v1 = clamp((u1 - lo) * isel, 0.0f, 1.0f);
+    const v4f su = simd::sqrt(v1), a = su * (1.0f - u2), b = su * u2;
+    const v4f dx = p0x + e1x * a + e2x * b - local.p.x, dy = p0y + e1y * a + e2y * b - local.p.y,
+              dz = p0z + e1z * a + e2z * b - local.p.z;
+    const v4f d2 = dx * dx + dy * dy + dz * dz;
+    const v4f inv = 1.0f / simd::sqrt(d2);
+    const v4f cos_l = -(dx * nx + dy * ny + dz * nz);
+    const v4i ok = (isel > 0.0f) & (d2 > 0.0f) & (cos_l > 0.0f);
+    out.dist = d2 * inv;
+    out.wx = dx * inv, out.wy = dy * inv, out.wz = dz * inv;
+    out.pdf = select(ok, pe * d2 * out.dist / cos_l, v4f{});
+    out.vr = v4f{} + light.radiance.x, out.vg = v4f{} + light.radiance.y, out.vb = v4f{} + light.radiance.z;
+    out.delta = v4i{};
+    out.analytic = v4i{} + (light.count <= kAnalyticTriangles ? -1 : 0);
 }
 
 Color EmitterSampler::unoccluded(const Local& local, const Vec3f& ns, const Vec3f& ng) const {

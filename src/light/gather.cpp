@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "delight/core/parallel.h"
+#include "delight/core/simd.h"
 #include "delight/light/irradiance.h"
 #include "sampling.h"
 
@@ -72,16 +73,27 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
         thread_local std::vector<uint8_t> owner;
         rays_buf.clear();
         owner.clear();
-        for (int r = 0; r < R; ++r)
-            for (uint32_t j = j0; j < j1; ++j) {
-                float u[2];
-                seq.point(r, j, u, 2);
-                float lx, ly, lz;
-                detail::cosine_hemisphere(u[0], u[1], &lx, &ly, &lz);
-                Vec3f d = frame.to_world({lx, ly, lz});
-                if (dot(d, ng) <= 0.0f) continue;  // below the surface: no light from there
-                rays_buf.push_back({origin, d, 0.0f, INFINITY});
-                owner.push_back(uint8_t(r));
+        // Four replicates at a time: their point j, cosine-distributed, in the world.
+        static_assert(R % 4 == 0);
+        Sobol3::Scramble4 scr[R / 4];
+        for (int g = 0; g < R / 4; ++g)
+            scr[g] = Sobol3::pack(seq.scramble[std::size_t(4 * g)], seq.scramble[std::size_t(4 * g + 1)],
+                                  seq.scramble[std::size_t(4 * g + 2)], seq.scramble[std::size_t(4 * g + 3)]);
+        for (uint32_t j = j0; j < j1; ++j)
+            for (int g = 0; g < R / 4; ++g) {
+                using namespace simd;
+                v4f u[2], lx, ly, lz;
+                sobol.point4(v4u{} + j, scr[g], u, 2);
+                detail::cosine_hemisphere4(u[0], u[1], &lx, &ly, &lz);
+                const v4f dx = frame.s.x * lx + frame.t.x * ly + frame.n.x * lz;
+                const v4f dy = frame.s.y * lx + frame.t.y * ly + frame.n.y * lz;
+                const v4f dz = frame.s.z * lx + frame.t.z * ly + frame.n.z * lz;
+                const v4i above = dx * ng.x + dy * ng.y + dz * ng.z > 0.0f;  // below the surface: no light from there
+                for (int l = 0; l < 4; ++l) {
+                    if (!above[l]) continue;
+                    rays_buf.push_back({origin, {dx[l], dy[l], dz[l]}, 0.0f, INFINITY});
+                    owner.push_back(uint8_t(4 * g + l));
+                }
             }
         hits_buf.resize(rays_buf.size());
         tracer.intersect(rays_buf, hits_buf, false);

@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "delight/core/parallel.h"
+#include "delight/core/simd.h"
 #include "delight/light/irradiance.h"
 
 namespace delight::light {
@@ -23,15 +24,11 @@ float texel_world_size(const atlas::TexelMap& texels) {
     return side[side.size() / 2];
 }
 
-/// Four floats (GCC / Clang vector extensions: SSE on x86-64, NEON on ARM, portable C elsewhere).
-typedef float v4f __attribute__((vector_size(16)));
-typedef int v4i __attribute__((vector_size(16)));
-inline v4f load4(const float* p) {
-    v4f v;
-    std::memcpy(&v, p, sizeof v);
-    return v;
-}
-inline float hsum(v4f v) { return (v[0] + v[1]) + (v[2] + v[3]); }
+/// Four floats at a time (delight/core/simd.h: SSE on x86-64, NEON on ARM, portable C elsewhere).
+using simd::hsum;
+using simd::load4;
+using simd::v4f;
+using simd::v4i;
 
 /// exp(−x) for x ∈ [0, 4.5] (the kernel is cut at 3σ, x = d² / 2σ² ≤ 4.5) as (e^(−x/8))⁸, the
 /// inner exponential by its degree-7 Taylor polynomial: relative error < 4e-6, no table, four

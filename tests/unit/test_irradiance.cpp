@@ -155,6 +155,55 @@ TEST(Irradiance, UnoccludedIsTheIntegralTheSamplesEstimate) {
     }
 }
 
+TEST(Irradiance, FourLightSamplesAtOnceEqualOneByOne) {
+    // sample4 computes the small-light area path four lanes at once; every lane must be what
+    // sample gives: one quad light alone (all lanes together; near it, spherical sampling one by
+    // one), and three lights (a quad, a far triangle, a point light) where lanes choose apart.
+    for (int scene_kind = 0; scene_kind < 2; ++scene_kind) {
+        scene::Scene sc;
+        sc.meshes.push_back(make_quad({-0.5f, -0.4f, 0.6f}, {1.0f, 0.0f, 0.3f}, {0.0f, 0.8f, 0.0f}, "quad"));
+        sc.meshes[0].triangles = {{0, 2, 1}, {0, 3, 2}};  // emits downwards
+        make_area_light(sc, 0, Color{2.0f});
+        if (scene_kind == 1) {
+            sc.meshes.push_back(make_quad({2.0f, 2.0f, 3.0f}, {0.05f, 0.0f, 0.0f}, {0.0f, -0.04f, 0.0f}, "far"));
+            sc.meshes[1].triangles = {{0, 1, 2}};
+            make_area_light(sc, 1, Color{5.0f});
+            add_point_light(sc, {-0.3, 0.2, 0.9}, Color{0.7f});
+        }
+        light::EmitterSampler lights(sc);
+        Pcg32 rng(99);
+        int together = 0, compared = 0;
+        for (int n = 0; n < 400; ++n) {
+            const Vec3f p{4.0f * rng.next_float() - 2.0f, 4.0f * rng.next_float() - 2.0f, 0.6f - 3.0f * rng.next_float()};
+            light::EmitterSampler::Local local;
+            lights.prepare(p, local);
+            together += local.by_area[0];
+            float u[3][4];
+            for (auto& d : u)
+                for (float& v : d) v = rng.next_float();
+            if (n % 2) u[0][1] = u[0][2] = u[0][3] = u[0][0];  // the same light in every lane
+            light::EmitterSampler::Sample4 s4;
+            lights.sample4(local, simd::load4(u[0]), simd::load4(u[1]), simd::load4(u[2]), s4);
+            for (int l = 0; l < 4; ++l) {
+                const light::LightSample s = lights.sample(local, u[0][l], u[1][l], u[2][l]);
+                ASSERT_FLOAT_EQ(s4.pdf[l], s.pdf) << "point " << n << " lane " << l;
+                if (!(s.pdf > 0.0f)) continue;
+                ++compared;
+                EXPECT_FLOAT_EQ(s4.wx[l], s.wi.x);
+                EXPECT_FLOAT_EQ(s4.wy[l], s.wi.y);
+                EXPECT_FLOAT_EQ(s4.wz[l], s.wi.z);
+                EXPECT_FLOAT_EQ(s4.dist[l], s.dist);
+                EXPECT_EQ(s4.vr[l], s.value.x);
+                EXPECT_EQ(s4.vb[l], s.value.z);
+                EXPECT_EQ(s4.delta[l] != 0, s.delta);
+                EXPECT_EQ(s4.analytic[l] != 0, s.analytic);
+            }
+        }
+        EXPECT_GT(together, 100) << "the four-lane path was not exercised";
+        EXPECT_GT(compared, 400);
+    }
+}
+
 TEST(Irradiance, UnoccludedSquareLightIsExactWithTheControlVariate) {
     // No occluder: every texel's E_d must be the closed form to float precision, whatever the
     // sample count (the control variate makes each sample worth exactly A).

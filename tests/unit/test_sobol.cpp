@@ -6,6 +6,7 @@
 #include <map>
 
 #include "delight/core/sobol.h"
+#include "light/sampling.h"
 
 using namespace delight;
 
@@ -86,6 +87,54 @@ TEST(Sobol, ByteTablesEqualTheBitwiseDefinition) {
             for (int k = 0; k < 32; ++k)
                 if (idx & (1u << k)) x ^= v[d][k];
             ASSERT_EQ(s.raw(idx, d), x) << "index " << idx << " dim " << d;
+        }
+    }
+}
+
+TEST(Sobol, FourAtOnceEqualsOneByOne) {
+    // point4 computes dimensions 0 and 1 without tables (reversal and the superset XOR
+    // transform): every lane must equal `point` bit for bit, for any index and set.
+    Sobol3 s;
+    uint32_t h = 12345u;
+    auto next = [&] { return h = h * 1664525u + 1013904223u; };
+    for (int n = 0; n < 5000; ++n) {
+        Sobol3::Scramble sc[4];
+        uint32_t idx[4];
+        for (int l = 0; l < 4; ++l) {
+            sc[l] = Sobol3::scramble(next());
+            idx[l] = n < 1000 ? uint32_t(n * 4 + l) : next();
+        }
+        simd::v4f out[3];
+        s.point4(simd::v4u{idx[0], idx[1], idx[2], idx[3]}, Sobol3::pack(sc[0], sc[1], sc[2], sc[3]), out, 3);
+        for (int l = 0; l < 4; ++l) {
+            float ref[3];
+            s.point(idx[l], sc[l], ref, 3);
+            for (int d = 0; d < 3; ++d) ASSERT_EQ(out[d][l], ref[d]) << "index " << idx[l] << " lane " << l << " dim " << d;
+        }
+    }
+}
+
+TEST(Sobol, CosineMapFourAtOnceEqualsOneByOne) {
+    // cosine_hemisphere4 takes both branches of the concentric map and selects: each lane must be
+    // cosine_hemisphere's direction exactly, centre and diagonals included.
+    Sobol3 s;
+    const Sobol3::Scramble sc = Sobol3::scramble(77u);
+    for (uint32_t n = 0; n < 20000; n += 4) {
+        float u[2][4];
+        for (int l = 0; l < 4; ++l) {
+            float p[2];
+            s.point(n + uint32_t(l), sc, p, 2);
+            u[0][l] = p[0], u[1][l] = p[1];
+        }
+        if (n == 0) u[0][0] = u[1][0] = 0.5f, u[0][1] = u[1][1] = 0.25f, u[0][2] = 0.0f, u[1][2] = 1.0f;  // centre, diagonals
+        simd::v4f x, y, z;
+        light::detail::cosine_hemisphere4(simd::load4(u[0]), simd::load4(u[1]), &x, &y, &z);
+        for (int l = 0; l < 4; ++l) {
+            float rx, ry, rz;
+            light::detail::cosine_hemisphere(u[0][l], u[1][l], &rx, &ry, &rz);
+            ASSERT_EQ(x[l], rx) << u[0][l] << " " << u[1][l];
+            ASSERT_EQ(y[l], ry) << u[0][l] << " " << u[1][l];
+            ASSERT_EQ(z[l], rz) << u[0][l] << " " << u[1][l];
         }
     }
 }

@@ -5,6 +5,8 @@
 #include <array>
 #include <cstdint>
 
+#include "delight/core/simd.h"
+
 namespace delight {
 
 /// The first three Sobol dimensions; direction numbers from the primitive polynomials
@@ -68,7 +70,49 @@ public:
         }
     }
 
+    /// Four sets' constants, lane by lane (for point4).
+    struct Scramble4 {
+        simd::v4u index{}, dim[3]{};
+    };
+    static Scramble4 pack(const Scramble& a, const Scramble& b, const Scramble& c, const Scramble& d) {
+        Scramble4 s;
+        s.index = simd::v4u{a.index, b.index, c.index, d.index};
+        for (std::size_t k = 0; k < 3; ++k) s.dim[k] = simd::v4u{a.dim[k], b.dim[k], c.dim[k], d.dim[k]};
+        return s;
+    }
+    /// Four points at once, identical to `point`: lane l is point i[l] of set l of `s`, its first
+    /// `dims` coordinates in out[0..dims). Dimensions 0 and 1 need no tables in the reversed
+    /// domain: dimension 0 is the reversed index itself, and dimension 1's generator (Pascal's
+    /// triangle mod 2: bit m of its value is the XOR of the index bits k ⊇ m, by Lucas) is the
+    /// superset XOR transform, five shift-and-mask steps; dimension 2 comes from the tables.
+    void point4(simd::v4u i, const Scramble4& s, simd::v4f* out, int dims = 3) const {
+        const simd::v4u j = mix4(simd::reverse_bits(i) + s.index);  // the shuffled index, reversed
+        simd::v4u xr = simd::reverse_bits(j);                         // dimension 0, reversed
+        for (int d = 0; d < dims; ++d) {
+            if (d == 1) {
+                xr ^= (xr >> 1) & 0x55555555u;
+                xr ^= (xr >> 2) & 0x33333333u;
+                xr ^= (xr >> 4) & 0x0f0f0f0fu;
+                xr ^= (xr >> 8) & 0x00ff00ffu;
+                xr ^= (xr >> 16) & 0x0000ffffu;
+            } else if (d == 2) {
+                const auto& t = m_r[2];
+                for (int l = 0; l < 4; ++l)
+                    xr[l] = t[0][j[l] & 255u] ^ t[1][(j[l] >> 8) & 255u] ^ t[2][(j[l] >> 16) & 255u] ^ t[3][j[l] >> 24];
+            }
+            const simd::v4u x = simd::reverse_bits(mix4(xr + s.dim[std::size_t(d)]));
+            out[d] = simd::to_float(reinterpret_cast<simd::v4i>(x >> 8)) * 0x1p-24f;
+        }
+    }
+
 private:
+    static simd::v4u mix4(simd::v4u x) {
+        x ^= x * 0x6c50b47cu;
+        x ^= x * 0xb82f1e52u;
+        x ^= x * 0xc7afe638u;
+        x ^= x * 0x8d22f6e6u;
+        return x;
+    }
     static uint32_t hash(uint32_t x) {
         x ^= x >> 16; x *= 0x21f0aaadu; x ^= x >> 15; x *= 0xd35a2d97u; x ^= x >> 15;
         return x;

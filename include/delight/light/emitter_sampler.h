@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "delight/core/math.h"
+#include "delight/core/simd.h"
 #include "delight/scene/scene.h"
 
 namespace delight::light {
@@ -39,6 +40,16 @@ public:
         /// the per-sample factor (spherical: selection / solid angle, complete; by area:
         /// selection / area, times d² / cos to come).
         std::vector<float> cum, inv_select, pdf;
+        /// Per light: 1 when it is a small area light whose triangles are all sampled by area
+        /// from p (`sample4` then takes all four lanes at once).
+        std::vector<uint8_t> by_area;
+    };
+    /// Four light samples as structure of arrays: lane l is one LightSample (wi, dist, pdf,
+    /// value, and the delta / analytic flags as masks: −1 set, 0 not); pdf = 0: useless (its
+    /// other fields unspecified). Not zeroed on construction: `sample4` sets every field.
+    struct Sample4 {
+        simd::v4f wx, wy, wz, dist, pdf, vr, vg, vb;
+        simd::v4i delta, analytic;
     };
     explicit EmitterSampler(const scene::Scene& scene);
 
@@ -52,6 +63,11 @@ public:
     /// The same from a prepared point: identical results, much less work per sample.
     void prepare(const Vec3f& p, Local& local) const;
     LightSample sample(const Local& local, float u0, float u1, float u2) const;
+    /// Four samples at once from a prepared point: lane l equals sample(local, u0[l], u1[l],
+    /// u2[l]) (its wi, dist, pdf, value and flags). Where all four choose one small area light
+    /// sampled by area from local.p, they are computed together, in the same float arithmetic;
+    /// other lanes one by one.
+    void sample4(const Local& local, simd::v4f u0, simd::v4f u1, simd::v4f u2, Sample4& out) const;
     /// The irradiance at local.p (receiver shading normal ns, geometric normal ng) from the lights
     /// whose samples are marked `analytic`, without occlusion, in closed form: the integral that
     /// value · max(0, ns·wi) · [ng·wi > 0] / pdf estimates over those samples. Area lights of at
