@@ -1,7 +1,8 @@
 // Throughput of the per-texel estimators (E_d by next-event estimation, the E_i gather) against
 // plain Embree tracing of rays of the same kind, from the same texels, in the same run:
 //   E_d:    shadow rays from every texel point to uniform points on the area lights (same tmax
-//           rule), traced with Tracer::occluded one by one and as coherent streams;
+//           rule), traced with Tracer::occluded one by one and as streams (16 rays, or a texel's
+//           rays, coherent or not): the ratio is against the fastest;
 //   gather: cosine-distributed closest-hit rays from every texel point (Tracer::intersect with
 //           the cheap hit record, as the gather uses it).
 // Sample counts are fixed (min = max) so that both sides trace the same number of rays.
@@ -186,17 +187,25 @@ int main(int argc, char** argv) {
             for (std::size_t i = a; i < b; ++i) occ[i] = tracer.occluded(shadow[i]);
         });
     });
-    double stream_t = median_time(repeat, [&] {
-        parallel_for(shadow.size() / 16, 256, [&](std::size_t a, std::size_t b) {
-            tracer.occluded(std::span<const trace::TRay>(shadow.data() + a * 16, (b - a) * 16),
-                            std::span<uint8_t>(occ.data() + a * 16, (b - a) * 16), true);
+    // Streams of k rays (one call each), with or without Embree's coherent flag.
+    auto streams = [&](std::size_t k, bool coherent) {
+        return median_time(repeat, [&] {
+            parallel_for((shadow.size() + k - 1) / k, std::max<std::size_t>(1, 4096 / k), [&](std::size_t a, std::size_t b) {
+                for (std::size_t c = a; c < b; ++c) {
+                    const std::size_t lo = c * k, m = std::min(k, shadow.size() - lo);
+                    tracer.occluded(std::span<const trace::TRay>(shadow.data() + lo, m), std::span<uint8_t>(occ.data() + lo, m), coherent);
+                }
+            });
         });
-    });
-    double ed_rate = double(ed_rays) / ed_t, plain_best = double(shadow.size()) / std::min(single_t, stream_t);
-    std::printf("E_d:    delight %.2f Mrays/s (%llu rays, %.2f s); plain occluded: one by one %.2f, coherent streams of 16 %.2f "
-                "Mrays/s (%zu rays); ratio %.3f\n",
-                ed_rate * 1e-6, (unsigned long long)ed_rays, ed_t, double(shadow.size()) / single_t * 1e-6,
-                double(shadow.size()) / stream_t * 1e-6, shadow.size(), ed_rate / plain_best);
+    };
+    const double coh16_t = streams(16, true), coh_t = streams(std::size_t(samples), true), inc_t = streams(std::size_t(samples), false);
+    double ed_rate = double(ed_rays) / ed_t, plain_best = double(shadow.size()) / std::min({single_t, coh16_t, coh_t, inc_t});
+    auto mrays = [&](double t) { return double(shadow.size()) / t * 1e-6; };
+    std::printf("E_d:    plain occluded (%zu rays), Mrays/s: one by one %.2f; streams of 16 coherent %.2f; streams of a texel's %d "
+                "coherent %.2f, incoherent %.2f\n",
+                shadow.size(), mrays(single_t), mrays(coh16_t), samples, mrays(coh_t), mrays(inc_t));
+    std::printf("E_d:    delight %.2f Mrays/s (%llu rays, %.2f s); best plain %.2f Mrays/s; ratio %.3f\n", ed_rate * 1e-6,
+                (unsigned long long)ed_rays, ed_t, plain_best * 1e-6, ed_rate / plain_best);
     }
     if (only == "ed") return 0;
 

@@ -46,14 +46,18 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
     const uint32_t max_per = uint32_t(std::max<int64_t>(1, (int64_t(o.max_samples) + R - 1) / R));
     const uint32_t min_per = uint32_t(std::clamp<int64_t>((int64_t(o.min_samples) + R - 1) / R, 1, max_per));
 
-    // A texel's point, normals, frame and the one ray origin its samples share.
+    // A texel's point, normals, frame, the one ray origin its samples share, and its point sets
+    // (keyed by shape and texel) for the lights and the environment.
     struct Texel {
         Vec3f p, ns, ng;
         Frame frame;
         Vec3f origin;
+        detail::ReplicatePoints seq_light, seq_env;
+        Texel(const Sobol3& sobol, uint64_t seed, uint64_t key)
+            : seq_light(sobol, seed, key * 2 + 0), seq_env(sobol, seed, key * 2 + 1) {}
     };
     auto texel = [&](std::size_t i) {
-        Texel t;
+        Texel t(sobol, o.seed, (uint64_t(shape) << 40) ^ uint64_t(i));
         t.p = texels.position[i];
         t.ns = texels.normal[i];
         t.ng = mesh.face_normal(std::size_t(texels.triangle[i]));
@@ -61,17 +65,18 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
         t.origin = trace::Tracer::offset_origin(t.p, t.ng, t.ng);
         return t;
     };
-    // Traces points [j0, j1) of replicates [r0, r1) of texel i (r = R: the pilot's own sequence)
-    // as one coherent stream (every ray leaves p on the side of ng, so they share an origin), and
+    // Traces points [j0, j1) of replicates [r0, r1) of texel tx (r = R: the pilot's own sequence)
+    // as one Embree stream (every ray leaves p on the side of ng, so they share an origin; the
+    // stream without Embree's "coherent" flag: faster on cbox, 15.7 vs 14.6 Mrays/s, and on a
+    // 250k-triangle terrain, 10.6 vs 7.6, `bench_irradiance`), and
     // calls f(r, visible, f, g) per sample: its replicate, whether nothing was in the way, its
     // unoccluded value f and the part g of it that `unoccluded` integrates (the control variate).
     // Samples are made four at a time: four replicates of one point index, or four consecutive
     // points of one replicate (the pilot); each replicate still sees its points in order.
-    auto trace_points = [&](std::size_t i, const Texel& tx, const EmitterSampler::Local& local, int r0, int r1, uint32_t j0,
+    auto trace_points = [&](const Texel& tx, const EmitterSampler::Local& local, int r0, int r1, uint32_t j0,
                             uint32_t j1, auto&& f) {
         using namespace simd;
-        const uint64_t key = (uint64_t(shape) << 40) ^ uint64_t(i);
-        detail::ReplicatePoints seq_light(sobol, o.seed, key * 2 + 0), seq_env(sobol, o.seed, key * 2 + 1);
+        const detail::ReplicatePoints &seq_light = tx.seq_light, &seq_env = tx.seq_env;
         thread_local std::vector<trace::TRay> rays;
         thread_local std::vector<Vec3d> contrib;
         thread_local std::vector<uint8_t> hit, owner, analytic;
@@ -136,7 +141,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                     group(v4u{j, j + 1, j + 2, j + 3}, {r, r, r, r}, v4i{0, 1, 2, 3} < int(j1 - j));
         }
         hit.resize(rays.size());
-        if (!rays.empty()) tracer.occluded(std::span<const trace::TRay>(rays), std::span<uint8_t>(hit), true);
+        if (!rays.empty()) tracer.occluded(std::span<const trace::TRay>(rays), std::span<uint8_t>(hit), false);
         static const Vec3d zero{0, 0, 0};
         for (std::size_t k = 0; k < rays.size(); ++k) f(owner[k], !hit[k], contrib[k], analytic[k] ? contrib[k] : zero);
         return rays.size();
@@ -161,14 +166,14 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
         double beta = 0.0;
         if (lum(A) > 0.0) {
             double seen = 0.0, all = 0.0;
-            pl.rays += uint32_t(trace_points(i, tx, local, R, R + 1, 0, kPilot, [&](int, bool visible, const Vec3d&, const Vec3d& g) {
+            pl.rays += uint32_t(trace_points(tx, local, R, R + 1, 0, kPilot, [&](int, bool visible, const Vec3d&, const Vec3d& g) {
                 all += lum(g);
                 if (visible) seen += lum(g);
             }));
             beta = all > 0.0 ? std::clamp(seen / all, 0.0, 1.0) : 0.0;
         }
         detail::ReplicateMeans bm;
-        pl.rays += uint32_t(trace_points(i, tx, local, 0, R, 0, min_per, [&](int r, bool visible, const Vec3d& f, const Vec3d& g) {
+        pl.rays += uint32_t(trace_points(tx, local, 0, R, 0, min_per, [&](int r, bool visible, const Vec3d& f, const Vec3d& g) {
             bm.sum[std::size_t(r)] += (visible ? f : Vec3d{0, 0, 0}) - g * beta;
         }));
         for (Vec3d& v : bm.sum) v += A * (beta * double(min_per));
@@ -202,7 +207,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
             thread_local EmitterSampler::Local local;
             if (has_lights) lights.prepare(tx.p, local);
             const double beta = pl.beta;
-            rays += trace_points(i, tx, local, 0, R, min_per, need, [&](int, bool visible, const Vec3d& f, const Vec3d& g) {
+            rays += trace_points(tx, local, 0, R, min_per, need, [&](int, bool visible, const Vec3d& f, const Vec3d& g) {
                 sum += (visible ? f : Vec3d{0, 0, 0}) - g * beta;
             });
             sum += Vec3d(pl.A) * (beta * double(need - min_per) * R);

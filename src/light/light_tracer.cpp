@@ -156,8 +156,12 @@ struct Context {
         const int size = si.atlas->size;
         st.throughput *= si.albedo->rgb(int(texel % size), int(texel / size));
         if (!(max_component(st.throughput) > 0.0f)) return false;
+        // The hit's position and shading normal, only for paths that go on (the tracer returns
+        // cheap hit records: shape, triangle, barycentrics, ng).
+        trace::Hit full = hit;
+        tracer->complete(full);
         // Reflect on the side the photon arrived from.
-        Vec3f ng = hit.ng, ns = hit.ns;
+        Vec3f ng = full.ng, ns = full.ns;
         if (cos_g < 0.0f) {
             ng = -ng;
             ns = -ns;
@@ -174,7 +178,7 @@ struct Context {
             st.throughput = st.throughput / q;
         }
         ++st.bounces;
-        ray.o = trace::Tracer::offset_origin(hit.p, ng, wi);
+        ray.o = trace::Tracer::offset_origin(full.p, ng, wi);
         ray.d = wi;
         ray.tmin = 0.0f;
         ray.tmax = INFINITY;
@@ -202,7 +206,7 @@ uint64_t trace_item(const Context& cx, uint64_t item, bool wavefront, Scratch& s
         for (std::size_t i = 0; i < n; ++i) {
             cx.start(first + i, ray, st);
             for (;;) {
-                trace::Hit hit = cx.tracer->intersect(ray);
+                trace::Hit hit = cx.tracer->intersect(ray, false);
                 ++rays;
                 if (record) record->push_back(ray);
                 if (!cx.interact(hit, ray, st, sink)) break;
@@ -217,7 +221,7 @@ uint64_t trace_item(const Context& cx, uint64_t item, bool wavefront, Scratch& s
     for (std::size_t i = 0; i < n; ++i) cx.start(first + i, sc.rays[i], sc.states[i]);
     std::size_t active = n;
     while (active > 0) {
-        cx.tracer->intersect(std::span<const trace::TRay>(sc.rays.data(), active), std::span<trace::Hit>(sc.hits.data(), active));
+        cx.tracer->intersect(std::span<const trace::TRay>(sc.rays.data(), active), std::span<trace::Hit>(sc.hits.data(), active), false);
         rays += active;
         if (record) record->insert(record->end(), sc.rays.begin(), sc.rays.begin() + std::ptrdiff_t(active));
         std::size_t live = 0;
