@@ -22,6 +22,7 @@
 #include "delight/atlas/atlas.h"
 #include "delight/core/parallel.h"
 #include "delight/core/random.h"
+#include "delight/core/simd.h"
 #include "delight/core/sobol.h"
 #include "delight/light/emitter_sampler.h"
 #include "delight/light/irradiance.h"
@@ -145,41 +146,60 @@ int main(int argc, char** argv) {
             }
         }
     }
-    // --- What E_d spends besides tracing: its light samples alone (Sobol point + EmitterSampler::sample).
+    // --- What E_d spends besides tracing: its light samples alone, one at a time (Sobol point +
+    // EmitterSampler::sample) and four at a time as E_d makes them (point4 + sample4).
     {
         const Sobol3 sobol;
-        std::atomic<uint64_t> count{0};
-        double acc_all = 0.0;
-        double samp_t = median_time(repeat, [&] {
-            count = 0;
-            for (std::size_t s : shapes) {
-                const atlas::TexelMap& tm = maps[s];
-                std::vector<float> acc(std::size_t(tm.size), 0.0f);
-                parallel_for(std::size_t(tm.size), 1, [&](std::size_t y0, std::size_t y1) {
-                    light::EmitterSampler::Local local;
-                    uint64_t c = 0;
-                    for (std::size_t y = y0; y < y1; ++y)
-                        for (int x = 0; x < tm.size; ++x) {
-                            std::size_t i = tm.index(x, int(y));
-                            if (tm.kind[i] != atlas::TexelKind::Inside && tm.kind[i] != atlas::TexelKind::Border) continue;
-                            lights.prepare(tm.position[i], local);
-                            Sobol3::Scramble sc = Sobol3::scramble(uint32_t(i));
-                            for (int k = 0; k < samples; ++k) {
-                                float u[2];
-                                sobol.point(uint32_t(k), sc, u, 2);
-                                light::LightSample ls = lights.sample(local, 0.5f, u[0], u[1]);
-                                acc[y] += ls.pdf > 0.0f ? ls.value.x / ls.pdf * ls.wi.z : 0.0f;
-                                ++c;
+        auto time_sampling = [&](bool four, double* checksum) {
+            std::atomic<uint64_t> count{0};
+            double t = median_time(repeat, [&] {
+                count = 0;
+                *checksum = 0.0;
+                for (std::size_t s : shapes) {
+                    const atlas::TexelMap& tm = maps[s];
+                    std::vector<float> acc(std::size_t(tm.size), 0.0f);
+                    parallel_for(std::size_t(tm.size), 1, [&](std::size_t y0, std::size_t y1) {
+                        light::EmitterSampler::Local local;
+                        uint64_t c = 0;
+                        for (std::size_t y = y0; y < y1; ++y)
+                            for (int x = 0; x < tm.size; ++x) {
+                                std::size_t i = tm.index(x, int(y));
+                                if (tm.kind[i] != atlas::TexelKind::Inside && tm.kind[i] != atlas::TexelKind::Border) continue;
+                                lights.prepare(tm.position[i], local);
+                                Sobol3::Scramble sc[4];
+                                for (uint32_t l = 0; l < 4; ++l) sc[l] = Sobol3::scramble(uint32_t(i) * 4 + l);
+                                if (!four) {
+                                    for (int k = 0; k < samples; ++k) {
+                                        float u[2];
+                                        sobol.point(uint32_t(k / 4), sc[k % 4], u, 2);
+                                        light::LightSample ls = lights.sample(local, 0.5f, u[0], u[1]);
+                                        acc[y] += ls.pdf > 0.0f ? ls.value.x / ls.pdf * ls.wi.z : 0.0f;
+                                    }
+                                } else {
+                                    const Sobol3::Scramble4 s4 = Sobol3::pack(sc[0], sc[1], sc[2], sc[3]);
+                                    for (int k = 0; k < samples; k += 4) {
+                                        simd::v4f u[2];
+                                        sobol.point4(simd::v4u{} + uint32_t(k / 4), s4, u, 2);
+                                        light::EmitterSampler::Sample4 ls;
+                                        lights.sample4(local, simd::v4f{} + 0.5f, u[0], u[1], ls);
+                                        const simd::v4f v = ls.vr / simd::select(ls.pdf > 0.0f, ls.pdf, simd::v4f{} + 1.0f) * ls.wz;
+                                        acc[y] += simd::hsum(simd::select(ls.pdf > 0.0f, v, simd::v4f{}));
+                                    }
+                                }
+                                c += uint64_t(samples);
                             }
-                        }
-                    count += c;
-                });
-                for (float a : acc) acc_all += a;
-            }
-        });
-        std::printf("E_d sampling alone (prepare + Sobol point + EmitterSampler::sample, no rays): %.1f ns per sample "
-                    "per thread (checksum %.3g)\n",
-                    samp_t / double(count) * 1e9 * double(std::thread::hardware_concurrency()), acc_all);
+                        count += c;
+                    });
+                    for (float a : acc) *checksum += a;
+                }
+            });
+            return t / double(count) * 1e9 * double(std::thread::hardware_concurrency());
+        };
+        double sum1 = 0.0, sum4 = 0.0;
+        const double one = time_sampling(false, &sum1), four = time_sampling(true, &sum4);
+        std::printf("E_d sampling alone (prepare + Sobol point + light sample, no rays), ns per sample per thread: one at a time "
+                    "%.1f, four at a time %.1f (checksums %.6g, %.6g)\n",
+                    one, four, sum1, sum4);
     }
     std::vector<uint8_t> occ(shadow.size());
     double single_t = median_time(repeat, [&] {
