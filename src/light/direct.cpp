@@ -1,5 +1,6 @@
 // Direct irradiance per texel by next-event estimation, with adaptive, low-discrepancy sampling.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <span>
@@ -26,6 +27,7 @@ struct Pilot {
     float beta = 0.0f;              ///< the control variate's coefficient
     float var = 0.0f, mean = 0.0f;  ///< per-sample variance and mean of the luminance
     uint32_t rays = 0;
+    bool dark = false;              ///< no light reaches the texel's hemisphere: E_d = 0, no samples
 };
 
 }  // namespace
@@ -65,16 +67,16 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
         t.origin = trace::Tracer::offset_origin(t.p, t.ng, t.ng);
         return t;
     };
-    // Traces points [j0, j1) of replicates [r0, r1) of texel tx (r = R: the pilot's own sequence)
-    // as one Embree stream (every ray leaves p on the side of ng, so they share an origin; the
-    // stream without Embree's "coherent" flag: faster on cbox, 15.7 vs 14.6 Mrays/s, and on a
-    // 250k-triangle terrain, 10.6 vs 7.6, `bench_irradiance`), and
-    // calls f(r, visible, f, g) per sample: its replicate, whether nothing was in the way, its
-    // unoccluded value f and the part g of it that `unoccluded` integrates (the control variate).
-    // Samples are made four at a time: four replicates of one point index, or four consecutive
-    // points of one replicate (the pilot); each replicate still sees its points in order.
-    auto trace_points = [&](const Texel& tx, const EmitterSampler::Local& local, int r0, int r1, uint32_t j0,
-                            uint32_t j1, auto&& f) {
+    // Traces points [j0, j1) of every replicate of texel tx, and first (with_pilot) the pilot's
+    // kPilot points (replicate R, its own sequence), as one Embree stream (every ray leaves p on
+    // the side of ng, so they share an origin; the stream without Embree's "coherent" flag:
+    // faster on cbox, 15.7 vs 14.6 Mrays/s, and on a 250k-triangle terrain, 10.6 vs 7.6,
+    // `bench_irradiance`), and calls f(r, visible, f, g) per sample: its replicate, whether
+    // nothing was in the way, its unoccluded value f and the part g of it that `unoccluded`
+    // integrates (the control variate). Samples are made four at a time: four replicates of one
+    // point index, or four consecutive points of the pilot; each replicate sees its points in order.
+    auto trace_points = [&](const Texel& tx, const EmitterSampler::Local& local, bool with_pilot, uint32_t j0, uint32_t j1,
+                            auto&& f) {
         using namespace simd;
         const detail::ReplicatePoints &seq_light = tx.seq_light, &seq_env = tx.seq_env;
         thread_local std::vector<trace::TRay> rays;
@@ -132,14 +134,11 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                 }
             }
         };
-        if ((r1 - r0) % 4 == 0) {
-            for (uint32_t j = j0; j < j1; ++j)
-                for (int r = r0; r < r1; r += 4) group(v4u{} + j, {r, r + 1, r + 2, r + 3}, v4i{} - 1);
-        } else {
-            for (int r = r0; r < r1; ++r)
-                for (uint32_t j = j0; j < j1; j += 4)
-                    group(v4u{j, j + 1, j + 2, j + 3}, {r, r, r, r}, v4i{0, 1, 2, 3} < int(j1 - j));
-        }
+        static_assert(R % 4 == 0);
+        if (with_pilot)
+            for (uint32_t j = 0; j < kPilot; j += 4) group(v4u{j, j + 1, j + 2, j + 3}, {R, R, R, R}, v4i{0, 1, 2, 3} < int(kPilot - j));
+        for (uint32_t j = j0; j < j1; ++j)
+            for (int r = 0; r < R; r += 4) group(v4u{} + j, {r, r + 1, r + 2, r + 3}, v4i{} - 1);
         hit.resize(rays.size());
         if (!rays.empty()) tracer.occluded(std::span<const trace::TRay>(rays), std::span<uint8_t>(hit), false);
         static const Vec3d zero{0, 0, 0};
@@ -148,7 +147,8 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
     };
 
     // Pass 1, per texel: the control variate's mean A (closed form) and coefficient β (from its
-    // own pilot of kPilot points, not in the estimate), then min_per points of every replicate.
+    // own pilot of kPilot points, not in the estimate), and min_per points of every replicate, in
+    // one stream: each replicate's sums of f·V and of g are kept apart until β is known.
     std::vector<Pilot> pilot(texels.kind.size());
     detail::for_surface_texels(texels, [&](int, int, std::size_t i) {
         const Texel tx = texel(i);
@@ -163,20 +163,26 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
         if (has_lights) A += Vec3d(lights.unoccluded(local, tx.ns, tx.ng));
         if (has_env) A += Vec3d(env) * (kPi * 0.5 * (1.0 + std::clamp(double(dot(tx.ns, tx.ng)), -1.0, 1.0)));
         Pilot& pl = pilot[i];
-        double beta = 0.0;
-        if (lum(A) > 0.0) {
-            double seen = 0.0, all = 0.0;
-            pl.rays += uint32_t(trace_points(tx, local, R, R + 1, 0, kPilot, [&](int, bool visible, const Vec3d&, const Vec3d& g) {
+        // Every light integrated in closed form and none of it above the texel's hemispheres
+        // (facing away from the lights, or behind them): every sample would be worth 0.
+        if (lights.all_analytic() && !has_env && !(max_component(A) > 0.0)) {
+            pl.dark = true;
+            return;
+        }
+        double seen = 0.0, all = 0.0;  // the pilot's visible and total luminance of g
+        std::array<Vec3d, R> fv{}, gs{};
+        pl.rays += uint32_t(trace_points(tx, local, lum(A) > 0.0, 0, min_per, [&](int r, bool visible, const Vec3d& f, const Vec3d& g) {
+            if (r == R) {
                 all += lum(g);
                 if (visible) seen += lum(g);
-            }));
-            beta = all > 0.0 ? std::clamp(seen / all, 0.0, 1.0) : 0.0;
-        }
-        detail::ReplicateMeans bm;
-        pl.rays += uint32_t(trace_points(tx, local, 0, R, 0, min_per, [&](int r, bool visible, const Vec3d& f, const Vec3d& g) {
-            bm.sum[std::size_t(r)] += (visible ? f : Vec3d{0, 0, 0}) - g * beta;
+                return;
+            }
+            if (visible) fv[std::size_t(r)] += f;
+            gs[std::size_t(r)] += g;
         }));
-        for (Vec3d& v : bm.sum) v += A * (beta * double(min_per));
+        const double beta = all > 0.0 ? std::clamp(seen / all, 0.0, 1.0) : 0.0;
+        detail::ReplicateMeans bm;
+        for (int r = 0; r < R; ++r) bm.sum[std::size_t(r)] = fv[std::size_t(r)] - gs[std::size_t(r)] * beta + A * (beta * double(min_per));
         bm.per = min_per;
         const double se = bm.std_error();
         pl.sum = bm.estimate() * double(bm.n());
@@ -195,6 +201,10 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
     // texel keeps the minimum.
     detail::for_surface_texels(texels, counters, [&](int x, int y, std::size_t i, detail::Counters::Tally& tally) {
         const Pilot& pl = pilot[i];
+        if (pl.dark) {  // E_d = 0 (out is zero already)
+            tally.add(0, 0, 1, 0);
+            return;
+        }
         const detail::NeighbourPilot np = detail::neighbour_pilot(
             texels, x, y, [&](std::size_t j) { return pilot[j].var; }, [&](std::size_t j) { return pilot[j].mean; });
         const double fl = floor ? double(image::luminance(floor->rgb(x, y))) : 0.0;
@@ -207,7 +217,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
             thread_local EmitterSampler::Local local;
             if (has_lights) lights.prepare(tx.p, local);
             const double beta = pl.beta;
-            rays += trace_points(tx, local, 0, R, min_per, need, [&](int, bool visible, const Vec3d& f, const Vec3d& g) {
+            rays += trace_points(tx, local, false, min_per, need, [&](int, bool visible, const Vec3d& f, const Vec3d& g) {
                 sum += (visible ? f : Vec3d{0, 0, 0}) - g * beta;
             });
             sum += Vec3d(pl.A) * (beta * double(need - min_per) * R);

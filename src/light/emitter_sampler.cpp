@@ -169,6 +169,8 @@ EmitterSampler::EmitterSampler(const scene::Scene& scene) : m_mesh_light(scene.m
         }
     }
     m_select_pdf = m_lights.empty() ? 0.0f : 1.0f / float(m_lights.size());
+    for (const Light& l : m_lights)
+        if (l.type == Type::Area && l.count > kAnalyticTriangles) m_all_analytic = false;
 }
 
 EmitterSampler::Strategy EmitterSampler::strategy(const Triangle& t, const Vec3d& p) {

@@ -78,6 +78,58 @@ TEST(Irradiance, PointLightOverAPlaneIsICosOverR2) {
     EXPECT_GT(checked, 500);
 }
 
+TEST(Irradiance, TexelsNoLightFacesCostNoSamples) {
+    // Texels whose hemispheres no light reaches (the closed form is 0) are 0 without sampling;
+    // the others are not touched. A square light above the plane emitting upwards: all dark.
+    // A vertical quad light standing on the plane, its lower half below it, facing −y: texels in
+    // front are lit (through its upper half only), texels behind it are dark.
+    {
+        Plane p = plane_with([](scene::Scene& sc) {
+            sc.meshes.push_back(make_square_z({0, 0, 0.5f}, 0.3f, true, "light"));
+            make_area_light(sc, 1, Color{1.0f});
+        });
+        trace::Tracer tr(p.sc);
+        light::EmitterSampler lights(p.sc);
+        light::EstimatorStats st;
+        image::Image e = light::direct_irradiance(p.sc, tr, lights, 0, p.tm, light::SamplingOptions{}, &st);
+        for (float v : e.data()) ASSERT_EQ(v, 0.0f);
+        EXPECT_EQ(st.samples, 0u);
+        EXPECT_EQ(st.rays, 0u);
+        EXPECT_GT(st.texels, 500u);
+    }
+    Plane p = plane_with([](scene::Scene& sc) {
+        sc.meshes.push_back(make_quad({-0.2f, 0.5f, -0.3f}, {0.4f, 0.0f, 0.0f}, {0.0f, 0.0f, 0.6f}, "light"));  // normal −y
+        make_area_light(sc, 1, Color{1.0f});
+    });
+    trace::Tracer tr(p.sc);
+    light::EmitterSampler lights(p.sc);
+    light::EstimatorStats st;
+    image::Image e = light::direct_irradiance(p.sc, tr, lights, 0, p.tm, light::SamplingOptions{}, &st);
+    int lit = 0, dark = 0;
+    for (std::size_t i = 0; i < p.tm.kind.size(); ++i) {
+        if (p.tm.kind[i] != atlas::TexelKind::Inside) continue;
+        const float y = p.tm.position[i].y, v = e.at(int(i % 32), int(i / 32), 0);
+        if (y < 0.45f) {
+            EXPECT_GT(v, 0.0f) << "texel at y " << y;
+            ++lit;
+        } else if (y > 0.55f) {
+            EXPECT_EQ(v, 0.0f) << "texel at y " << y;
+            ++dark;
+        }
+    }
+    EXPECT_GT(lit, 300);
+    EXPECT_GT(dark, 100);
+    // No occluder: every lit texel is exact at the minimum (128 and the control variate's pilot
+    // of 8), every dark one took none.
+    uint64_t zero = 0;
+    for (std::size_t i = 0; i < p.tm.kind.size(); ++i)
+        if ((p.tm.kind[i] == atlas::TexelKind::Inside || p.tm.kind[i] == atlas::TexelKind::Border) &&
+            e.at(int(i % 32), int(i / 32), 0) == 0.0f)
+            ++zero;
+    EXPECT_GT(zero, 100u);
+    EXPECT_EQ(st.samples, (st.texels - zero) * (128u + 8u));
+}
+
 TEST(Irradiance, PointLightInsideAClosedBox) {
     scene::Scene sc;
     sc.meshes.push_back(make_quad({-1, -1, -1}, {2, 0, 0}, {0, 2, 0}, "floor"));  // normal +z, inside a box

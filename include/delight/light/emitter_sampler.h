@@ -89,6 +89,9 @@ public:
     const Color& environment() const { return m_environment; }
     /// True when the scene has a constant emitter.
     bool has_environment() const { return m_has_environment; }
+    /// True when `unoccluded` integrates every light `sample` draws from (each sample is marked
+    /// `analytic`): where it is 0, every sample is worth 0 too.
+    bool all_analytic() const { return m_all_analytic; }
 
 private:
     struct Triangle {
@@ -132,6 +135,7 @@ private:
     float m_select_pdf = 0;          // uniform choice among lights
     Color m_environment{0.f};
     bool m_has_environment = false;
+    bool m_all_analytic = true;
 };
 
 }  // namespace delight::light
