@@ -1,6 +1,7 @@
 // Light tracer throughput (rays/s, photons/s) against plain closest-hit tracing of the very same
 // rays in the same run: the rays the light tracer traced are recorded in a separate run, then
-// traced again through Tracer::intersect, batched (streams) and one at a time.
+// traced again through Tracer::intersect, batched (streams; full or cheap hit records) and one at
+// a time (cheap records); the ratio is against the fastest.
 //   build/bench/bench_light [--photons N] [--size S] [--repeat R] [--cbox PATH] [--only-wavefront]
 #include <algorithm>
 #include <chrono>
@@ -157,32 +158,35 @@ int main(int argc, char** argv) {
     constexpr std::size_t kChunk = 1 << 14;
     const std::size_t chunks = (rays.size() + kChunk - 1) / kChunk;
     tbb::enumerable_thread_specific<std::vector<trace::Hit>> hits_tls([] { return std::vector<trace::Hit>(kChunk); });
-    std::vector<double> batched, single;
+    std::vector<double> batched, cheap, single;
     for (int r = 0; r < repeat; ++r) {
+        for (bool full : {true, false}) {
+            auto t0 = Clock::now();
+            parallel_for(chunks, 1, [&](std::size_t b, std::size_t e) {
+                std::vector<trace::Hit>& hits = hits_tls.local();
+                for (std::size_t c = b; c < e; ++c) {
+                    std::size_t lo = c * kChunk, n = std::min(kChunk, rays.size() - lo);
+                    tracer.intersect(std::span<const trace::TRay>(rays.data() + lo, n), std::span<trace::Hit>(hits.data(), n), full);
+                }
+            });
+            (full ? batched : cheap).push_back(double(rays.size()) / seconds_since(t0));
+        }
         auto t0 = Clock::now();
-        parallel_for(chunks, 1, [&](std::size_t b, std::size_t e) {
-            std::vector<trace::Hit>& hits = hits_tls.local();
-            for (std::size_t c = b; c < e; ++c) {
-                std::size_t lo = c * kChunk, n = std::min(kChunk, rays.size() - lo);
-                tracer.intersect(std::span<const trace::TRay>(rays.data() + lo, n), std::span<trace::Hit>(hits.data(), n));
-            }
-        });
-        batched.push_back(double(rays.size()) / seconds_since(t0));
-        t0 = Clock::now();
         std::vector<uint32_t> sink(chunks, 0);  // keeps the single hits alive
         parallel_for(chunks, 1, [&](std::size_t b, std::size_t e) {
             for (std::size_t c = b; c < e; ++c) {
                 std::size_t lo = c * kChunk, n = std::min(kChunk, rays.size() - lo);
                 uint32_t s = 0;
-                for (std::size_t i = 0; i < n; ++i) s += tracer.intersect(rays[lo + i]).triangle;
+                for (std::size_t i = 0; i < n; ++i) s += tracer.intersect(rays[lo + i], false).triangle;
                 sink[c] = s;
             }
         });
         single.push_back(double(rays.size()) / seconds_since(t0));
     }
-    double rb = median(batched), rsgl = median(single), best = std::max(rb, rsgl);
-    std::printf("plain Tracer::intersect, same rays: batched %.2f Mrays/s, single %.2f Mrays/s (median of %d)\n", rb * 1e-6,
-                rsgl * 1e-6, repeat);
+    double rb = median(batched), rc = median(cheap), rsgl = median(single), best = std::max({rb, rc, rsgl});
+    std::printf("plain Tracer::intersect, same rays: batched %.2f Mrays/s (full hit records), %.2f (cheap records: shape, "
+                "triangle, barycentrics, ng, as the light tracer takes them), single (cheap) %.2f Mrays/s (median of %d)\n",
+                rb * 1e-6, rc * 1e-6, rsgl * 1e-6, repeat);
     std::printf("ratio light tracer / best plain: wavefront %.3f, one-by-one %.3f\n", lt_rays_s[1] / best, lt_rays_s[0] / best);
     return 0;
 }
