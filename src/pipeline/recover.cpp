@@ -1,6 +1,7 @@
 #include "delight/pipeline/recover.h"
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 
 #include <fmt/format.h>
@@ -136,6 +137,12 @@ void prepare_output(const std::string& out, bool force) {
 }
 
 RecoverResult recover(const RecoverOptions& o) {
+    // Options that only the solver reads, checked before anything is loaded or written.
+    if (!(o.solve.albedo_max > 0.0f) || !std::isfinite(o.solve.albedo_max))
+        throw Error(ErrorKind::Usage, fmt::format("--albedo-max must be a positive number, got {}", o.solve.albedo_max));
+    if (!(o.solve.indirect_smoothing >= 0.0f) || !std::isfinite(o.solve.indirect_smoothing))
+        throw Error(ErrorKind::Usage, fmt::format("--indirect-smoothing must be 0 or a positive number of texels, got {}",
+                                                  o.solve.indirect_smoothing));
     RecoverResult result;
     auto t_all = Clock::now();
     auto t0 = Clock::now();
@@ -202,7 +209,7 @@ RecoverResult recover(const RecoverOptions& o) {
                       {"texture_range", {o.atlas.min_size, o.atlas.max_size}}, {"padding", o.atlas.padding},
                       {"reject_mixed", o.bake.reject_mixed},  {"noise_budget", o.solve.noise_budget},
                       {"irradiance_noise", o.solve.direct_sampling.target_noise},
-                      {"indirect_smoothing", o.solve.indirect_smoothing}, {"direct_samples", o.solve.direct_sampling.max_samples},
+                      {"indirect_smoothing", o.solve.indirect_smoothing}, {"albedo_max", o.solve.albedo_max}, {"direct_samples", o.solve.direct_sampling.max_samples},
                       {"gather_samples", o.solve.gather_sampling.max_samples}};
     rep["captures"] = nlohmann::json::array();
     for (const auto& c : in.captures) rep["captures"].push_back({{"sensor", c.name}, {"file", fs::absolute(c.file).string()}, {"masked_pixels", c.masked}});

@@ -47,8 +47,9 @@ bool on_surface(const ShapeData& s, std::size_t i) {
     return k == atlas::TexelKind::Inside || k == atlas::TexelKind::Border;
 }
 
-/// ρ from (2) on observed texels, clamped by raising E_i (which is updated); the rest inpainted.
-void albedo_from(ShapeData& s) {
+/// ρ from (2) on observed texels, at most rho_max (clamped by raising E_i, which is updated); the
+/// rest inpainted.
+void albedo_from(ShapeData& s, float rho_max) {
     const int n = s.texels.size;
     s.albedo = image::Image(n, n, 3);
     std::vector<uint8_t> known(std::size_t(n) * n, 0);
@@ -62,14 +63,14 @@ void albedo_from(ShapeData& s) {
             if (E > 0.0f) {
                 rho[c] = kPiF * L[c] / E;
                 any = true;
-                if (rho[c] > 1.0f) {  // raise this channel's E_i until ρ = 1
-                    Ei[c] = std::max(0.0f, kPiF * L[c] - Ed[c]);
-                    rho[c] = 1.0f;
+                if (rho[c] > rho_max) {  // raise this channel's E_i until ρ = rho_max
+                    Ei[c] = std::max(0.0f, kPiF * L[c] / rho_max - Ed[c]);
+                    rho[c] = rho_max;
                 }
             } else {
                 rho[c] = L[c] > 0.0f ? 1.0f : 0.0f;  // light but no irradiance: an estimate failed; cap
             }
-            rho[c] = std::clamp(rho[c], 0.0f, 1.0f);
+            rho[c] = std::clamp(rho[c], 0.0f, rho_max);
         }
         if (!any) continue;  // no light reaches it at all: a hole for the albedo
         s.indirect.set_rgb(x, y, Ei);
@@ -80,7 +81,7 @@ void albedo_from(ShapeData& s) {
     // reads are inpainted; the rest of the gutter gets its nearest values.
     const std::vector<uint8_t> needed = atlas::lookup_texels(s.texels);
     image::inpaint(s.albedo, known, 3.0, &needed);
-    for (float& v : s.albedo.data()) v = std::clamp(v, 0.0f, 1.0f);
+    for (float& v : s.albedo.data()) v = std::clamp(v, 0.0f, rho_max);
 }
 
 /// Relative error of the rendered radiance ρ/π (E_d + E_i) against the observed one.
@@ -273,6 +274,8 @@ std::vector<uint8_t> fences(const ShapeData& s, const std::vector<float>& err) {
 SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::vector<ShapeData>& shapes, const SolveOptions& o,
                   const std::function<void(const IterationStats&)>& observer) {
     SolveReport rep;
+    if (!(o.albedo_max > 0.0f) || !std::isfinite(o.albedo_max))
+        throw Error(ErrorKind::Usage, fmt::format("--albedo-max must be a positive number, got {}", o.albedo_max));
     auto t_start = Clock::now();
     light::EmitterSampler lights(scene);
     for (auto& s : shapes) {
@@ -326,7 +329,7 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
         ErrorFigures ef;
         for (auto& s : shapes) {
             if (!s.solved) continue;
-            albedo_from(s);
+            albedo_from(s, o.albedo_max);
             ErrorFigures e = error_map(s, nullptr);
             ef.mean = std::max(ef.mean, e.mean);
             ef.max = std::max(ef.max, e.max);
@@ -339,7 +342,7 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
         // First guess (METHOD steps 6-7), then iterations.
         first_guess(shapes, o.first_guess_share);
         for (auto& s : shapes)
-            if (s.solved) albedo_from(s);
+            if (s.solved) albedo_from(s, o.albedo_max);
         for (int k = 0; k < o.iterations; ++k) {
             auto t0 = Clock::now();
             std::vector<image::Image> before;
@@ -365,7 +368,7 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
                     ErrorFigures e = error_map(s, nullptr);
                     ef.mean = std::max(ef.mean, e.mean);
                     ef.max = std::max(ef.max, e.max);
-                    albedo_from(s);
+                    albedo_from(s, o.albedo_max);
                 }
             } else {
                 // The paper: light tracing with ρ_k, error map, quartile fences, E_i correction.
@@ -394,7 +397,7 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
                         Color ei = s.indirect.rgb(x, y) + s.albedo.rgb(x, y) * err.rgb(x, y) * float(alpha * (1.0 / kPi));
                         s.indirect.set_rgb(x, y, vmax(ei, Color{0.0f}));
                     }
-                    albedo_from(s);
+                    albedo_from(s, o.albedo_max);
                 }
             }
             it.mean_rel_error = ef.mean;

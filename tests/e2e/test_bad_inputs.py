@@ -1,5 +1,6 @@
 """Every scene in tests/data/bad/ must fail `delight info` with exit code 2 and exactly one line
-on stderr, "FILE:LINE:COL: message" (FILE being the file that holds the mistake)."""
+on stderr, "FILE:LINE:COL: message" (FILE being the file that holds the mistake); out-of-range
+recover options fail with one line and write nothing."""
 import os
 import re
 import subprocess
@@ -30,6 +31,24 @@ class BadInputs(unittest.TestCase):
                 self.assertEqual(Path(m["file"]).resolve(), expected.resolve(), lines[0])
                 self.assertGreater(int(m["line"]), 0, lines[0])
                 self.assertGreater(int(m["col"]), 0, lines[0])
+
+    def test_bad_solver_options(self):
+        # Out-of-range recover options: one line naming the option, a non-zero exit code, and
+        # nothing written (the check comes before the inputs are read or the output made).
+        root = Path(__file__).resolve().parent.parent.parent
+        scene = root / "datasets" / "cbox" / "scene.xml"
+        for option, value in (("--albedo-max", "0"), ("--albedo-max", "-1"), ("--albedo-max", "nan"),
+                              ("--indirect-smoothing", "-2")):
+            with self.subTest(option=option, value=value):
+                out = Path(os.environ.get("TMPDIR", "/tmp")) / f"delight-bad-option-{os.getpid()}"
+                proc = subprocess.run([os.environ["DELIGHT_BIN"], "recover", str(scene), "--images",
+                                       str(scene.parent / "views"), "-o", str(out), f"{option}={value}"],
+                                      capture_output=True, text=True, timeout=120)
+                self.assertNotEqual(proc.returncode, 0, proc.stderr)
+                lines = proc.stderr.splitlines()
+                self.assertEqual(len(lines), 1, f"expected one line on stderr, got {lines!r}")
+                self.assertIn(option, lines[0])
+                self.assertFalse(out.exists(), f"{out} was created")
 
 
 if __name__ == "__main__":

@@ -4,9 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <memory>
 
 #include "delight/bake/bake.h"
+#include "delight/core/random.h"
 #include "delight/render/render.h"
 #include "delight/solve/solve.h"
 #include "test_render_scenes.h"
@@ -167,4 +169,62 @@ TEST(Solve, PaperLoopRunsAsWritten) {
         EXPECT_GT(it.rho_change, 0.0);
     }
     EXPECT_TRUE(std::isfinite(e.mean_abs));
+}
+
+TEST(Solve, AlbedoMaxRemovesTheClampBiasOfBrightSurfaces) {
+    // A plane of albedo 0.96 under a point light (E_d exact, no E_i), seen by one camera whose
+    // pixels carry 8 % multiplicative noise (Box–Muller, seeded): ρ = πL/E per texel is noisy
+    // around 0.96 (the bake averages a few pixels per texel). Clamped at
+    // 1 (the default) the noise is cut on one side and the mean falls; with albedo_max = 2 it
+    // stays unbiased.
+    scene::Scene sc;
+    sc.meshes.push_back(make_square_z({0, 0, 0}, 1.0f, true, "plane"));
+    sc.meshes[0].bsdf = add_diffuse(sc, Color{0.96f});
+    add_point_light(sc, {0.1, 0.2, 1.5}, Color{4.0f});
+    sc.sensors.push_back(make_sensor({0, 0, 2.2}, {0, 0, 0}, {0, 1, 0}, 60, 160, 160, 64));
+    trace::Tracer tr(sc);
+    render::RenderResult r = render::render_view(sc, tr, 0, {.max_depth = -1, .seed = 5});
+    bake::Capture cap;
+    cap.sensor = 0;
+    cap.name = "0";
+    cap.image = r.mean;
+    Pcg32 rng(17);
+    for (float& v : cap.image.data()) {
+        const float g = std::sqrt(-2.0f * std::log(std::max(rng.next_float(), 1e-7f))) * std::cos(6.2831853f * rng.next_float());
+        v *= 1.0f + 0.08f * g;
+    }
+    cap.valid.assign(std::size_t(cap.image.width()) * cap.image.height(), 1);
+    std::vector<bake::Capture> caps{cap};
+    std::vector<bake::PixelOwners> owners{bake::pixel_owners(sc, tr, 0, 0.9f)};
+    auto bias_with = [&](float albedo_max) {
+        std::vector<solve::ShapeData> shapes(1);
+        solve::ShapeData& sd = shapes[0];
+        sd.shape = 0;
+        sd.atlas = atlas::build_atlas(sc.meshes[0], 64, atlas::AtlasOptions{});
+        sd.texels = atlas::build_texel_map(sc.meshes[0], sd.atlas, 2);
+        sd.observed = bake::bake_radiance(sc, tr, 0, sd.atlas, sd.texels, caps, owners, bake::BakeOptions{});
+        solve::SolveOptions o;
+        o.solver = solve::Solver::Gather;
+        o.albedo_max = albedo_max;
+        o.seed = 3;
+        solve::solve(sc, tr, shapes, o);
+        double sum = 0;
+        std::size_t n = 0, over = 0;
+        for (std::size_t i = 0; i < sd.observed.state.size(); ++i) {
+            if (sd.observed.state[i] != bake::TexelState::Observed || sd.texels.kind[i] != atlas::TexelKind::Inside) continue;
+            const float got = sd.albedo.at(int(i % 64), int(i / 64), 1);
+            sum += got / 0.96 - 1.0;
+            over += got > 1.0f;
+            ++n;
+        }
+        EXPECT_GT(n, 3000u);
+        fprintf(stderr, "albedo_max %.1f: bias %+.3f %% over %zu texels, %zu above 1\n", albedo_max, 100.0 * sum / double(n), n, over);
+        return sum / double(n);
+    };
+    // Expected with a texel noise of ~4 % (16 % of the texels above 1): clamping costs
+    // σ·(φ(z) − z·(1 − Φ(z))) / 0.96 ≈ 0.35 %, z = 1; measured −0.37 % clamped, −0.04 % free.
+    const double clamped = bias_with(1.0f), free = bias_with(2.0f);
+    EXPECT_LT(clamped, -0.002);
+    EXPECT_LT(std::abs(free), 0.002);
+    EXPECT_LT(clamped, free - 0.002);
 }

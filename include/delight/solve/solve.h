@@ -57,6 +57,11 @@ struct SolveOptions {
     /// fixed-point: there it moved the (pre-existing) offset of that solver from +0.49 % to
     /// +0.75 %, not yet understood.
     float indirect_smoothing = 3.0f;
+    /// Largest albedo written (per channel). 1 keeps every texel physically valid, but clamps the
+    /// noise of bright surfaces from one side: on datasets/cbox the boxes' blue channel (true
+    /// 0.9) has 3–5 % of its texels at 1 and is biased −0.7 … −0.9 % by it, the channels far
+    /// from 1 by −0.1 %. A larger value (e.g. 2) leaves the estimate unbiased and noisier.
+    float albedo_max = 1.0f;
     /// …with σ at most this share κ of the harmonic mean distance to the surfaces the gather hit
     /// (Ward's R: E_i bends near other surfaces).
     double smoothing_reach = 0.1;
