@@ -303,7 +303,13 @@ LightTracerResult trace_light(const scene::Scene& scene, const trace::Tracer& tr
     std::vector<int64_t> total(slots, 0);
 
     const std::size_t threads = std::size_t(std::max(1, tbb::this_task_arena::max_concurrency()));
-    const bool per_thread = double(slots) * 8.0 * double(threads) <= double(options.memory_budget);
+    // Per-thread accumulators while each is small enough that its random deposits mostly hit the
+    // caches; beyond kBinnedFrom the binned path below is faster (it writes each deposit twice, but
+    // in order): bench_light, 10M photons, wavefront, cbox: 256² textures (22 MB a thread) 6.52 vs
+    // 6.32 Mrays/s binned; 1024² (350 MB) 5.50 vs 5.84; 2M photons 5.73 vs 5.96 at 512², 4.11 vs
+    // 5.01 at 1024² (there the zeroing and merging of the big arrays weigh more).
+    constexpr double kBinnedFrom = 64.0 * (1 << 20);
+    const bool per_thread = double(slots) * 8.0 * double(threads) <= double(options.memory_budget) && double(slots) * 8.0 <= kBinnedFrom;
     if (per_thread) {
         // Per-thread accumulators, merged once: cheapest when they fit.
         tbb::enumerable_thread_specific<std::vector<int64_t>> acc([&] { return std::vector<int64_t>(slots, 0); });
@@ -318,10 +324,11 @@ LightTracerResult trace_light(const scene::Scene& scene, const trace::Tracer& tr
                 for (std::size_t i = b; i < e; ++i) total[i] = add_saturating(total[i], a[i]);
         });
     } else {
-        // Chunked low-memory path: too many texels for one accumulator per thread (texels × 48
-        // bytes each), so each work item of a chunk lists its deposits by slot stripe, and the
-        // stripes are then added into the one accumulator in parallel. Same integers, same bytes;
-        // slower, as every deposit goes through memory twice.
+        // Binned path (also the low-memory one: no accumulator per thread, texels × 48 bytes
+        // each): each work item of a chunk lists its deposits by slot stripe, and the stripes are
+        // then added into the one accumulator in parallel. Same integers, same bytes; every
+        // deposit goes through memory twice, but in order, where the per-thread path's random
+        // deposits into big arrays wait on memory.
         const uint64_t chunk = std::max<uint64_t>(1, 4 * threads);
         const uint64_t stripe_slots = std::max<uint64_t>(1, (slots + kStripes - 1) / kStripes);
         std::vector<std::vector<Record>> lists(std::size_t(chunk) * kStripes);
