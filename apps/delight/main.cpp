@@ -127,6 +127,7 @@ struct RenderArgs {
     int spp = 0, max_depth = -2;
     uint64_t seed = 0;
     bool variance = false;
+    CLI::Option* spp_option = nullptr;  // to tell --spp given from the scene's default
 };
 
 bool has_exr_ext(const std::string& p) {
@@ -136,6 +137,8 @@ bool has_exr_ext(const std::string& p) {
 }
 
 int cmd_render(const RenderArgs& a, const Common& c) {
+    if (a.spp_option && a.spp_option->count() > 0 && a.spp < 1)
+        throw Error(ErrorKind::Usage, fmt::format("--spp must be at least 1, got {}", a.spp));
     scene::Scene s = scene::load_scene(a.scene, load_options(c));
     if (s.sensors.empty()) throw Error(ErrorKind::Input, Location{s.path}, "the scene has no sensor to render");
     s.require_diffuse();
@@ -179,6 +182,8 @@ struct JobArgs {
     std::vector<std::string> image_overrides;  // ID=FILE
     std::string texture_range, fusion = "mean", hole_fill = "inpaint", solver = "gather", fixed_point_source = "gather";
     bool no_mixed_rejection = false;
+    double photons = 0.0;                   // --photons as given
+    CLI::Option* photons_option = nullptr;  // set where the command has --photons
 };
 
 
@@ -205,8 +210,7 @@ void add_job_options(CLI::App* cmd, JobArgs& a, bool solving) {
     cmd->add_option("--solver", a.solver, "gather (one pass, default), fixed-point or paper");
     cmd->add_option("--iterations", o.solve.iterations, "paper / fixed-point: most iterations (default 5)");
     cmd->add_option("--tolerance", o.solve.tolerance, "Stop below this (paper: max relative L error; fixed-point: albedo change)");
-    cmd->add_option_function<double>(
-        "--photons", [&o](double v) { o.solve.photons = uint64_t(std::max(1.0, v)); }, "Light paths per light-tracing pass (default 1e8)");
+    a.photons_option = cmd->add_option("--photons", a.photons, "Light paths per light-tracing pass (default 1e8)");
     cmd->add_option("--seed", o.solve.seed, "Random seed (same seed, same result at any thread count)");
     cmd->add_option("--alpha", o.solve.alpha0, "paper: first correction step alpha_0 (default 2)");
     cmd->add_flag("!--no-outlier-fences", o.solve.outlier_fences, "paper: do not exclude quartile outliers from the correction");
@@ -251,6 +255,27 @@ void finish_job_options(JobArgs& a, const Common& c) {
     else if (a.hole_fill == "none") o.bake.hole_fill = bake::HoleFill::None;
     else throw Error(ErrorKind::Usage, fmt::format("--hole-fill must be inpaint or none, got '{}'", a.hole_fill));
     o.bake.reject_mixed = !a.no_mixed_rejection;
+    // Numbers out of range: one line naming the option, before anything is read or written.
+    auto need = [](bool ok, const char* option, const char* what, auto value) {
+        if (!ok) throw Error(ErrorKind::Usage, fmt::format("{} must be {}, got {}", option, what, value));
+    };
+    const int ts = o.atlas.texture_size;
+    need(ts == 0 || (ts >= 8 && ts <= 32768), "--texture-size", "0 (adaptive) or from 8 to 32768", ts);
+    need(o.atlas.padding >= 0 && o.atlas.padding <= 64, "--padding", "from 0 to 64 texels", o.atlas.padding);
+    need(o.atlas.max_chart_area >= 0.0f, "--max-chart-area", "0 (automatic) or a positive area", o.atlas.max_chart_area);
+    need(o.atlas.max_cost > 0.0f, "--chart-max-cost", "positive", o.atlas.max_cost);
+    need(o.atlas.max_iterations >= 1, "--chart-iterations", "at least 1", o.atlas.max_iterations);
+    need(o.bake.median_radius >= 0, "--median-filter", "0 (off) or a radius in texels", o.bake.median_radius);
+    need(o.solve.iterations >= 1, "--iterations", "at least 1", o.solve.iterations);
+    need(o.solve.tolerance >= 0.0, "--tolerance", "0 or positive", o.solve.tolerance);
+    need(o.solve.alpha0 > 0.0, "--alpha", "positive", o.solve.alpha0);
+    need(o.solve.gather_sampling.max_samples >= 1, "--gather-samples", "at least 1", o.solve.gather_sampling.max_samples);
+    need(o.solve.direct_sampling.max_samples >= 1, "--direct-samples", "at least 1", o.solve.direct_sampling.max_samples);
+    need(o.solve.noise_budget >= 0.0, "--noise-budget", "0 (off) or positive", o.solve.noise_budget);
+    if (a.photons_option && a.photons_option->count() > 0) {
+        need(a.photons >= 1.0 && a.photons <= 1e15, "--photons", "a number of light paths from 1 to 1e15", a.photons);
+        o.solve.photons = uint64_t(a.photons);
+    }
     o.solve.solver = solve::parse_solver(a.solver);
     if (!(o.solve.direct_sampling.target_noise > 0.0f && o.solve.direct_sampling.target_noise < 1.0f))
         throw Error(ErrorKind::Usage, fmt::format("--irradiance-noise must lie in (0, 1), got {}", o.solve.direct_sampling.target_noise));
@@ -306,7 +331,7 @@ int main(int argc, char** argv) {
     rend->add_option("scene", ra.scene, "Mitsuba 3 scene file")->required();
     rend->add_option("-o,--output", ra.out, "OUT.exr (one sensor) or a folder (one EXR per sensor)")->required();
     rend->add_option("--sensor", ra.sensor, "Sensor id or 0-based index (default: all, or 0 for a .exr output)");
-    rend->add_option("--spp", ra.spp, "Samples per pixel (default: the scene's sampler)");
+    ra.spp_option = rend->add_option("--spp", ra.spp, "Samples per pixel (default: the scene's sampler)");
     rend->add_option("--max-depth", ra.max_depth, "Longest path, Mitsuba's meaning (default: the scene's integrator)");
     rend->add_option("--seed", ra.seed, "Random seed (same seed, same bytes)");
     rend->add_flag("--variance", ra.variance, "Also write <name>_variance.exr (variance of each pixel's mean)");
@@ -363,6 +388,7 @@ int main(int argc, char** argv) {
     const char* force = std::getenv("DELIGHT_PROGRESS");
     progress::enable(!common.quiet && (force ? std::string(force) == "1" : isatty(STDERR_FILENO) != 0));
     try {
+        if (common.threads < 0) throw Error(ErrorKind::Usage, fmt::format("--threads must be 0 (all cores) or more, got {}", common.threads));
         ThreadLimit limit(common.threads);
         if (*info) return cmd_info(info_scene, common);
         if (*rend) return cmd_render(ra, common);

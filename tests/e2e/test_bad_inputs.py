@@ -38,7 +38,10 @@ class BadInputs(unittest.TestCase):
         root = Path(__file__).resolve().parent.parent.parent
         scene = root / "datasets" / "cbox" / "scene.xml"
         for option, value in (("--albedo-max", "0"), ("--albedo-max", "-1"), ("--albedo-max", "nan"),
-                              ("--indirect-smoothing", "-2")):
+                              ("--indirect-smoothing", "-2"), ("--noise-budget", "-1"), ("--gather-samples", "0"),
+                              ("--direct-samples", "-5"), ("--iterations", "0"), ("--photons", "0"),
+                              ("--photons", "-1"), ("--texture-size", "-3"), ("--texture-size", "4"),
+                              ("--alpha", "-1"), ("--padding", "-1"), ("--threads", "-4"), ("--tolerance", "-1")):
             with self.subTest(option=option, value=value):
                 out = Path(os.environ.get("TMPDIR", "/tmp")) / f"delight-bad-option-{os.getpid()}"
                 proc = subprocess.run([os.environ["DELIGHT_BIN"], "recover", str(scene), "--images",
@@ -48,6 +51,19 @@ class BadInputs(unittest.TestCase):
                 lines = proc.stderr.splitlines()
                 self.assertEqual(len(lines), 1, f"expected one line on stderr, got {lines!r}")
                 self.assertIn(option, lines[0])
+                self.assertFalse(out.exists(), f"{out} was created")
+
+    def test_bad_render_spp(self):
+        root = Path(__file__).resolve().parent.parent.parent
+        out = Path(os.environ.get("TMPDIR", "/tmp")) / f"delight-bad-spp-{os.getpid()}.exr"
+        for value in ("0", "-3"):
+            with self.subTest(value=value):
+                proc = subprocess.run([os.environ["DELIGHT_BIN"], "render", str(root / "datasets" / "cbox" / "scene.xml"),
+                                       "-o", str(out), "--spp", value], capture_output=True, text=True, timeout=120)
+                self.assertNotEqual(proc.returncode, 0, proc.stderr)
+                lines = proc.stderr.splitlines()
+                self.assertEqual(len(lines), 1, f"expected one line on stderr, got {lines!r}")
+                self.assertIn("--spp", lines[0])
                 self.assertFalse(out.exists(), f"{out} was created")
 
 
