@@ -88,10 +88,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
         owner.clear();
         // One group: lane l is point idx[l] of replicate rep[l] (lanes with active[l] = 0 are not used).
         auto group = [&](v4u idx, const int (&rep)[4], v4i active) {
-            auto pack = [&](const detail::ReplicatePoints& seq) {
-                return Sobol3::pack(seq.scramble[std::size_t(rep[0])], seq.scramble[std::size_t(rep[1])],
-                                    seq.scramble[std::size_t(rep[2])], seq.scramble[std::size_t(rep[3])]);
-            };
+            auto pack = [&](const detail::ReplicatePoints& seq) { return seq.pack(rep[0], rep[1], rep[2], rep[3]); };
             if (has_lights) {
                 v4f u[3];
                 // One light: its point takes the first two (best stratified) dimensions.

@@ -76,9 +76,7 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
         // Four replicates at a time: their point j, cosine-distributed, in the world.
         static_assert(R % 4 == 0);
         Sobol3::Scramble4 scr[R / 4];
-        for (int g = 0; g < R / 4; ++g)
-            scr[g] = Sobol3::pack(seq.scramble[std::size_t(4 * g)], seq.scramble[std::size_t(4 * g + 1)],
-                                  seq.scramble[std::size_t(4 * g + 2)], seq.scramble[std::size_t(4 * g + 3)]);
+        for (int g = 0; g < R / 4; ++g) scr[g] = seq.pack(4 * g, 4 * g + 1, 4 * g + 2, 4 * g + 3);
         for (uint32_t j = j0; j < j1; ++j)
             for (int g = 0; g < R / 4; ++g) {
                 using namespace simd;

@@ -30,6 +30,10 @@ struct ReplicatePoints {
             scramble[std::size_t(r)] =
                 Sobol3::scramble(uint32_t(mix64(seed ^ mix64(key ^ mix64(uint64_t(r) + 0x632be59bd9b4e019ULL)))));
     }
+    /// The scramblings of replicates (a, b, c, d), lane by lane, for Sobol3::point4.
+    Sobol3::Scramble4 pack(int a, int b, int c, int d) const {
+        return Sobol3::pack(scramble[std::size_t(a)], scramble[std::size_t(b)], scramble[std::size_t(c)], scramble[std::size_t(d)]);
+    }
     /// Point i of replicate r (r = R: the pilot's own sequence), its first `dims` coordinates.
     void point(int r, uint32_t i, float* out, int dims = 3) const { sobol.point(i, scramble[std::size_t(r)], out, dims); }
 };

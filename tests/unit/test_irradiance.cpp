@@ -292,11 +292,7 @@ TEST(Irradiance, ControlVariateKeepsPenumbraeUnbiased) {
     Plane p = plane_under_light(h, c, 0.4, {{-0.05f, 0.1f}}, 1.0f);
     trace::Tracer tr(p.sc);
     light::EmitterSampler lights(p.sc);
-    light::SamplingOptions fast;
-    fast.batch = 32;
-    fast.min_samples = 32;
-    fast.max_samples = 1024;
-    fast.target_noise = 0.01f;
+    const light::SamplingOptions fast{.batch = 32, .min_samples = 32, .max_samples = 1024, .target_noise = 0.01f};
     image::Image e = light::direct_irradiance(p.sc, tr, lights, 0, p.tm, fast);
     // Reference per texel by dense quadrature over the light; compared summed over the texels
     // under and beside the strip (most of them in its penumbra).
@@ -367,10 +363,7 @@ TEST(Irradiance, DirectIsUnbiasedThroughAGrille) {
     Plane p = plane_under_light(h, c, zo, strips, 1.5f);
     trace::Tracer tr(p.sc);
     light::EmitterSampler lights(p.sc);
-    light::SamplingOptions loose;
-    loose.min_samples = 64;
-    loose.max_samples = 1024;
-    loose.target_noise = 0.05f;
+    light::SamplingOptions loose{.min_samples = 64, .max_samples = 1024, .target_noise = 0.05f};
     auto reference = [&](const Vec3f& q) {
         double e = 0;
         for (int k = -12; k <= 12; ++k) {
