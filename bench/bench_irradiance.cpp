@@ -6,7 +6,7 @@
 //   gather: cosine-distributed closest-hit rays from every texel point (Tracer::intersect with
 //           the cheap hit record, as the gather uses it).
 // Sample counts are fixed (min = max) so that both sides trace the same number of rays.
-//   build/bench/bench_irradiance [--scene PATH] [--size S] [--samples N] [--repeat R] [--only ed|gather|smooth]
+//   build/bench/bench_irradiance [--scene PATH] [--size S] [--samples N] [--repeat R] [--only ed|ed-delight|gather|gather-delight|smooth]
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -112,7 +112,7 @@ int main(int argc, char** argv) {
     }
     Pcg32 rng(5);
     // --- E_d as delight computes it.
-    if (only != "gather") {
+    if (only.rfind("gather", 0) != 0) {  // "ed", "ed-delight" or all
     uint64_t ed_rays = 0;
     double ed_t = median_time(repeat, [&] {
         ed_rays = 0;
@@ -122,6 +122,10 @@ int main(int argc, char** argv) {
             ed_rays += st.rays;
         }
     });
+    if (only == "ed-delight") {  // profiling: delight's E_d alone
+        std::printf("E_d:    delight %.2f Mrays/s (%llu rays, %.2f s)\n", double(ed_rays) / ed_t * 1e-6, (unsigned long long)ed_rays, ed_t);
+        return 0;
+    }
     // --- Plain shadow rays of the same kind: texel point → uniform point on an area light triangle.
     std::vector<trace::TRay> shadow;
     std::vector<std::pair<Vec3f, Vec3f>> light_tris;  // (p0, e1), (e2, -) packed below
@@ -219,11 +223,28 @@ int main(int argc, char** argv) {
         });
     };
     const double coh16_t = streams(16, true), coh_t = streams(std::size_t(samples), true), inc_t = streams(std::size_t(samples), false);
-    double ed_rate = double(ed_rays) / ed_t, plain_best = double(shadow.size()) / std::min({single_t, coh16_t, coh_t, inc_t});
+    // Streams of k rays written straight into Embree's records (Tracer::occluded(RayBatch&)), the rays
+    // written into the batch's arrays inside the timing as the TRay streams convert theirs.
+    auto soa_streams = [&](std::size_t k) {
+        return median_time(repeat, [&] {
+            parallel_for((shadow.size() + k - 1) / k, std::max<std::size_t>(1, 4096 / k), [&](std::size_t a, std::size_t b) {
+                thread_local trace::RayBatch batch;
+                for (std::size_t c = a; c < b; ++c) {
+                    const std::size_t lo = c * k, m = std::min(k, shadow.size() - lo);
+                    batch.clear();
+                    for (std::size_t i = 0; i < m; ++i) batch.push(shadow[lo + i]);
+                    tracer.occluded(batch);
+                    for (std::size_t i = 0; i < m; ++i) occ[lo + i] = batch.t(i) < 0.0f;
+                }
+            });
+        });
+    };
+    const double soa_t = soa_streams(std::size_t(samples));
+    double ed_rate = double(ed_rays) / ed_t, plain_best = double(shadow.size()) / std::min({single_t, coh16_t, coh_t, inc_t, soa_t});
     auto mrays = [&](double t) { return double(shadow.size()) / t * 1e-6; };
     std::printf("E_d:    plain occluded (%zu rays), Mrays/s: one by one %.2f; streams of 16 coherent %.2f; streams of a texel's %d "
-                "coherent %.2f, incoherent %.2f\n",
-                shadow.size(), mrays(single_t), mrays(coh16_t), samples, mrays(coh_t), mrays(inc_t));
+                "coherent %.2f, incoherent %.2f, in place (RayBatch) %.2f\n",
+                shadow.size(), mrays(single_t), mrays(coh16_t), samples, mrays(coh_t), mrays(inc_t), mrays(soa_t));
     std::printf("E_d:    delight %.2f Mrays/s (%llu rays, %.2f s); best plain %.2f Mrays/s; ratio %.3f\n", ed_rate * 1e-6,
                 (unsigned long long)ed_rays, ed_t, plain_best * 1e-6, ed_rate / plain_best);
     }
@@ -239,6 +260,10 @@ int main(int argc, char** argv) {
             g_rays += st.rays;
         }
     });
+    if (only == "gather-delight") {  // profiling: delight's gather alone
+        std::printf("gather: delight %.2f Mrays/s (%llu rays, %.2f s)\n", double(g_rays) / g_t * 1e-6, (unsigned long long)g_rays, g_t);
+        return 0;
+    }
     // --- Plain closest-hit rays, cosine-distributed from the same texels.
     std::vector<trace::TRay> rays;
     for (std::size_t s : shapes) {

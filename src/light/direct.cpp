@@ -67,80 +67,112 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
         t.origin = trace::Tracer::offset_origin(t.p, t.ng, t.ng);
         return t;
     };
+    // Sums over a texel's samples, per replicate (slot R: the pilot's own sequence): of f·V (the
+    // estimator), of g (the part of f that `unoccluded` integrates: the control variate) and of
+    // g·V (the pilot's visible share of it).
+    struct Sums {
+        std::array<Vec3d, R + 1> fv{}, g{}, gv{};
+    };
     // Traces points [j0, j1) of every replicate of texel tx, and first (with_pilot) the pilot's
-    // kPilot points (replicate R, its own sequence), as one Embree stream (every ray leaves p on
+    // kPilot points (replicate R), as one Embree stream written in place (every ray leaves p on
     // the side of ng, so they share an origin; the stream without Embree's "coherent" flag:
     // faster on cbox, 15.7 vs 14.6 Mrays/s, and on a 250k-triangle terrain, 10.6 vs 7.6,
-    // `bench_irradiance`), and calls f(r, visible, f, g) per sample: its replicate, whether
-    // nothing was in the way, its unoccluded value f and the part g of it that `unoccluded`
-    // integrates (the control variate). Samples are made four at a time: four replicates of one
-    // point index, or four consecutive points of the pilot; each replicate sees its points in order.
+    // `bench_irradiance`), and adds the samples into `sums`. Samples are made four at a time
+    // (four replicates of one point index, or four consecutive points of the pilot) and stay in
+    // their four lanes through the stream: lanes that carry nothing (below the horizon, no light)
+    // are traced as inactive rays and weigh 0. Each replicate sees its points in order.
     auto trace_points = [&](const Texel& tx, const EmitterSampler::Local& local, bool with_pilot, uint32_t j0, uint32_t j1,
-                            auto&& f) {
+                            Sums& sums) {
         using namespace simd;
         const detail::ReplicatePoints &seq_light = tx.seq_light, &seq_env = tx.seq_env;
-        thread_local std::vector<trace::TRay> rays;
-        thread_local std::vector<Vec3d> contrib;
-        thread_local std::vector<uint8_t> hit, owner, analytic;
-        rays.clear();
-        contrib.clear();
-        analytic.clear();
-        owner.clear();
-        // One group: lane l is point idx[l] of replicate rep[l] (lanes with active[l] = 0 are not used).
-        auto group = [&](v4u idx, const int (&rep)[4], v4i active) {
-            auto pack = [&](const detail::ReplicatePoints& seq) { return seq.pack(rep[0], rep[1], rep[2], rep[3]); };
+        // One group of four lanes: its values f (RGB), which lanes are integrated in closed form
+        // (their g = f), and whose they are (0: replicates 0–3, 1: 4–7, 2: the pilot).
+        struct Group {
+            v4f fr, fg, fb;
+            v4i analytic;
+            int slot;
+        };
+        static_assert(R == 8, "the groups' slots assume two quads of replicates");
+        thread_local trace::RayBatch batch;
+        thread_local std::vector<Group> groups;
+        std::size_t rays = 0;  // active lanes
+        batch.clear();
+        groups.clear();
+        // The scramblings of the three slots' lanes, for the lights and the environment.
+        Sobol3::Scramble4 scr_light[3], scr_env[3];
+        for (int slot = 0; slot < 3; ++slot) {
+            const int r0 = slot == 2 ? R : 4 * slot, step = slot == 2 ? 0 : 1;
+            if (has_lights) scr_light[slot] = seq_light.pack(r0, r0 + step, r0 + 2 * step, r0 + 3 * step);
+            if (has_env) scr_env[slot] = seq_env.pack(r0, r0 + step, r0 + 2 * step, r0 + 3 * step);
+        }
+        // One group: lane l is point idx[l] of the slot's lane l (lanes with active[l] = 0 are not used).
+        auto group = [&](v4u idx, int slot, v4i active) {
             if (has_lights) {
                 v4f u[3];
                 // One light: its point takes the first two (best stratified) dimensions.
                 if (one_light) {
-                    sobol.point4(idx, pack(seq_light), u + 1, 2);
+                    sobol.point4(idx, scr_light[slot], u + 1, 2);
                     u[0] = v4f{} + 0.5f;
                 } else {
-                    sobol.point4(idx, pack(seq_light), u, 3);
+                    sobol.point4(idx, scr_light[slot], u, 3);
                 }
                 EmitterSampler::Sample4 ls;
                 lights.sample4(local, u[0], u[1], u[2], ls);
                 const v4f cos_s = tx.ns.x * ls.wx + tx.ns.y * ls.wy + tx.ns.z * ls.wz;
                 const v4f cos_g = tx.ng.x * ls.wx + tx.ng.y * ls.wy + tx.ng.z * ls.wz;
                 const v4i ok = active & (ls.pdf > 0.0f) & (cos_s > 0.0f) & (cos_g > 0.0f);
-                const v4f tmax = select(ls.delta, ls.dist * (1.0f - 1e-5f), ls.dist * (1.0f - 1e-4f));
-                const v4f w = cos_s / select(ok, ls.pdf, v4f{} + 1.0f);
-                for (int l = 0; l < 4; ++l) {
-                    if (!ok[l]) continue;
-                    rays.push_back({tx.origin, {ls.wx[l], ls.wy[l], ls.wz[l]}, 0.0f, tmax[l]});
-                    contrib.push_back(Vec3d(double(ls.vr[l]), double(ls.vg[l]), double(ls.vb[l])) * double(w[l]));
-                    analytic.push_back(ls.analytic[l] ? 1 : 0);
-                    owner.push_back(uint8_t(rep[l]));
+                if (any(ok)) {
+                    const v4f tmax = select(ls.delta, ls.dist * (1.0f - 1e-5f), ls.dist * (1.0f - 1e-4f));
+                    const v4f w = select(ok, cos_s / select(ok, ls.pdf, v4f{} + 1.0f), v4f{});
+                    batch.push4(tx.origin, ls.wx, ls.wy, ls.wz, tmax, ok);
+                    rays += std::size_t(-(ok[0] + ok[1] + ok[2] + ok[3]));
+                    groups.push_back({ls.vr * w, ls.vg * w, ls.vb * w, ls.analytic, slot});
                 }
             }
             if (has_env) {
                 v4f u[2], lx, ly, lz;
-                sobol.point4(idx, pack(seq_env), u, 2);
+                sobol.point4(idx, scr_env[slot], u, 2);
                 detail::cosine_hemisphere4(u[0], u[1], &lx, &ly, &lz);
                 const Frame& fr = tx.frame;
                 const v4f dx = fr.s.x * lx + fr.t.x * ly + fr.n.x * lz, dy = fr.s.y * lx + fr.t.y * ly + fr.n.y * lz,
                           dz = fr.s.z * lx + fr.t.z * ly + fr.n.z * lz;
                 const v4i above = active & (dx * tx.ng.x + dy * tx.ng.y + dz * tx.ng.z > 0.0f);
-                for (int l = 0; l < 4; ++l) {
-                    if (above[l]) {
-                        rays.push_back({tx.origin, {dx[l], dy[l], dz[l]}, 0.0f, INFINITY});
-                        contrib.push_back(Vec3d(env) * kPi);
-                        analytic.push_back(1);
-                        owner.push_back(uint8_t(rep[l]));
-                    }
+                if (any(above)) {
+                    batch.push4(tx.origin, dx, dy, dz, v4f{} + INFINITY, above);
+                    rays += std::size_t(-(above[0] + above[1] + above[2] + above[3]));
+                    const v4f pi_env = select(above, v4f{} + 1.0f, v4f{}) * float(kPi);
+                    groups.push_back({pi_env * env.x, pi_env * env.y, pi_env * env.z, v4i{} - 1, slot});
                 }
             }
         };
-        static_assert(R % 4 == 0);
         if (with_pilot)
-            for (uint32_t j = 0; j < kPilot; j += 4) group(v4u{j, j + 1, j + 2, j + 3}, {R, R, R, R}, v4i{0, 1, 2, 3} < int(kPilot - j));
+            for (uint32_t j = 0; j < kPilot; j += 4) group(v4u{j, j + 1, j + 2, j + 3}, 2, v4i{0, 1, 2, 3} < int(kPilot - j));
         for (uint32_t j = j0; j < j1; ++j)
-            for (int r = 0; r < R; r += 4) group(v4u{} + j, {r, r + 1, r + 2, r + 3}, v4i{} - 1);
-        hit.resize(rays.size());
-        if (!rays.empty()) tracer.occluded(std::span<const trace::TRay>(rays), std::span<uint8_t>(hit), false);
-        static const Vec3d zero{0, 0, 0};
-        for (std::size_t k = 0; k < rays.size(); ++k) f(owner[k], !hit[k], contrib[k], analytic[k] ? contrib[k] : zero);
-        return rays.size();
+            for (int slot = 0; slot < 2; ++slot) group(v4u{} + j, slot, v4i{} - 1);
+        if (rays == 0) return rays;
+        tracer.occluded(batch);
+        // Per slot and lane, in float within this stream (at most a few thousand terms), then
+        // into the double sums.
+        v4f acc[3][3][3] = {};  // [slot][f·V, g, g·V][channel]
+        for (std::size_t k = 0; k < groups.size(); ++k) {
+            const Group& gr = groups[k];
+            const v4i vis = batch.visible4(4 * k);
+            const v4f g[3] = {select(gr.analytic, gr.fr, v4f{}), select(gr.analytic, gr.fg, v4f{}), select(gr.analytic, gr.fb, v4f{})};
+            v4f(&a)[3][3] = acc[gr.slot];
+            a[0][0] += select(vis, gr.fr, v4f{}), a[0][1] += select(vis, gr.fg, v4f{}), a[0][2] += select(vis, gr.fb, v4f{});
+            for (int c = 0; c < 3; ++c) {
+                a[1][c] += g[c];
+                a[2][c] += select(vis, g[c], v4f{});
+            }
+        }
+        for (int slot = 0; slot < 3; ++slot)
+            for (int l = 0; l < 4; ++l) {
+                const std::size_t r = slot == 2 ? std::size_t(R) : std::size_t(4 * slot + l);
+                sums.fv[r] += Vec3d(acc[slot][0][0][l], acc[slot][0][1][l], acc[slot][0][2][l]);
+                sums.g[r] += Vec3d(acc[slot][1][0][l], acc[slot][1][1][l], acc[slot][1][2][l]);
+                sums.gv[r] += Vec3d(acc[slot][2][0][l], acc[slot][2][1][l], acc[slot][2][2][l]);
+            }
+        return rays;
     };
 
     // Pass 1, per texel: the control variate's mean A (closed form) and coefficient β (from its
@@ -166,20 +198,12 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
             pl.dark = true;
             return;
         }
-        double seen = 0.0, all = 0.0;  // the pilot's visible and total luminance of g
-        std::array<Vec3d, R> fv{}, gs{};
-        pl.rays += uint32_t(trace_points(tx, local, lum(A) > 0.0, 0, min_per, [&](int r, bool visible, const Vec3d& f, const Vec3d& g) {
-            if (r == R) {
-                all += lum(g);
-                if (visible) seen += lum(g);
-                return;
-            }
-            if (visible) fv[std::size_t(r)] += f;
-            gs[std::size_t(r)] += g;
-        }));
+        Sums sums;
+        pl.rays += uint32_t(trace_points(tx, local, lum(A) > 0.0, 0, min_per, sums));
+        const double all = lum(sums.g[R]), seen = lum(sums.gv[R]);  // the pilot's total and visible luminance of g
         const double beta = all > 0.0 ? std::clamp(seen / all, 0.0, 1.0) : 0.0;
         detail::ReplicateMeans bm;
-        for (int r = 0; r < R; ++r) bm.sum[std::size_t(r)] = fv[std::size_t(r)] - gs[std::size_t(r)] * beta + A * (beta * double(min_per));
+        for (std::size_t r = 0; r < std::size_t(R); ++r) bm.sum[r] = sums.fv[r] - sums.g[r] * beta + A * (beta * double(min_per));
         bm.per = min_per;
         const double se = bm.std_error();
         pl.sum = bm.estimate() * double(bm.n());
@@ -214,9 +238,9 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
             thread_local EmitterSampler::Local local;
             if (has_lights) lights.prepare(tx.p, local);
             const double beta = pl.beta;
-            rays += trace_points(tx, local, false, min_per, need, [&](int, bool visible, const Vec3d& f, const Vec3d& g) {
-                sum += (visible ? f : Vec3d{0, 0, 0}) - g * beta;
-            });
+            Sums more;
+            rays += trace_points(tx, local, false, min_per, need, more);
+            for (std::size_t r = 0; r < std::size_t(R); ++r) sum += more.fv[r] - more.g[r] * beta;
             sum += Vec3d(pl.A) * (beta * double(need - min_per) * R);
         }
         const uint64_t k = uint64_t(need) * R + (lum(Vec3d(pl.A)) > 0.0 ? kPilot : 0);

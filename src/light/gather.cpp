@@ -12,24 +12,45 @@
 namespace delight::light {
 
 namespace {
-/// Bilinear lookup of `map` at barycentrics (b1, b2) of atlas triangle `triangle` (clamped at the
-/// map's edges); no call for the floor (fx ≥ −0.5 after the clamp, so truncation of fx + 1 is it).
-inline Color bilinear(const image::Image& map, const atlas::Atlas& at, uint32_t triangle, float b1, float b2) {
-    if (triangle >= at.triangles.size() || map.empty()) return Color{0.0f};
+/// Where a bilinear lookup of `map` at barycentrics (b1, b2) of atlas triangle `triangle` reads
+/// (clamped at the map's edges), found before it reads (so that the reads can be prefetched).
+struct Bilinear {
+    const image::Image* map = nullptr;  // null: nothing to read (no map, triangle out of range)
+    int x0 = 0, x1 = 0, y0 = 0, y1 = 0;
+    float wx = 0, wy = 0;
+};
+inline Bilinear bilinear_at(const image::Image& map, const atlas::Atlas& at, uint32_t triangle, float b1, float b2) {
+    Bilinear r;
+    if (triangle >= at.triangles.size() || map.empty()) return r;
     const auto& t = at.triangles[triangle];
     const Vec2f uv = at.uvs[t[0]] * (1 - b1 - b2) + at.uvs[t[1]] * b1 + at.uvs[t[2]] * b2;
     const int w = map.width(), h = map.height();
+    // No call for the floor: fx ≥ −0.5 after the clamp, so truncation of fx + 1 is it.
     const float fx = std::clamp(uv.x * float(w) - 0.5f, -0.5f, float(w) - 0.5f);
     const float fy = std::clamp(uv.y * float(h) - 0.5f, -0.5f, float(h) - 0.5f);
     const int xf = int(fx + 1.0f) - 1, yf = int(fy + 1.0f) - 1;
-    const float wx = fx - float(xf), wy = fy - float(yf);
-    const int x0 = std::max(xf, 0), x1 = std::min(xf + 1, w - 1), y0 = std::max(yf, 0), y1 = std::min(yf + 1, h - 1);
-    return (map.rgb(x0, y0) * (1 - wx) + map.rgb(x1, y0) * wx) * (1 - wy) + (map.rgb(x0, y1) * (1 - wx) + map.rgb(x1, y1) * wx) * wy;
+    r.map = &map;
+    r.wx = fx - float(xf), r.wy = fy - float(yf);
+    r.x0 = std::max(xf, 0), r.x1 = std::min(xf + 1, w - 1), r.y0 = std::max(yf, 0), r.y1 = std::min(yf + 1, h - 1);
+    return r;
+}
+inline void prefetch(const Bilinear& b) {
+    if (!b.map) return;
+    const float* d = b.map->data().data();
+    const std::size_t w = std::size_t(b.map->width()), c = std::size_t(b.map->channels());
+    __builtin_prefetch(d + (std::size_t(b.y0) * w + std::size_t(b.x0)) * c);
+    __builtin_prefetch(d + (std::size_t(b.y1) * w + std::size_t(b.x0)) * c);
+}
+inline Color read(const Bilinear& b) {
+    if (!b.map) return Color{0.0f};
+    const image::Image& m = *b.map;
+    const float wx = b.wx, wy = b.wy;
+    return (m.rgb(b.x0, b.y0) * (1 - wx) + m.rgb(b.x1, b.y0) * wx) * (1 - wy) + (m.rgb(b.x0, b.y1) * (1 - wx) + m.rgb(b.x1, b.y1) * wx) * wy;
 }
 }  // namespace
 
 Color lookup_bilinear(const image::Image& map, const atlas::Atlas& at, uint32_t triangle, float b1, float b2) {
-    return bilinear(map, at, triangle, b1, b2);
+    return read(bilinear_at(map, at, triangle, b1, b2));
 }
 
 
@@ -66,14 +87,12 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
         const detail::ReplicatePoints seq(sobol, o.seed, key);
         // Every ray leaves on the side of ng, so all share one offset origin.
         const Vec3f origin = trace::Tracer::offset_origin(p, ng, ng);
-        // All of the texel's rays first, then one Embree stream for them (cheaper per ray than
-        // one call each), then their radiance.
-        thread_local std::vector<trace::TRay> rays_buf;
-        thread_local std::vector<trace::Hit> hits_buf;
-        thread_local std::vector<uint8_t> owner;
-        rays_buf.clear();
-        owner.clear();
-        // Four replicates at a time: their point j, cosine-distributed, in the world.
+        // All of the texel's rays first, written straight into Embree's records, then one
+        // Embree stream for them (cheaper per ray than one call each), then their radiance.
+        // Ray k is replicate k mod R: four replicates a group, R / 4 groups per point, every
+        // group pushed (lanes below the surface as inactive rays: no light from there).
+        thread_local trace::RayBatch batch(true);
+        batch.clear();
         static_assert(R % 4 == 0);
         Sobol3::Scramble4 scr[R / 4];
         for (int g = 0; g < R / 4; ++g) scr[g] = seq.pack(4 * g, 4 * g + 1, 4 * g + 2, 4 * g + 3);
@@ -86,30 +105,39 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
                 const v4f dx = frame.s.x * lx + frame.t.x * ly + frame.n.x * lz;
                 const v4f dy = frame.s.y * lx + frame.t.y * ly + frame.n.y * lz;
                 const v4f dz = frame.s.z * lx + frame.t.z * ly + frame.n.z * lz;
-                const v4i above = dx * ng.x + dy * ng.y + dz * ng.z > 0.0f;  // below the surface: no light from there
-                for (int l = 0; l < 4; ++l) {
-                    if (!above[l]) continue;
-                    rays_buf.push_back({origin, {dx[l], dy[l], dz[l]}, 0.0f, INFINITY});
-                    owner.push_back(uint8_t(4 * g + l));
-                }
+                const v4i above = dx * ng.x + dy * ng.y + dz * ng.z > 0.0f;
+                batch.push4(origin, dx, dy, dz, v4f{} + INFINITY, above);
+                rays += uint64_t(-(above[0] + above[1] + above[2] + above[3]));
             }
-        hits_buf.resize(rays_buf.size());
-        tracer.intersect(rays_buf, hits_buf, false);
-        rays += rays_buf.size();
-        for (std::size_t k = 0; k < rays_buf.size(); ++k) {
-            const trace::Hit& hit = hits_buf[k];
-            if (!hit.valid) continue;
-            inv_dist += 1.0 / std::max(double(hit.t), 1e-12);
+        tracer.intersect(batch);
+        // The hits' radiance lookups in two passes: where each reads (prefetched), then the reads
+        // (the radiance maps are read at random texels).
+        struct Lookup {
+            Bilinear at;
+            const Color* emission;  // subtracted (the front of an emitter), or null
+            uint32_t replicate;
+        };
+        thread_local std::vector<Lookup> lookups;
+        lookups.clear();
+        for (std::size_t k = 0; k < batch.size(); ++k) {
+            if (!batch.hit(k)) continue;
+            inv_dist += 1.0 / std::max(double(batch.t(k)), 1e-12);
             ++hits;
-            const std::size_t s = hit.shape;
-            bool front = dot(rays_buf[k].d, hit.ng) < 0.0f;
+            const std::size_t s = batch.shape(k);
+            const bool front = dot(batch.dir(k), batch.ng(k)) < 0.0f;
             if (!front && !twosided[s]) continue;  // the back of a one-sided surface is black
             const image::Image* map = s < field.radiance.size() ? field.radiance[s] : nullptr;
             const atlas::Atlas* at = s < field.atlases.size() ? field.atlases[s] : nullptr;
             if (!map || !at) continue;
-            Color L = bilinear(*map, *at, hit.triangle, hit.b1, hit.b2);
-            if (front && scene.meshes[s].emitter >= 0) L = vmax(L - emission[s], Color{0.0f});
-            bm.sum[owner[k]] += Vec3d(L);
+            Lookup& lk = lookups.emplace_back();
+            lk.at = bilinear_at(*map, *at, batch.triangle(k), batch.b1(k), batch.b2(k));
+            lk.emission = front && scene.meshes[s].emitter >= 0 ? &emission[s] : nullptr;
+            lk.replicate = uint32_t(k % R);
+            prefetch(lk.at);
+        }
+        for (const Lookup& lk : lookups) {
+            const Color L = read(lk.at);
+            bm.sum[lk.replicate] += Vec3d(lk.emission ? vmax(L - *lk.emission, Color{0.0f}) : L);
         }
         bm.per = j1;
     };

@@ -2,6 +2,7 @@
 #include "delight/trace/tracer.h"
 
 #include <algorithm>
+#include <cstddef>
 #include <bit>
 #include <cstring>
 #include <mutex>
@@ -247,6 +248,31 @@ void Tracer::intersect(std::span<const TRay> rays, std::span<Hit> hits, bool ful
             else h.ng = m_impl->face_normals[h.shape][h.triangle];
         }
     }
+}
+
+// RayBatch writes Embree's records itself: 16-byte blocks (org, tnear | dir, time | tfar, mask,
+// id, flags | Ng, u | v, primID, geomID, instID).
+static_assert(sizeof(RTCRay) == 48 && offsetof(RTCRay, tnear) == 12 && offsetof(RTCRay, time) == 28 &&
+              offsetof(RTCRay, tfar) == 32 && offsetof(RTCRay, mask) == 36 && offsetof(RTCRay, id) == 40 &&
+              offsetof(RTCRay, flags) == 44);
+static_assert(sizeof(RTCRayHit) == 80 && offsetof(RTCRayHit, hit) == 48 && offsetof(RTCHit, u) == 12 &&
+              offsetof(RTCHit, v) == 16 && offsetof(RTCHit, primID) == 20 && offsetof(RTCHit, geomID) == 24 &&
+              offsetof(RTCHit, instID) == 28 && RTC_INVALID_GEOMETRY_ID == ~0u);
+
+void Tracer::occluded(RayBatch& b) const {
+    if (b.m_n == 0) return;
+    if (b.m_stride != 3) throw Error(ErrorKind::Usage, "Tracer::occluded: the RayBatch was made for closest hits");
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    rtcOccluded1M(m_impl->scene, &ctx, reinterpret_cast<RTCRay*>(b.m_data.data()), unsigned(b.m_n), sizeof(RTCRay));
+}
+
+void Tracer::intersect(RayBatch& b) const {
+    if (b.m_n == 0) return;
+    if (b.m_stride != 5) throw Error(ErrorKind::Usage, "Tracer::intersect: the RayBatch was made without room for hits");
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    rtcIntersect1M(m_impl->scene, &ctx, reinterpret_cast<RTCRayHit*>(b.m_data.data()), unsigned(b.m_n), sizeof(RTCRayHit));
 }
 
 void Tracer::occluded(std::span<const TRay> rays, std::span<uint8_t> result, bool coherent) const {

@@ -147,6 +147,79 @@ TEST(TraceTracer, BatchedEqualsSingle) {
     EXPECT_THROW(tr.intersect(rays, wrong), Error);
 }
 
+TEST(TraceTracer, RayBatchInPlaceEqualsSingleRays) {
+    // Rays written straight into Embree's records (four lanes from one origin, some inactive, and
+    // one by one), traced in place: the same answers as single rays; inactive lanes are neither
+    // visible nor hit.
+    scene::Scene sc;
+    sc.meshes.push_back(make_sphere({0, 0, 0}, 1.0f, 48));
+    sc.meshes.push_back(make_square_z({0, 0, -1.5f}, 4, true));
+    trace::Tracer tr(sc);
+    Pcg32 rng(11, 5);
+    trace::RayBatch shadow, closest(true);
+    std::vector<trace::TRay> rays;
+    std::vector<int> active;
+    for (int round = 0; round < 2; ++round) {  // the second round reuses the cleared batches
+        shadow.clear();
+        closest.clear();
+        rays.clear();
+        active.clear();
+        for (int g = 0; g < 150; ++g) {  // grows past the first allocations
+            const Vec3f o{rng.next_float() * 6 - 3, rng.next_float() * 6 - 3, 3.0f};
+            simd::v4f dx, dy, dz, tmax;
+            simd::v4i on;
+            for (int l = 0; l < 4; ++l) {
+                dx[l] = rng.next_float() - 0.5f, dy[l] = rng.next_float() - 0.5f, dz[l] = -1.0f;
+                tmax[l] = rng.next_float() < 0.3f ? 3.0f : INFINITY;
+                on[l] = rng.next_float() < 0.8f ? -1 : 0;
+                rays.push_back({o, {dx[l], dy[l], dz[l]}, 0.0f, tmax[l]});
+                active.push_back(on[l] != 0);
+            }
+            shadow.push4(o, dx, dy, dz, tmax, on);
+            closest.push4(o, dx, dy, dz, tmax, on);
+        }
+        for (int k = 0; k < 13; ++k) {  // single pushes after the groups
+            trace::TRay r{{rng.next_float() * 2 - 1, rng.next_float() * 2 - 1, 3.0f}, {0.1f, -0.2f, -1.0f}, 0.5f, INFINITY};
+            rays.push_back(r);
+            active.push_back(1);
+            shadow.push(r);
+            closest.push(r);
+        }
+        ASSERT_EQ(shadow.size(), rays.size());
+        tr.occluded(shadow);
+        tr.intersect(closest);
+        int n_hits = 0, n_inactive = 0;
+        for (std::size_t i = 0; i < rays.size(); ++i) {
+            const bool vis = shadow.visible4(i / 4 * 4)[i % 4] != 0;
+            EXPECT_EQ(vis, shadow.t(i) >= 0.0f) << i;
+            if (!active[i]) {
+                ++n_inactive;
+                EXPECT_FALSE(shadow.t(i) >= 0.0f) << i;
+                EXPECT_FALSE(closest.hit(i)) << i;
+                continue;
+            }
+            const trace::Hit s = tr.intersect(rays[i], false);
+            EXPECT_EQ(shadow.t(i) >= 0.0f, !tr.occluded(rays[i])) << i;
+            ASSERT_EQ(closest.hit(i), s.valid) << i;
+            if (!s.valid) continue;
+            ++n_hits;
+            EXPECT_EQ(closest.shape(i), s.shape) << i;
+            EXPECT_EQ(closest.triangle(i), s.triangle) << i;
+            EXPECT_EQ(closest.t(i), s.t) << i;
+            EXPECT_EQ(closest.b1(i), s.b1) << i;
+            EXPECT_EQ(closest.b2(i), s.b2) << i;
+            EXPECT_EQ(closest.dir(i).x, rays[i].d.x) << i;
+            EXPECT_GT(dot(closest.ng(i), s.ng), 0.0f) << i;  // same winding as the Hit record's unit normal
+            EXPECT_NEAR(length(normalize(closest.ng(i)) - s.ng), 0.0f, 1e-4f) << i;
+        }
+        EXPECT_GT(n_hits, 200);
+        EXPECT_GT(n_inactive, 60);
+    }
+    // A batch made for shadow rays cannot take closest hits, and the other way round.
+    EXPECT_THROW(tr.intersect(shadow), Error);
+    EXPECT_THROW(tr.occluded(closest), Error);
+}
+
 TEST(TraceTracer, SphereNormalsAreOutwardAndSmooth) {
     scene::Scene sc;
     sc.meshes.push_back(make_sphere({1, 2, 3}, 2.0f, 64));

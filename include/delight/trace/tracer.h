@@ -1,11 +1,15 @@
 #pragma once
 /// The one facade over Embree 3: every shape of a scene in one BVH; closest-hit and occlusion
 /// queries, single and batched; thread-safe after construction.
+#include <algorithm>
 #include <cstdint>
 #include <memory>
 #include <span>
 
+#include <vector>
+
 #include "delight/core/math.h"
+#include "delight/core/simd.h"
 #include "delight/scene/scene.h"
 
 namespace delight::trace {
@@ -29,6 +33,82 @@ struct Hit {
     Vec2f uv;               ///< interpolated uv (0 when the mesh has none)
 };
 
+/// Rays (and, after a closest-hit query, their hits) stored as Embree's own RTCRay / RTCRayHit
+/// records, which its streams read and write in place: no conversion on the way in or out
+/// (tracer.cpp checks the layout). Filled four lanes at a time from one origin; a lane pushed
+/// inactive is skipped by Embree (tnear > tfar) and reads back as "not visible, no hit".
+/// Reused buffers: clear() keeps the memory.
+class RayBatch {
+public:
+    /// With `hits`, room for closest hits (reset on every push).
+    explicit RayBatch(bool hits = false) : m_stride(hits ? 5 : 3) {}
+    void clear() { m_n = 0; }
+    std::size_t size() const { return m_n; }
+    /// Appends four rays leaving o along (dx, dy, dz)[l], over [0, tmax[l]]; inactive where
+    /// active[l] is 0.
+    void push4(const Vec3f& o, simd::v4f dx, simd::v4f dy, simd::v4f dz, simd::v4f tmax, simd::v4i active) {
+        using namespace simd;
+        if (m_n + 4 > m_cap) grow(m_n + 4);
+        const v4f org{o.x, o.y, o.z, 0.0f};
+        const v4f tfar = select(active, tmax, v4f{} - 1.0f);
+        v4f* r = m_data.data() + m_n * m_stride;
+        for (int l = 0; l < 4; ++l, r += m_stride) {
+            r[0] = org;                           // org_x, org_y, org_z, tnear = 0
+            r[1] = v4f{dx[l], dy[l], dz[l], 0.0f};  // dir_x, dir_y, dir_z, time = 0
+            r[2] = bits(v4u{0u, ~0u, 0u, 0u});    // tfar, mask = all, id = 0, flags = 0
+            r[2][0] = tfar[l];
+            if (m_stride == 5) r[4] = bits(v4u{0u, 0u, ~0u, ~0u});  // v, primID, geomID, instID = invalid
+        }
+        m_n += 4;
+    }
+    /// Appends one ray.
+    void push(const TRay& ray) {
+        using namespace simd;
+        if (m_n + 1 > m_cap) grow(m_n + 1);
+        v4f* r = m_data.data() + m_n * m_stride;
+        r[0] = v4f{ray.o.x, ray.o.y, ray.o.z, ray.tmin};
+        r[1] = v4f{ray.d.x, ray.d.y, ray.d.z, 0.0f};
+        r[2] = bits(v4u{0u, ~0u, 0u, 0u});
+        r[2][0] = ray.tmax;
+        if (m_stride == 5) r[4] = bits(v4u{0u, 0u, ~0u, ~0u});
+        ++m_n;
+    }
+    /// Ray k's tfar: after Tracer::occluded, −∞ where something was in the way (inactive: −1);
+    /// after Tracer::intersect, the hit distance.
+    float t(std::size_t k) const { return field(k, 2)[0]; }
+    /// After Tracer::occluded: rays k..k+3 that reached their tmax unoccluded (inactive: 0).
+    simd::v4i visible4(std::size_t k) const { return simd::v4f{t(k), t(k + 1), t(k + 2), t(k + 3)} >= 0.0f; }
+    /// After Tracer::intersect: whether ray k hit anything, and what (shape, triangle and
+    /// barycentrics, as in a cheap Hit record).
+    bool hit(std::size_t k) const { return uint_at(k, 4, 2) != ~0u; }
+    uint32_t shape(std::size_t k) const { return uint_at(k, 4, 2); }
+    uint32_t triangle(std::size_t k) const { return uint_at(k, 4, 1); }
+    /// Embree's geometric normal of the hit, (v1−v0)×(v2−v0) unnormalised: its sign tells front from back.
+    Vec3f ng(std::size_t k) const {
+        const simd::v4f n = field(k, 3);
+        return {n[0], n[1], n[2]};
+    }
+    float b1(std::size_t k) const { return field(k, 3)[3]; }
+    float b2(std::size_t k) const { return field(k, 4)[0]; }
+    Vec3f dir(std::size_t k) const {
+        const simd::v4f d = field(k, 1);
+        return {d[0], d[1], d[2]};
+    }
+
+private:
+    friend class Tracer;
+    static simd::v4f bits(simd::v4u u) { return reinterpret_cast<simd::v4f>(u); }
+    const simd::v4f& field(std::size_t k, int block) const { return m_data[k * m_stride + std::size_t(block)]; }
+    uint32_t uint_at(std::size_t k, int block, int lane) const { return reinterpret_cast<const simd::v4u&>(field(k, block))[lane]; }
+    void grow(std::size_t n) {
+        m_cap = std::max<std::size_t>(n, m_cap * 2);
+        m_data.resize(m_cap * m_stride);
+    }
+    std::size_t m_stride;  // 16-byte blocks a ray: 3 (RTCRay), 5 (RTCRayHit)
+    std::size_t m_n = 0, m_cap = 0;
+    std::vector<simd::v4f> m_data;  // 16-byte aligned, as Embree asks
+};
+
 /// Built once from a scene; holds no reference to the scene's vertex arrays after construction
 /// besides the scene itself, which must outlive it.
 class Tracer {
@@ -49,6 +129,12 @@ public:
     /// Batched occlusion; result[i] = 1 when occluded. `coherent`: the rays share an origin or
     /// a direction (Embree then traces them as packets).
     void occluded(std::span<const TRay> rays, std::span<uint8_t> result, bool coherent = false) const;
+
+    /// Batched occlusion of a RayBatch in place (one Embree stream, no copy): afterwards
+    /// batch.visible4 tells which rays were unoccluded.
+    void occluded(RayBatch& batch) const;
+    /// Batched closest hits of a RayBatch made with hits = true, in place.
+    void intersect(RayBatch& batch) const;
 
     /// Fills shading normal, uv and position of a hit from (shape, triangle, b1, b2).
     void complete(Hit& hit) const;
