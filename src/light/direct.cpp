@@ -123,10 +123,12 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                 const v4i ok = active & (ls.pdf > 0.0f) & (cos_s > 0.0f) & (cos_g > 0.0f);
                 if (any(ok)) {
                     const v4f tmax = select(ls.delta, ls.dist * (1.0f - 1e-5f), ls.dist * (1.0f - 1e-4f));
-                    const v4f w = select(ok, cos_s / select(ok, ls.pdf, v4f{} + 1.0f), v4f{});
+                    const v4f w = cos_s / select(ok, ls.pdf, v4f{} + 1.0f);
                     batch.push4(tx.origin, ls.wx, ls.wy, ls.wz, tmax, ok);
                     rays += std::size_t(-(ok[0] + ok[1] + ok[2] + ok[3]));
-                    groups.push_back({ls.vr * w, ls.vg * w, ls.vb * w, ls.analytic, slot});
+                    // Unused lanes weigh exactly 0 (whatever their other fields hold).
+                    groups.push_back({select(ok, ls.vr * w, v4f{}), select(ok, ls.vg * w, v4f{}), select(ok, ls.vb * w, v4f{}),
+                                      ls.analytic, slot});
                 }
             }
             if (has_env) {
@@ -151,27 +153,31 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
             for (int slot = 0; slot < 2; ++slot) group(v4u{} + j, slot, v4i{} - 1);
         if (rays == 0) return rays;
         tracer.occluded(batch);
-        // Per slot and lane, in float within this stream (at most a few thousand terms), then
-        // into the double sums.
-        v4f acc[3][3][3] = {};  // [slot][f·V, g, g·V][channel]
-        for (std::size_t k = 0; k < groups.size(); ++k) {
-            const Group& gr = groups[k];
-            const v4i vis = batch.visible4(4 * k);
-            const v4f g[3] = {select(gr.analytic, gr.fr, v4f{}), select(gr.analytic, gr.fg, v4f{}), select(gr.analytic, gr.fb, v4f{})};
-            v4f(&a)[3][3] = acc[gr.slot];
-            a[0][0] += select(vis, gr.fr, v4f{}), a[0][1] += select(vis, gr.fg, v4f{}), a[0][2] += select(vis, gr.fb, v4f{});
-            for (int c = 0; c < 3; ++c) {
-                a[1][c] += g[c];
-                a[2][c] += select(vis, g[c], v4f{});
+        // Per slot and lane in float over at most kFlush groups at a time (rounding stays at
+        // the 1e-5 level), then into the double sums.
+        constexpr std::size_t kFlush = 256;
+        for (std::size_t k0 = 0; k0 < groups.size(); k0 += kFlush) {
+            v4f acc[3][3][3] = {};  // [slot][f·V, g, g·V][channel]
+            for (std::size_t k = k0; k < std::min(groups.size(), k0 + kFlush); ++k) {
+                const Group& gr = groups[k];
+                const v4i vis = batch.visible4(4 * k);
+                const v4f f[3] = {gr.fr, gr.fg, gr.fb};
+                v4f(&a)[3][3] = acc[gr.slot];
+                for (int c = 0; c < 3; ++c) {
+                    const v4f g = select(gr.analytic, f[c], v4f{});
+                    a[0][c] += select(vis, f[c], v4f{});
+                    a[1][c] += g;
+                    a[2][c] += select(vis, g, v4f{});
+                }
             }
+            for (int slot = 0; slot < 3; ++slot)
+                for (int l = 0; l < 4; ++l) {
+                    const std::size_t r = slot == 2 ? std::size_t(R) : std::size_t(4 * slot + l);
+                    sums.fv[r] += Vec3d(acc[slot][0][0][l], acc[slot][0][1][l], acc[slot][0][2][l]);
+                    sums.g[r] += Vec3d(acc[slot][1][0][l], acc[slot][1][1][l], acc[slot][1][2][l]);
+                    sums.gv[r] += Vec3d(acc[slot][2][0][l], acc[slot][2][1][l], acc[slot][2][2][l]);
+                }
         }
-        for (int slot = 0; slot < 3; ++slot)
-            for (int l = 0; l < 4; ++l) {
-                const std::size_t r = slot == 2 ? std::size_t(R) : std::size_t(4 * slot + l);
-                sums.fv[r] += Vec3d(acc[slot][0][0][l], acc[slot][0][1][l], acc[slot][0][2][l]);
-                sums.g[r] += Vec3d(acc[slot][1][0][l], acc[slot][1][1][l], acc[slot][1][2][l]);
-                sums.gv[r] += Vec3d(acc[slot][2][0][l], acc[slot][2][1][l], acc[slot][2][2][l]);
-            }
         return rays;
     };
 
