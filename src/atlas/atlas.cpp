@@ -237,14 +237,46 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
     po.bruteForce = o.brute_force;
     double area = std::max(mesh.area(), 1e-30);
     int packs = 0;
+    // Every chart's uv bounding box (texels) after the last pack: {min u, min v, max u, max v}.
+    auto chart_boxes = [&] {
+        std::vector<std::array<float, 4>> boxes;
+        for (uint32_t k = 0; k < h.a->meshCount; ++k) {
+            const xatlas::Mesh& xm = h.a->meshes[k];
+            std::vector<std::array<float, 4>> bb(xm.chartCount, {1e30f, 1e30f, -1e30f, -1e30f});
+            for (uint32_t i = 0; i < xm.vertexCount; ++i) {
+                const xatlas::Vertex& v = xm.vertexArray[i];
+                if (v.chartIndex < 0 || uint32_t(v.chartIndex) >= xm.chartCount) continue;
+                auto& b = bb[std::size_t(v.chartIndex)];
+                b = {std::min(b[0], v.uv[0]), std::min(b[1], v.uv[1]), std::max(b[2], v.uv[0]), std::max(b[3], v.uv[1])};
+            }
+            for (const auto& b : bb)
+                if (b[2] >= b[0]) boxes.push_back(b);
+        }
+        return boxes;
+    };
+    auto longest_side = [&] {
+        double longest = 0.0;
+        for (const auto& b : chart_boxes()) longest = std::max({longest, double(b[2] - b[0]), double(b[3] - b[1])});
+        return longest;
+    };
+    // The longest chart side per unit of scale, from the model pack below (0 until then).
+    double longest_per_scale = 0.0;
+    // Set when a pack fitted only because xatlas shrank a chart to the atlas side (it does so to
+    // every chart larger than the atlas, each on its own, and still reports one atlas).
+    bool shrunk = false;
     auto fits = [&](double tpu) {
         po.texelsPerUnit = float(tpu);
         auto t_pack = std::chrono::steady_clock::now();
         xatlas::PackCharts(h.a, po);
         ++packs;
-        log::debug("shape '{}': packed at {:.5g} texels/unit into {} atlas(es) in {:.3f} s", mesh.id, tpu, h.a->atlasCount,
-                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t_pack).count());
-        return h.a->atlasCount == 1;
+        // Only a chart longer than the atlas's room (xatlas: the side less 2·padding + 1) is shrunk.
+        const double expected = longest_per_scale * tpu, room = double(po.resolution) - 2.0 * po.padding - 1.0;
+        shrunk = h.a->atlasCount == 1 && longest_per_scale > 0.0 && expected >= 0.99 * room && longest_side() < 0.98 * expected;
+        log::debug("shape '{}': packed at {:.5g} texels/unit into {} atlas(es){} in {:.3f} s", mesh.id, tpu, h.a->atlasCount,
+                   shrunk ? ", a chart shrunk to fit" : "", std::chrono::duration<double>(std::chrono::steady_clock::now() - t_pack).count());
+        // A shrunk chart among others would leave them a higher texel density than it: no fit.
+        // A shape of one chart just fills its atlas that way (accepted; the search stops there).
+        return h.a->atlasCount == 1 && (!shrunk || h.a->chartCount == 1);
     };
 
     // The model: one pack into a single atlas that grows as needed (resolution 0) at scale t0
@@ -262,18 +294,8 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
         auto t_pack = std::chrono::steady_clock::now();
         xatlas::PackCharts(h.a, po);
         ++packs;
-        for (uint32_t k = 0; k < h.a->meshCount; ++k) {
-            const xatlas::Mesh& xm = h.a->meshes[k];
-            std::vector<std::array<float, 4>> bb(xm.chartCount, {1e30f, 1e30f, -1e30f, -1e30f});
-            for (uint32_t i = 0; i < xm.vertexCount; ++i) {
-                const xatlas::Vertex& v = xm.vertexArray[i];
-                if (v.chartIndex < 0 || uint32_t(v.chartIndex) >= xm.chartCount) continue;
-                auto& b = bb[std::size_t(v.chartIndex)];
-                b = {std::min(b[0], v.uv[0]), std::min(b[1], v.uv[1]), std::max(b[2], v.uv[0]), std::max(b[3], v.uv[1])};
-            }
-            for (const auto& b : bb)
-                if (b[2] >= b[0]) boxes.push_back({double(b[2] - b[0]) / t0, double(b[3] - b[1]) / t0});
-        }
+        for (const auto& b : chart_boxes()) boxes.push_back({double(b[2] - b[0]) / t0, double(b[3] - b[1]) / t0});
+        for (const Box& b : boxes) longest_per_scale = std::max({longest_per_scale, b.w, b.h});
         double need = 0.0;
         for (const Box& b : boxes) need += (b.w * t0 + g) * (b.h * t0 + g);
         if (h.a->width > 0 && h.a->height > 0) eta = need / (double(h.a->width) * h.a->height);
@@ -307,7 +329,11 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
         bool floor_tested = false;
         for (int i = 0; i < 40 && (lo == 0.0 || hi == 0.0); ++i) {
             if (i == 3) step = 1.25;
-            if (fits(tpu)) { lo = tpu; tpu *= step; }
+            if (fits(tpu)) {
+                if (shrunk) return true;  // one chart, filling the atlas: as large as it gets
+                lo = tpu;
+                tpu *= step;
+            }
             else {
                 hi = tpu;
                 if (lo == 0.0 && !floor_tested && i >= 3) {
@@ -322,7 +348,9 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
         if (hi > 0.0)
             for (int i = 0; i < 6 && hi / lo > 1.01; ++i) {
                 double mid = std::sqrt(lo * hi);
-                (fits(mid) ? lo : hi) = mid;
+                const bool ok = fits(mid);
+                if (ok && shrunk) return true;
+                (ok ? lo : hi) = mid;
             }
         return double(po.texelsPerUnit) == lo || fits(lo);
     };
@@ -347,6 +375,7 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
     }
 
     out.chart_count = int(h.a->chartCount);
+    out.packs = packs;
     out.triangles.resize(mesh.triangles.size());
     for (std::size_t k = 0; k < parts.size(); ++k) {
         const xatlas::Mesh& xm = h.a->meshes[k];

@@ -1,7 +1,10 @@
 // Atlases (xatlas) and texel maps on meshes built by hand.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <vector>
 
 #include "delight/atlas/atlas.h"
 
@@ -78,6 +81,62 @@ TEST(Atlas, CubeUnwrapsIntoOneSquare) {
     Atlas b = build_atlas(cube, 128, o);
     ASSERT_EQ(a.uvs.size(), b.uvs.size());
     for (std::size_t i = 0; i < a.uvs.size(); ++i) EXPECT_EQ(a.uvs[i], b.uvs[i]);
+}
+
+namespace {
+/// Axis-aligned quads in z = 0, each with its own vertices (one chart each): {x0, y0, w, h}.
+scene::Mesh quads(const std::vector<std::array<float, 4>>& rects) {
+    scene::Mesh m;
+    m.id = "quads";
+    for (const auto& r : rects) {
+        const uint32_t b = uint32_t(m.positions.size());
+        m.positions.push_back({r[0], r[1], 0});
+        m.positions.push_back({r[0] + r[2], r[1], 0});
+        m.positions.push_back({r[0] + r[2], r[1] + r[3], 0});
+        m.positions.push_back({r[0], r[1] + r[3], 0});
+        m.triangles.push_back({b, b + 1, b + 2});
+        m.triangles.push_back({b, b + 2, b + 3});
+    }
+    return m;
+}
+/// Texels per world unit of each triangle: sqrt(uv area × size² / world area).
+std::vector<double> densities(const scene::Mesh& m, const Atlas& a) {
+    std::vector<double> d;
+    for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+        const Vec2f u0 = a.uvs[a.triangles[t][0]], u1 = a.uvs[a.triangles[t][1]], u2 = a.uvs[a.triangles[t][2]];
+        const double uv_area = 0.5 * std::abs(double((u1.x - u0.x) * (u2.y - u0.y) - (u2.x - u0.x) * (u1.y - u0.y)));
+        const Vec3f p0 = m.positions[m.triangles[t][0]];
+        const double area = 0.5 * length(cross(m.positions[m.triangles[t][1]] - p0, m.positions[m.triangles[t][2]] - p0));
+        d.push_back(std::sqrt(uv_area * double(a.size) * a.size / area));
+    }
+    return d;
+}
+}  // namespace
+
+TEST(Atlas, OneChartFillsItsAtlasInAFewPacks) {
+    // xatlas shrinks a chart that is larger than the atlas to fit it and still reports one
+    // atlas: a one-chart shape is done once that happens (the search used to grow its scale 40
+    // times over, 42 packs), and the chart fills the side.
+    const scene::Mesh m = quads({{0, 0, 2, 1}});
+    const Atlas a = build_atlas(m, 256, AtlasOptions{});
+    EXPECT_EQ(a.chart_count, 1);
+    EXPECT_LE(a.packs, 6);
+    float lo = 1, hi = 0;
+    for (const Vec2f& uv : a.uvs) lo = std::min({lo, uv.x, uv.y}), hi = std::max({hi, uv.x, uv.y});
+    EXPECT_GT(hi - lo, 0.95f);  // the long side spans the atlas (less padding)
+}
+
+TEST(Atlas, ChartsShareOneTexelDensity) {
+    // A long strip and four small squares: at the largest scale where all fit unshrunk, the
+    // strip spans the atlas. A pack that only fits because xatlas shrank the strip (while the
+    // squares kept growing) is not taken: every chart has the same texels per unit.
+    const scene::Mesh m = quads({{0, 0, 10, 1}, {0, 3, 1, 1}, {3, 3, 1, 1}, {6, 3, 1, 1}, {9, 3, 1, 1}});
+    const Atlas a = build_atlas(m, 128, AtlasOptions{});
+    EXPECT_EQ(a.chart_count, 5);
+    const std::vector<double> d = densities(m, a);
+    const auto [mn, mx] = std::minmax_element(d.begin(), d.end());
+    EXPECT_LT(*mx / *mn, 1.03) << "texels per unit from " << *mn << " to " << *mx;
+    EXPECT_GT(*mn, 8.0);  // and not needlessly small: the strip is about as long as the side (≈ 12)
 }
 
 TEST(Atlas, TexelMapCoversTheSurface) {

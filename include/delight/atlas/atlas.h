@@ -34,6 +34,7 @@ struct Atlas {
     int chart_count = 0;
     bool kept_own_uvs = false;
     std::string size_reason;                   ///< why this size was chosen (for the log)
+    int packs = 0;                             ///< xatlas packs the scale search took (diagnostics)
 };
 
 /// Texture side length for a mesh: sqrt(area · max over sensors of the pixel density at the
