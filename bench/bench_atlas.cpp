@@ -1,6 +1,6 @@
 // Atlas and texel-map time on the Cornell box shapes and on generated meshes (up to 1M triangles),
 // and bake time per million texels per camera.
-//   build/bench/bench_atlas [--triangles N]... [--cbox PATH]
+//   build/bench/bench_atlas [--triangles N]... [--cbox PATH] [--part-triangles N]
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -20,6 +20,8 @@ using namespace delight;
 using Clock = std::chrono::steady_clock;
 
 static double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+static int g_part_triangles = 0;  // --part-triangles: AtlasOptions::part_triangles (0: its default)
 
 /// A wavy height field of about n triangles over [−1,1]², smooth normals.
 static scene::Mesh wavy_grid(std::size_t n) {
@@ -45,13 +47,15 @@ static scene::Mesh wavy_grid(std::size_t n) {
 
 static void time_mesh(const scene::Mesh& m, int size) {
     auto t0 = Clock::now();
-    atlas::Atlas at = atlas::build_atlas(m, size, atlas::AtlasOptions{});
+    atlas::AtlasOptions ao;
+    if (g_part_triangles > 0) ao.part_triangles = g_part_triangles;
+    atlas::Atlas at = atlas::build_atlas(m, size, ao);
     double t_atlas = seconds_since(t0);
     t0 = Clock::now();
     atlas::TexelMap tm = atlas::build_texel_map(m, at, 4);
     double t_map = seconds_since(t0);
-    std::printf("%-12s %9zu triangles  %5d²  %6d charts  atlas %8.3f s  texel map %7.3f s  (%zu texels used)\n", m.id.c_str(),
-                m.triangles.size(), size, at.chart_count, t_atlas, t_map,
+    std::printf("%-12s %9zu triangles  %5d²  %6d charts  %3d packs  atlas %8.3f s  texel map %7.3f s  (%zu texels used)\n", m.id.c_str(),
+                m.triangles.size(), size, at.chart_count, at.packs, t_atlas, t_map,
                 tm.count(atlas::TexelKind::Inside) + tm.count(atlas::TexelKind::Border));
 }
 
@@ -62,6 +66,7 @@ int main(int argc, char** argv) {
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--triangles") && i + 1 < argc) sizes.push_back(std::strtoull(argv[++i], nullptr, 10));
         else if (!std::strcmp(argv[i], "--cbox") && i + 1 < argc) cbox = argv[++i];
+        else if (!std::strcmp(argv[i], "--part-triangles") && i + 1 < argc) g_part_triangles = std::atoi(argv[++i]);
     }
     if (sizes.empty()) sizes = {10000, 100000, 1000000};
     if (std::filesystem::exists(cbox)) {

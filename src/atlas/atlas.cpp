@@ -192,7 +192,10 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
 
     // Big meshes go to xatlas as spatial parts (median splits along the longest axis): its chart
     // computation runs per mesh, in parallel, and its cost grows faster than the triangle count
-    // within one mesh. Charts then never cross a part border (a seam there).
+    // within one mesh. Charts then never cross a part border (a seam there). Parts of 20 000
+    // triangles rather than 50 000 (`bench_atlas --triangles 1000000 --part-triangles N`, a 1M
+    // wavy grid at 2048², 2 cores): 16.7 s instead of 33.5 s, 512 charts instead of 350, 0.75 %
+    // fewer texels used; 10 000: 11.9 s, 622 charts, 2.2 % fewer.
     std::vector<Part> parts = split_parts(mesh, std::size_t(std::max(1, o.part_triangles)));
     XatlasHandle h;
     for (const Part& part : parts) {
@@ -264,7 +267,9 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
     // Set when a pack fitted only because xatlas shrank a chart to the atlas side (it does so to
     // every chart larger than the atlas, each on its own, and still reports one atlas).
     bool shrunk = false;
+    double tpu_cap = INFINITY;  // the largest scale wanted (set once an atlas was raised for crowding)
     auto fits = [&](double tpu) {
+        if (tpu > tpu_cap) return false;
         po.texelsPerUnit = float(tpu);
         auto t_pack = std::chrono::steady_clock::now();
         xatlas::PackCharts(h.a, po);
@@ -320,6 +325,7 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
         // there, no scale fits (one pack tells, instead of the whole search).
         const double floor_tpu = tpu0 / std::pow(1.25, 39);
         const double est = model_scale(side);
+        if (tpu_cap < INFINITY && fits(tpu_cap)) return true;  // raised for crowding: the density asked for, if it fits
         if (est == 0.0 && !fits(floor_tpu)) return false;
         double lo = 0.0, hi = 0.0, tpu = est > 0 ? est : tpu0;
         // Bracket: grow or shrink until one side fits and the other does not; by 1.05× from the
@@ -361,17 +367,61 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
     const int largest = std::max(size, o.max_size);
     auto grow = [&](int side) { return std::min(largest, int(std::ceil(side * 1.5))); };
     const int asked = size;
-    while (!pack(size)) {
-        if (!may_grow || size >= largest)
-            throw Error(ErrorKind::Solver, fmt::format("shape '{}': {} charts do not fit a {}² atlas{}", mesh.id, h.a->chartCount,
-                                                       size, may_grow ? "" : " (--texture-size too small; try a larger one or a smaller --padding)"));
-        size = grow(size);
+    // It also grows when the charts fit only at a scale where their padding takes more room than
+    // they do (many small charts: a 1M-triangle terrain with ~2000 charts fitted 620² at 46
+    // texels per unit, 8 % of the atlas covered, against the 290 its views' pixel density asks
+    // for), as long as the scale stays below that density: the padding's share falls as the
+    // charts grow. An aspect ratio alone (a long strip fills a square atlas in one direction
+    // only) does not make it grow.
+    const double want_tpu = double(asked) / std::sqrt(area);
+    auto padding_share = [&](double t) {  // room of the padded boxes over the charts' own
+        double padded = 0.0, own = 0.0;
+        for (const Box& b : boxes) {
+            padded += (b.w * t + g) * (b.h * t + g);
+            own += b.w * t * b.h * t;
+        }
+        return own > 0.0 ? padded / own : 1.0;
+    };
+    auto crowded_at = [&](int side, double tpu) {
+        return o.grow_when_crowded && may_grow && side < largest && tpu > 0.0 && tpu < 0.8 * want_tpu && padding_share(tpu) > 2.0;
+    };
+    bool crowded = false;
+    for (;;) {
+        // The model tells crowding before any pack (a search at 1M triangles takes ~8 s).
+        const double est = tpu_cap < INFINITY ? 0.0 : model_scale(size);
+        bool ok = false;
+        double tpu = est;
+        if (crowded_at(size, est)) {
+            crowded = true;
+        } else {
+            ok = pack(size);
+            if (!ok && (!may_grow || size >= largest))
+                throw Error(ErrorKind::Solver, fmt::format("shape '{}': {} charts do not fit a {}² atlas{}", mesh.id, h.a->chartCount, size,
+                                                           may_grow ? "" : " (--texture-size too small; try a larger one or a smaller --padding)"));
+            tpu = double(po.texelsPerUnit);
+            crowded = ok && crowded_at(size, tpu);
+            if (ok && !crowded) break;
+        }
+        log::debug("shape '{}': {}² {} (padding share {:.2f} at {:.5g} texels/unit{}, {:.5g} asked)", mesh.id, size,
+                   crowded ? "too crowded" : "too small", crowded ? padding_share(tpu) : 0.0, tpu, ok || !crowded ? "" : " by the model",
+                   want_tpu);
+        if (crowded) {
+            // The side the model says the charts need at the density asked for (at least ×1.5),
+            // and no more density than that.
+            tpu_cap = want_tpu;
+            double need = 0.0;
+            for (const Box& b : boxes) need += (b.w * want_tpu + g) * (b.h * want_tpu + g);
+            const int side = eta > 0.0 ? int(std::ceil(1.02 * std::sqrt(need / eta))) : 0;
+            size = std::min(largest, std::max(grow(size), side));
+        } else {
+            size = grow(size);
+        }
     }
     log::debug("shape '{}': {}² at {:.5g} texels/unit after {} packs", mesh.id, size, double(po.texelsPerUnit), packs);
     if (size != asked) {
         log::info("shape '{}': {} charts need more room than {}²: atlas {}²", mesh.id, h.a->chartCount, asked, size);
         out.size = size;
-        out.size_reason = fmt::format("{} charts did not fit {}², raised to {}", h.a->chartCount, asked, size);
+        out.size_reason = fmt::format("{} charts did not fit {}² at the views' texel density, raised to {}", h.a->chartCount, asked, size);
     }
 
     out.chart_count = int(h.a->chartCount);

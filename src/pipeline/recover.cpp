@@ -85,6 +85,7 @@ std::vector<solve::ShapeData> bake_shapes(const Inputs& in, const trace::Tracer&
             sd.solved = m.emitter < 0;
             sum.id = m.id;
             if (!sd.solved) ao.texture_size = std::min(o.atlas.texture_size > 0 ? o.atlas.texture_size : 256, 256);
+            ao.grow_when_crowded = true;  // adaptive sizes reach the views' texel density (atlas.h)
             sum.texture_size = atlas::choose_texture_size(m, sc.sensors, ao, &sum.size_reason);
             sd.atlas = atlas::build_atlas(m, sum.texture_size, ao);
             if (sd.atlas.size != sum.texture_size) {  // grown to fit the charts

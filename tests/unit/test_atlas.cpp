@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <numeric>
 #include <vector>
 
 #include "delight/atlas/atlas.h"
@@ -130,13 +131,45 @@ TEST(Atlas, ChartsShareOneTexelDensity) {
     // A long strip and four small squares: at the largest scale where all fit unshrunk, the
     // strip spans the atlas. A pack that only fits because xatlas shrank the strip (while the
     // squares kept growing) is not taken: every chart has the same texels per unit.
+    // (xatlas rounds every chart's extents up to whole texels: charts of ~50 texels keep their
+    // density within 2 %.)
     const scene::Mesh m = quads({{0, 0, 10, 1}, {0, 3, 1, 1}, {3, 3, 1, 1}, {6, 3, 1, 1}, {9, 3, 1, 1}});
-    const Atlas a = build_atlas(m, 128, AtlasOptions{});
+    AtlasOptions o;
+    o.texture_size = 512;
+    const Atlas a = build_atlas(m, 512, o);
     EXPECT_EQ(a.chart_count, 5);
+    EXPECT_EQ(a.size, 512);
     const std::vector<double> d = densities(m, a);
     const auto [mn, mx] = std::minmax_element(d.begin(), d.end());
     EXPECT_LT(*mx / *mn, 1.03) << "texels per unit from " << *mn << " to " << *mx;
-    EXPECT_GT(*mn, 8.0);  // and not needlessly small: the strip is about as long as the side (≈ 12)
+    EXPECT_GT(*mn, 0.9 * 512 / 10.0);  // and not needlessly small: the strip spans about the side
+}
+
+TEST(Atlas, CrowdedChartsRaiseAnAdaptiveAtlas) {
+    // 400 unit squares asked into 256² (the size's density: 256 / √400 = 12.8 texels per unit):
+    // with 4 texels of padding around each, they fit only at ~5 texels per unit, where the padding
+    // takes several times their own room. With grow_when_crowded (recover's adaptive sizes) the
+    // atlas grows until they get the density asked for; without, it stays (an explicit size).
+    std::vector<std::array<float, 4>> rects;
+    for (int i = 0; i < 20; ++i)
+        for (int j = 0; j < 20; ++j) rects.push_back({3.0f * float(i), 3.0f * float(j), 1.0f, 1.0f});
+    const scene::Mesh m = quads(rects);
+    AtlasOptions o;
+    const Atlas fixed = build_atlas(m, 256, o);
+    EXPECT_EQ(fixed.size, 256);
+    o.grow_when_crowded = true;
+    const Atlas grown = build_atlas(m, 256, o);
+    EXPECT_GT(grown.size, 256);
+    EXPECT_NE(grown.size_reason.find("did not fit"), std::string::npos) << grown.size_reason;
+    const std::vector<double> d0 = densities(m, fixed), d1 = densities(m, grown);
+    const double mean0 = std::accumulate(d0.begin(), d0.end(), 0.0) / double(d0.size());
+    const double mean1 = std::accumulate(d1.begin(), d1.end(), 0.0) / double(d1.size());
+    EXPECT_LT(mean0, 0.8 * 12.8);
+    EXPECT_GT(mean1, 0.95 * 12.8);  // the density asked for (charts' extents round up: a little more)
+    EXPECT_LT(mean1, 1.15 * 12.8);
+    // A fixed --texture-size never grows for crowding.
+    o.texture_size = 256;
+    EXPECT_EQ(build_atlas(m, 256, o).size, 256);
 }
 
 TEST(Atlas, TexelMapCoversTheSurface) {

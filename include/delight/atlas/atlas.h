@@ -18,7 +18,13 @@ struct AtlasOptions {
     bool keep_uvs = false;            ///< use the shape's own uvs when it has them and they do not overlap
     float max_chart_area = 0.0f;      ///< xatlas: do not grow charts beyond this world area (0: see below)
     int max_chart_triangles = 2000;   ///< without max_chart_area: charts of about this many triangles' area at most (0: no limit)
-    int part_triangles = 50000;       ///< meshes are unwrapped in spatial parts of at most this many triangles (in parallel)
+    /// With an adaptive size (texture_size 0): also grow the atlas (×1.5 or to the side the
+    /// charts need) when they fit only at a scale where their padding takes more room than they
+    /// do and that scale is under 0.8 × the density the size asks for (size / √area); the charts
+    /// then get that density. recover turns it on; off, an explicit size is only grown when no
+    /// scale fits at all.
+    bool grow_when_crowded = false;
+    int part_triangles = 20000;       ///< meshes are unwrapped in spatial parts of at most this many triangles (in parallel; see atlas.cpp)
     float max_cost = 2.0f;            ///< xatlas: lower gives more, flatter charts
     float normal_deviation_weight = 2.0f;  ///< xatlas: cost of bending a chart
     int max_iterations = 1;           ///< xatlas: chart growing iterations (more: better charts, slower)
