@@ -39,8 +39,29 @@ endif()
 if(NOT EXISTS ${_xatlas_src}/xatlas.cpp OR NOT EXISTS ${_xatlas_src}/xatlas.h)
   message(FATAL_ERROR "No xatlas.cpp / xatlas.h in ${_xatlas_src}")
 endif()
+# One fix, applied to a copy in the build tree (the fetched file stays as published): xatlas's
+# TaskScheduler destructor sets a worker's wake-up flag and notifies it without holding the
+# worker's mutex, so a worker that has just checked the flag and is about to wait misses the
+# notification and xatlas::Destroy joins it forever (seen once in CI: recover hung in
+# build_atlas -> xatlas::Destroy -> std::thread::join, the worker in cv.wait). Setting the flag
+# under the mutex closes that window (the worker holds the mutex from its check to its wait).
+file(READ ${_xatlas_src}/xatlas.cpp _xatlas_code)
+set(_xatlas_racy "			worker.wakeup = true;\n			worker.cv.notify_one();\n			if (worker.thread->joinable())")
+set(_xatlas_fixed "			{ std::lock_guard<std::mutex> wakeLock(worker.mutex); worker.wakeup = true; }\n			worker.cv.notify_one();\n			if (worker.thread->joinable())")
+string(FIND "${_xatlas_code}" "${_xatlas_racy}" _xatlas_at)
+if(_xatlas_at EQUAL -1)
+  message(FATAL_ERROR "xatlas.cpp in ${_xatlas_src} is not the xatlas 0.0.11 this build patches (TaskScheduler shutdown)")
+endif()
+string(REPLACE "${_xatlas_racy}" "${_xatlas_fixed}" _xatlas_code "${_xatlas_code}")
+set(_xatlas_patched ${CMAKE_BINARY_DIR}/_deps/xatlas-patched)
+file(MAKE_DIRECTORY ${_xatlas_patched})
+file(WRITE ${_xatlas_patched}/xatlas.cpp.new "${_xatlas_code}")
+file(COPY_FILE ${_xatlas_patched}/xatlas.cpp.new ${_xatlas_patched}/xatlas.cpp ONLY_IF_DIFFERENT)
+file(COPY_FILE ${_xatlas_src}/xatlas.h ${_xatlas_patched}/xatlas.h ONLY_IF_DIFFERENT)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_xatlas_src}/xatlas.cpp)
+
 find_package(Threads REQUIRED)
-add_library(xatlas STATIC ${_xatlas_src}/xatlas.cpp)
-target_include_directories(xatlas SYSTEM PUBLIC ${_xatlas_src})
+add_library(xatlas STATIC ${_xatlas_patched}/xatlas.cpp)
+target_include_directories(xatlas SYSTEM PUBLIC ${_xatlas_patched})
 target_compile_options(xatlas PRIVATE -w)
 target_link_libraries(xatlas PUBLIC Threads::Threads)
