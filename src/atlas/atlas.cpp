@@ -358,7 +358,7 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
                 if (ok && shrunk) return true;
                 (ok ? lo : hi) = mid;
             }
-        return double(po.texelsPerUnit) == lo || fits(lo);
+        return po.texelsPerUnit == float(lo) || fits(lo);  // the last pack was at lo: it stands
     };
     // An adaptive size (no --texture-size) grows ×1.5 when the charts cannot fit it at any scale:
     // every chart needs at least (2 · padding + 1)² texels, so many charts need a bigger atlas

@@ -112,10 +112,18 @@ TEST(TraceTracer, EmptySceneHasNoHits) {
     }
 }
 
-TEST(TraceTracer, BatchedEqualsSingle) {
+namespace {
+/// A unit sphere over a 4 × 4 floor: the scene of the batched-tracing tests.
+scene::Scene sphere_over_floor() {
     scene::Scene sc;
     sc.meshes.push_back(make_sphere({0, 0, 0}, 1.0f, 48));
     sc.meshes.push_back(make_square_z({0, 0, -1.5f}, 4, true));
+    return sc;
+}
+}  // namespace
+
+TEST(TraceTracer, BatchedEqualsSingle) {
+    const scene::Scene sc = sphere_over_floor();
     trace::Tracer tr(sc);
     Pcg32 rng(7, 3);
     std::vector<trace::TRay> rays(1000);  // not a multiple of the stream chunk
@@ -151,9 +159,7 @@ TEST(TraceTracer, RayBatchInPlaceEqualsSingleRays) {
     // Rays written straight into Embree's records (four lanes from one origin, some inactive, and
     // one by one), traced in place: the same answers as single rays; inactive lanes are neither
     // visible nor hit.
-    scene::Scene sc;
-    sc.meshes.push_back(make_sphere({0, 0, 0}, 1.0f, 48));
-    sc.meshes.push_back(make_square_z({0, 0, -1.5f}, 4, true));
+    const scene::Scene sc = sphere_over_floor();
     trace::Tracer tr(sc);
     Pcg32 rng(11, 5);
     trace::RayBatch shadow, closest(true);
