@@ -73,6 +73,31 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
         twosided[s] = m.bsdf >= 0 && scene.bsdfs[std::size_t(m.bsdf)].twosided;
         if (m.emitter >= 0) emission[s] = scene.emitters[std::size_t(m.emitter)].radiance;
     }
+    // Per shape, what a hit on it reads.
+    struct Source {
+        const float* px = nullptr;  // its radiance map (null: the shape returns no light)
+        int wi = 0, stride = 0;     // the map's width and channels
+        float w = 0, h = 0;         // its size
+        const std::array<uint32_t, 3>* tri = nullptr;  // its atlas
+        const Vec2f* uv = nullptr;
+        std::size_t ntri = 0;
+        bool twosided = false, emits = false;
+        Color emission{0.0f};  // subtracted from the front of an emitter
+    };
+    std::vector<Source> sources(scene.meshes.size());
+    for (std::size_t s = 0; s < scene.meshes.size(); ++s) {
+        Source& sr = sources[s];
+        sr.twosided = twosided[s];
+        sr.emits = scene.meshes[s].emitter >= 0;
+        sr.emission = emission[s];
+        const image::Image* map = s < field.radiance.size() ? field.radiance[s] : nullptr;
+        const atlas::Atlas* at = s < field.atlases.size() ? field.atlases[s] : nullptr;
+        if (!map || !at || map->empty()) continue;
+        sr.px = map->data().data();
+        sr.wi = map->width(), sr.stride = map->channels();
+        sr.w = float(map->width()), sr.h = float(map->height());
+        sr.tri = at->triangles.data(), sr.uv = at->uvs.data(), sr.ntri = at->triangles.size();
+    }
     constexpr int R = detail::ReplicatePoints::R;
     const uint32_t per = detail::per_round(o.batch);
     const uint32_t max_per = uint32_t(std::max<int64_t>(per, (int64_t(o.max_samples) + R - 1) / R));
@@ -110,34 +135,85 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
                 rays += uint64_t(-(above[0] + above[1] + above[2] + above[3]));
             }
         tracer.intersect(batch);
-        // The hits' radiance lookups in two passes: where each reads (prefetched), then the reads
-        // (the radiance maps are read at random texels).
+        // The hits' radiance lookups in two passes: where each reads (four hits at a time;
+        // prefetched), then the reads (the radiance maps are read at random texels). Sums per
+        // replicate in float over at most kFlush points, then into the double sums.
         struct Lookup {
-            Bilinear at;
+            const float* p00;     // the bilinear footprint's first texel
+            uint32_t dx, dy;      // offsets (floats) to its right and lower neighbours (0 at the map's edges)
+            float wx, wy;
             const Color* emission;  // subtracted (the front of an emitter), or null
-            uint32_t replicate;
+            uint16_t replicate;
+            uint16_t c1;  // offset of the green and (twice) blue channel: 1, or 0 for a grey map
         };
         thread_local std::vector<Lookup> lookups;
-        lookups.clear();
-        for (std::size_t k = 0; k < batch.size(); ++k) {
-            if (!batch.hit(k)) continue;
-            inv_dist += 1.0 / std::max(double(batch.t(k)), 1e-12);
-            ++hits;
-            const std::size_t s = batch.shape(k);
-            const bool front = dot(batch.dir(k), batch.ng(k)) < 0.0f;
-            if (!front && !twosided[s]) continue;  // the back of a one-sided surface is black
-            const image::Image* map = s < field.radiance.size() ? field.radiance[s] : nullptr;
-            const atlas::Atlas* at = s < field.atlases.size() ? field.atlases[s] : nullptr;
-            if (!map || !at) continue;
-            Lookup& lk = lookups.emplace_back();
-            lk.at = bilinear_at(*map, *at, batch.triangle(k), batch.b1(k), batch.b2(k));
-            lk.emission = front && scene.meshes[s].emitter >= 0 ? &emission[s] : nullptr;
-            lk.replicate = uint32_t(k % R);
-            prefetch(lk.at);
-        }
-        for (const Lookup& lk : lookups) {
-            const Color L = read(lk.at);
-            bm.sum[lk.replicate] += Vec3d(lk.emission ? vmax(L - *lk.emission, Color{0.0f}) : L);
+        constexpr std::size_t kFlush = 256 * R;  // rays
+        for (std::size_t k0 = 0; k0 < batch.size(); k0 += kFlush) {
+            const std::size_t k1 = std::min(batch.size(), k0 + kFlush);
+            lookups.clear();
+            simd::v4f inv{};
+            for (std::size_t k = k0; k < k1; k += 4) {
+                using namespace simd;
+                const trace::RayBatch::Hits4 h = batch.hits4(k);
+                const v4i hit = reinterpret_cast<v4i>(h.shape != ~0u);
+                if (!any(hit)) continue;
+                inv += select(hit, 1.0f / max(h.t, v4f{} + 1e-12f), v4f{});
+                hits += uint64_t(-(hit[0] + hit[1] + hit[2] + hit[3]));
+                // Texel coordinates of the hits (lanes that read nothing keep 0).
+                v4f ux{}, uy{};
+                v4i reads{};
+                const Source* src[4] = {};
+                for (int l = 0; l < 4; ++l) {
+                    if (!hit[l]) continue;
+                    const Source& sr = sources[h.shape[l]];
+                    if (!sr.px || (!h.front[l] && !sr.twosided) || h.triangle[l] >= sr.ntri) continue;
+                    const auto& t = sr.tri[h.triangle[l]];
+                    const float b1 = h.b1[l], b2 = h.b2[l], b0 = 1 - b1 - b2;
+                    const Vec2f uv = sr.uv[t[0]] * b0 + sr.uv[t[1]] * b1 + sr.uv[t[2]] * b2;
+                    ux[l] = uv.x * sr.w, uy[l] = uv.y * sr.h;
+                    src[l] = &sr;
+                    reads[l] = -1;
+                }
+                if (!any(reads)) continue;
+                v4f w{}, hh{};
+                for (int l = 0; l < 4; ++l)
+                    if (src[l]) w[l] = src[l]->w, hh[l] = src[l]->h;
+                // No call for the floor: fx ≥ −0.5 after the clamp, so truncation of fx + 1 is it.
+                const v4f fx = min(max(ux - 0.5f, v4f{} - 0.5f), w - 0.5f), fy = min(max(uy - 0.5f, v4f{} - 0.5f), hh - 0.5f);
+                const v4i xf = to_int(fx + 1.0f) - 1, yf = to_int(fy + 1.0f) - 1;
+                const v4f wx = fx - to_float(xf), wy = fy - to_float(yf);
+                const v4i wm1 = to_int(w) - 1, hm1 = to_int(hh) - 1;
+                const v4i x0 = select(xf < 0, v4i{}, xf), y0 = select(yf < 0, v4i{}, yf);
+                const v4i x1 = select(xf + 1 > wm1, wm1, xf + 1), y1 = select(yf + 1 > hm1, hm1, yf + 1);
+                for (int l = 0; l < 4; ++l) {
+                    if (!reads[l]) continue;
+                    const Source& sr = *src[l];
+                    Lookup& lk = lookups.emplace_back();
+                    lk.p00 = sr.px + (std::size_t(y0[l]) * std::size_t(sr.wi) + std::size_t(x0[l])) * sr.stride;
+                    lk.dx = uint32_t(x1[l] - x0[l]) * uint32_t(sr.stride);
+                    lk.dy = uint32_t(y1[l] - y0[l]) * uint32_t(sr.wi) * uint32_t(sr.stride);
+                    lk.wx = wx[l], lk.wy = wy[l];
+                    lk.emission = h.front[l] && sr.emits ? &sr.emission : nullptr;
+                    lk.replicate = uint16_t((k + std::size_t(l)) % R);
+                    lk.c1 = sr.stride >= 3 ? 1 : 0;
+                    __builtin_prefetch(lk.p00);
+                    __builtin_prefetch(lk.p00 + lk.dy);
+                }
+            }
+            float acc[R][3] = {};
+            for (const Lookup& lk : lookups) {
+                const float *a = lk.p00, *b = a + lk.dx, *c = a + lk.dy, *d = c + lk.dx;
+                const float wx = lk.wx, wy = lk.wy;
+                const std::size_t g = lk.c1, bl = 2 * g;
+                Color L((a[0] * (1 - wx) + b[0] * wx) * (1 - wy) + (c[0] * (1 - wx) + d[0] * wx) * wy,
+                        (a[g] * (1 - wx) + b[g] * wx) * (1 - wy) + (c[g] * (1 - wx) + d[g] * wx) * wy,
+                        (a[bl] * (1 - wx) + b[bl] * wx) * (1 - wy) + (c[bl] * (1 - wx) + d[bl] * wx) * wy);
+                if (lk.emission) L = vmax(L - *lk.emission, Color{0.0f});
+                float* s = acc[lk.replicate];
+                s[0] += L.x, s[1] += L.y, s[2] += L.z;
+            }
+            for (int r = 0; r < R; ++r) bm.sum[r] += Vec3d(acc[r][0], acc[r][1], acc[r][2]);
+            inv_dist += double(simd::hsum(inv));
         }
         bm.per = j1;
     };

@@ -55,6 +55,19 @@ inline v4f to_float(v4i x) { return __builtin_convertvector(x, v4f); }
 /// Integer lanes from float lanes, truncated towards zero.
 inline v4i to_int(v4f x) { return __builtin_convertvector(x, v4i); }
 
+/// Transposes the 4×4 matrix whose rows are a, b, c, d (afterwards a holds the first lanes, …).
+inline void transpose4(v4f& a, v4f& b, v4f& c, v4f& d) {
+#if defined(__SSE2__)
+    __m128 r0 = reinterpret_cast<__m128>(a), r1 = reinterpret_cast<__m128>(b), r2 = reinterpret_cast<__m128>(c),
+           r3 = reinterpret_cast<__m128>(d);
+    _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+    a = reinterpret_cast<v4f>(r0), b = reinterpret_cast<v4f>(r1), c = reinterpret_cast<v4f>(r2), d = reinterpret_cast<v4f>(r3);
+#else
+    const v4f r[4] = {a, b, c, d};
+    for (int i = 0; i < 4; ++i) a[i] = r[i][0], b[i] = r[i][1], c[i] = r[i][2], d[i] = r[i][3];
+#endif
+}
+
 /// Bits reversed lane-wise.
 inline v4u reverse_bits(v4u x) {
     x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);

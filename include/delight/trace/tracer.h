@@ -94,6 +94,28 @@ public:
         const simd::v4f d = field(k, 1);
         return {d[0], d[1], d[2]};
     }
+    /// After Tracer::intersect: rays k..k+3 lane by lane — distance, shape (~0u: no hit),
+    /// triangle, barycentrics, and whether the ray met the front of what it hit (dir · Ng < 0).
+    struct Hits4 {
+        simd::v4f t, b1, b2;
+        simd::v4u shape, triangle;
+        simd::v4i front;
+    };
+    Hits4 hits4(std::size_t k) const {
+        using namespace simd;
+        v4f d0 = field(k, 1), d1 = field(k + 1, 1), d2 = field(k + 2, 1), d3 = field(k + 3, 1);  // dir, time
+        v4f n0 = field(k, 3), n1 = field(k + 1, 3), n2 = field(k + 2, 3), n3 = field(k + 3, 3);  // Ng, u
+        v4f h0 = field(k, 4), h1 = field(k + 1, 4), h2 = field(k + 2, 4), h3 = field(k + 3, 4);  // v, primID, geomID, instID
+        transpose4(d0, d1, d2, d3);
+        transpose4(n0, n1, n2, n3);
+        transpose4(h0, h1, h2, h3);
+        Hits4 r;
+        r.t = v4f{t(k), t(k + 1), t(k + 2), t(k + 3)};
+        r.b1 = n3, r.b2 = h0;
+        r.triangle = reinterpret_cast<v4u>(h1), r.shape = reinterpret_cast<v4u>(h2);
+        r.front = d0 * n0 + d1 * n1 + d2 * n2 < 0.0f;
+        return r;
+    }
 
 private:
     friend class Tracer;
