@@ -1,6 +1,7 @@
 // Atlas and texel-map time on the Cornell box shapes and on generated meshes (up to 1M triangles),
 // and bake time per million texels per camera.
-//   build/bench/bench_atlas [--triangles N]... [--cbox PATH] [--part-triangles N]
+//   build/bench/bench_atlas [--triangles N]... [--cbox PATH] [--part-triangles N] [--scene PATH [--size S]]
+// --scene: only the shapes of that scene (e.g. bench/scale.py's terrains), at S² (default 1024).
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -62,11 +63,21 @@ static void time_mesh(const scene::Mesh& m, int size) {
 int main(int argc, char** argv) {
     log::set_level(std::getenv("DELIGHT_VERBOSE") ? log::Level::Verbose : log::Level::Quiet);
     std::vector<std::size_t> sizes;
-    std::string cbox = "../shared/data/mitsuba/cbox/cbox-rgb.xml";
+    std::string cbox = "../shared/data/mitsuba/cbox/cbox-rgb.xml", scene_path;
+    int scene_size = 1024;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--triangles") && i + 1 < argc) sizes.push_back(std::strtoull(argv[++i], nullptr, 10));
         else if (!std::strcmp(argv[i], "--cbox") && i + 1 < argc) cbox = argv[++i];
         else if (!std::strcmp(argv[i], "--part-triangles") && i + 1 < argc) g_part_triangles = std::atoi(argv[++i]);
+        else if (!std::strcmp(argv[i], "--scene") && i + 1 < argc) scene_path = argv[++i];
+        else if (!std::strcmp(argv[i], "--size") && i + 1 < argc) scene_size = std::atoi(argv[++i]);
+        else { std::fprintf(stderr, "unknown argument %s\n", argv[i]); return 1; }
+    }
+    if (!scene_path.empty()) {
+        const scene::Scene s = scene::load_scene(scene_path);
+        for (const auto& m : s.meshes)
+            if (m.emitter < 0) time_mesh(m, scene_size);
+        return 0;
     }
     if (sizes.empty()) sizes = {10000, 100000, 1000000};
     if (std::filesystem::exists(cbox)) {

@@ -348,6 +348,60 @@ TEST(Irradiance, GatherIsUnbiasedUnderALooseTarget) {
     EXPECT_NEAR(ratio, 1.0, 0.05);
 }
 
+TEST(Irradiance, GatherReadsGreyMapsAsRgbAndSubtractsEmission) {
+    // A patch over a plane returning a constant radiance: the gather's three channels follow the
+    // map's, a one-channel map reads as grey, and on the front of an emitter the known emission
+    // is taken off what the map holds (the same rays every time: same seed, same texels).
+    const float h = 0.3f, c = 0.5f;
+    auto setup = [&](bool emits) {
+        return plane_with([&](scene::Scene& sc) {
+            sc.meshes.push_back(make_square_z({0, 0, c}, h, false, "patch"));
+            if (emits) make_area_light(sc, 1, Color{0.5f});
+            else sc.meshes.back().bsdf = add_diffuse(sc, Color{0.5f});
+        });
+    };
+    light::SamplingOptions so;
+    so.batch = 32;
+    so.min_samples = so.max_samples = 64;
+    so.target_noise = 0.0f;
+    auto gather = [&](const Plane& p, const image::Image& map) {
+        trace::Tracer tr(p.sc);
+        const atlas::Atlas pa = atlas::build_atlas(p.sc.meshes[1], 8, atlas::AtlasOptions{});
+        light::RadianceField field;
+        field.radiance = {nullptr, &map};
+        field.atlases = {&p.at, &pa};
+        return light::gather_indirect(p.sc, tr, field, 0, p.tm, so);
+    };
+    auto constant = [](int channels, Color v) {
+        image::Image m(8, 8, channels);
+        for (int y = 0; y < 8; ++y)
+            for (int x = 0; x < 8; ++x)
+                for (int ch = 0; ch < channels; ++ch) m.at(x, y, ch) = v[ch];
+        return m;
+    };
+    const Plane plain = setup(false), lit = setup(true);
+    const image::Image rgb = gather(plain, constant(3, Color{1.0f, 2.0f, 3.0f}));
+    const image::Image grey = gather(plain, constant(1, Color{2.0f}));
+    const image::Image less = gather(plain, constant(3, Color{0.5f, 1.5f, 2.5f}));
+    const image::Image emitter = gather(lit, constant(3, Color{1.0f, 2.0f, 3.0f}));
+    int n = 0;
+    for (int y = 0; y < plain.tm.size; ++y)
+        for (int x = 0; x < plain.tm.size; ++x) {
+            const Color a = rgb.rgb(x, y);
+            if (!(a.y > 0.0f)) continue;
+            ++n;
+            EXPECT_NEAR(a.x / a.y, 0.5f, 1e-5f) << x << "," << y;
+            EXPECT_NEAR(a.z / a.y, 1.5f, 1e-5f) << x << "," << y;
+            const Color g = grey.rgb(x, y);
+            EXPECT_EQ(g.x, a.y) << x << "," << y;
+            EXPECT_EQ(g.y, a.y) << x << "," << y;
+            EXPECT_EQ(g.z, a.y) << x << "," << y;
+            const Color e = emitter.rgb(x, y), l = less.rgb(x, y);
+            for (int ch = 0; ch < 3; ++ch) EXPECT_NEAR(e[ch], l[ch], 1e-5f * l[ch]) << x << "," << y << " channel " << ch;
+        }
+    EXPECT_GT(n, 500);
+}
+
 TEST(Irradiance, DirectIsUnbiasedThroughAGrille) {
     // A square light seen through a grille of strips (3 % open): from a texel a light sample gets
     // through with probability ~3 %, so a texel's pilot often sees none. Stopping on a texel's own

@@ -218,6 +218,21 @@ TEST(TraceTracer, RayBatchInPlaceEqualsSingleRays) {
             EXPECT_GT(dot(closest.ng(i), s.ng), 0.0f) << i;  // same winding as the Hit record's unit normal
             EXPECT_NEAR(length(normalize(closest.ng(i)) - s.ng), 0.0f, 1e-4f) << i;
         }
+        // The same hits four lanes at a time.
+        for (std::size_t k = 0; k + 4 <= closest.size(); k += 4) {
+            const trace::RayBatch::Hits4 h = closest.hits4(k);
+            for (int l = 0; l < 4; ++l) {
+                const std::size_t i = k + std::size_t(l);
+                EXPECT_EQ(h.shape[l] != ~0u, closest.hit(i)) << i;
+                if (!closest.hit(i)) continue;
+                EXPECT_EQ(h.shape[l], closest.shape(i)) << i;
+                EXPECT_EQ(h.triangle[l], closest.triangle(i)) << i;
+                EXPECT_EQ(h.t[l], closest.t(i)) << i;
+                EXPECT_EQ(h.b1[l], closest.b1(i)) << i;
+                EXPECT_EQ(h.b2[l], closest.b2(i)) << i;
+                EXPECT_EQ(h.front[l] != 0, dot(closest.dir(i), closest.ng(i)) < 0.0f) << i;
+            }
+        }
         EXPECT_GT(n_hits, 200);
         EXPECT_GT(n_inactive, 60);
     }
