@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <new>
 
 #include <OpenImageIO/imageio.h>
 
@@ -22,7 +23,21 @@ Image read(const std::string& path, ImageInfo* info) {
     const OIIO::ImageSpec& spec = in->spec();
     if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
         throw Error(ErrorKind::IO, Location{path}, "image has no pixels");
-    Image img(spec.width, spec.height, spec.nchannels);
+    // A header can claim any size: refuse what cannot be a picture before allocating for it
+    // (2^31 floats, 8 GiB: a 23k × 23k RGBA image), and report memory running out as such.
+    const double floats = double(spec.width) * double(spec.height) * double(spec.nchannels);
+    if (floats > 2147483648.0)
+        throw Error(ErrorKind::Input, Location{path},
+                    fmt::format("image claims {}×{} pixels × {} channels ({:.0f} GiB as float): too large", spec.width, spec.height,
+                                spec.nchannels, floats * 4.0 / 1073741824.0));
+    Image img;
+    try {
+        img = Image(spec.width, spec.height, spec.nchannels);
+    } catch (const std::bad_alloc&) {
+        throw Error(ErrorKind::IO, Location{path},
+                    fmt::format("not enough memory for its {}×{} pixels × {} channels ({:.1f} GiB as float)", spec.width, spec.height,
+                                spec.nchannels, floats * 4.0 / 1073741824.0));
+    }
     if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.data().data()))
         throw Error(ErrorKind::IO, Location{path}, "cannot decode image: " + in->geterror());
     if (info) {

@@ -178,6 +178,14 @@ private:
         Record r;
         r.tag = n.name();
         r.loc = location(ctx, n);
+        // Scenes nest a handful of levels; a runaway nesting would otherwise exhaust the stack.
+        constexpr int kMaxDepth = 100;
+        if (m_depth >= kMaxDepth) input_error(r.loc, "elements nested more than {} levels deep", kMaxDepth);
+        struct Deeper {
+            int& d;
+            explicit Deeper(int& depth) : d(depth) { ++d; }
+            ~Deeper() { --d; }
+        } deeper(m_depth);
         const auto& table = allowed_attributes();
         auto allowed = table.find(r.tag);
         if (allowed == table.end()) input_error(r.loc, "unknown tag <{}>", r.tag);
@@ -276,6 +284,7 @@ private:
 
     std::map<std::string, std::string> m_params;
     std::vector<std::string> m_stack;
+    int m_depth = 0;  ///< elements open in convert (all files)
     Document* m_doc = nullptr;
 };
 

@@ -1,4 +1,7 @@
 // One test per bad input in tests/data/bad: the error is Input, one line, "file:line:col: what".
+#include <cstdio>
+#include <fstream>
+
 #include <gtest/gtest.h>
 
 #include "delight/scene/scene.h"
@@ -76,3 +79,27 @@ TEST(SceneBad, include_error) {
 
 BAD_CASE(nested_in_value, 5, 17, "<translate> cannot contain <scale>")
 BAD_CASE(ref_wrong_type, 6, 9, "unexpected <texture> inside shape 'rectangle'")
+
+TEST(SceneBad, RunawayNestingIsAnErrorNotAStackOverflow) {
+    // 100 000 nested elements: the converter recursed once per level and overflowed the stack.
+    const std::string path = ::testing::TempDir() + "delight_deep_nesting.xml";
+    {
+        std::ofstream f(path);
+        f << "<scene version=\"3.0.0\">\n";
+        for (int i = 0; i < 100000; ++i) f << "<shape type=\"sphere\">";
+        for (int i = 0; i < 100000; ++i) f << "</shape>";
+        f << "\n</scene>\n";
+    }
+    try {
+        (void)load_scene(path);
+        FAIL() << "loaded without an error";
+    } catch (const Error& e) {
+        const std::string what = e.what();
+        EXPECT_EQ(e.kind(), ErrorKind::Input) << what.substr(0, 200);
+        EXPECT_EQ(e.location().line, 2) << what.substr(0, 200);
+        EXPECT_EQ(e.location().col, 1 + 99 * 21) << what.substr(0, 200);  // the 100th <shape>: 100 levels open with the scene
+        EXPECT_NE(what.find("nested more than 100 levels deep"), std::string::npos) << what.substr(0, 200);
+        EXPECT_EQ(what.find('\n'), std::string::npos);
+    }
+    std::remove(path.c_str());
+}
