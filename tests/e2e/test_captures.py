@@ -127,6 +127,15 @@ class Captures(unittest.TestCase):
         self.assertEqual(proc.returncode, 1, proc.stderr)
         self.assertIn("no sensor with id or index 'nope'", proc.stderr)
 
+    def test_header_claiming_a_huge_image_is_refused(self):
+        # A Radiance HDR header claiming 100000 x 100000 pixels: refused from the header (it was an
+        # "internal error: std::bad_alloc", exit 4), naming the file.
+        d = Path(tempfile.mkdtemp(dir=self.root))
+        (d / "cam_a.hdr").write_bytes(b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 100000 +X 100000\n" + bytes(64))
+        proc, out = self.bake(d)
+        self.assert_input_error(proc, "cam_a.hdr", "100000", "too large")
+        self.assertFalse(out.exists(), f"{out} was created")
+
     def test_ldr_images_warn(self):
         import mitsuba as mi
         d = Path(tempfile.mkdtemp(dir=self.root))
