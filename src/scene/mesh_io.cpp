@@ -1,5 +1,12 @@
 // Mesh files (obj through tinyobjloader, ply through assimp), read with Mitsuba 3's conventions.
+#include <charconv>
+#include <climits>
+#include <cmath>
+#include <cstring>
+#include <fstream>
 #include <map>
+#include <sstream>
+#include <string_view>
 #include <tuple>
 
 #include <assimp/Importer.hpp>
@@ -19,6 +26,52 @@ std::string first_line(const std::string& s) {
     return out;
 }
 
+/// tinyobjloader reads a number it cannot parse as 0 (a coordinate "nan", "1.#QNAN", "abc") and
+/// an index beyond int's range as −1 (the last vertex): both are caught here first, by line.
+void check_obj_text(const std::string& text, const std::string& path, const Location& loc) {
+    const char* p = text.data();
+    const char* const end = p + text.size();
+    auto space = [](char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; };
+    for (std::size_t line = 1; p < end; ++line) {
+        const char* eol = static_cast<const char*>(std::memchr(p, '\n', std::size_t(end - p)));
+        if (!eol) eol = end;
+        const char* q = p;
+        while (q < eol && space(*q)) ++q;
+        const char* kw = q;
+        while (q < eol && !space(*q)) ++q;
+        const std::string_view key(kw, std::size_t(q - kw));
+        const bool coords = key == "v" || key == "vt" || key == "vn", face = key == "f";
+        while ((coords || face) && q < eol) {
+            while (q < eol && space(*q)) ++q;
+            if (q == eol || *q == '#') break;  // the rest of the line is a comment
+            const char* t = q;
+            while (q < eol && !space(*q)) ++q;
+            const std::string_view tok(t, std::size_t(q - t));
+            if (coords) {
+                float v = 0.0f;
+                const auto r = std::from_chars(tok.data(), tok.data() + tok.size(), v);
+                if (r.ec != std::errc() || r.ptr != tok.data() + tok.size() || !std::isfinite(v))
+                    input_error(loc, "mesh '{}': line {}: '{}' is not a finite number", path, line, tok);
+                continue;
+            }
+            // v, v/vt, v//vn or v/vt/vn: non-zero integers within int (negative ones count back).
+            std::size_t start = 0;
+            for (int part = 0; part < 3 && start <= tok.size(); ++part) {
+                std::size_t slash = tok.find('/', start);
+                if (slash == std::string_view::npos) slash = tok.size();
+                const std::string_view num = tok.substr(start, slash - start);
+                start = slash + 1;
+                if (num.empty() && part > 0) continue;
+                long long k = 0;
+                const auto r = std::from_chars(num.data(), num.data() + num.size(), k);
+                if (r.ec != std::errc() || r.ptr != num.data() + num.size() || k == 0 || k < INT_MIN + 1 || k > INT_MAX)
+                    input_error(loc, "mesh '{}': line {}: '{}' is not a valid face index", path, line, tok);
+            }
+        }
+        p = eol + 1;
+    }
+}
+
 }  // namespace
 
 Mesh load_obj(const std::string& path, bool flip_tex_coords, bool face_normals, const Location& loc) {
@@ -26,8 +79,17 @@ Mesh load_obj(const std::string& path, bool flip_tex_coords, bool face_normals, 
     config.triangulate = false;  // fan-triangulated below, as Mitsuba does
     config.vertex_color = false;
     config.mtl_search_path = "";
+    std::string text;
+    {
+        std::ifstream in(path, std::ios::binary);
+        std::stringstream ss;
+        ss << in.rdbuf();
+        if (!in && !in.eof()) input_error(loc, "cannot read mesh '{}'", path);
+        text = ss.str();
+    }
+    check_obj_text(text, path, loc);
     tinyobj::ObjReader reader;
-    if (!reader.ParseFromFile(path, config)) {
+    if (!reader.ParseFromString(text, "", config)) {
         std::string err = first_line(reader.Error());
         input_error(loc, "cannot read mesh '{}': {}", path, err.empty() ? "parse error" : err);
     }

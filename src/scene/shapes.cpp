@@ -139,6 +139,11 @@ void finish_mesh(Mesh& mesh, const Transform& to_world, bool flip_normals, bool 
     }
     for (const auto& uv : mesh.uvs)
         if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) input_error(loc, "{}: a texture coordinate is not finite", what);
+    // Nothing to see, light or texture (the atlas would have no chart to give it).
+    if (!mesh.triangles.empty() && !(mesh.area() > 0.0))
+        input_error(loc, "{}: {} zero area", what,
+                    mesh.triangles.size() == 1 ? std::string("its only triangle has")
+                                               : fmt::format("all its {} triangles have", mesh.triangles.size()));
 
     if (face_normals) {
         mesh.normals.clear();
