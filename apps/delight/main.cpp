@@ -14,6 +14,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include "delight/core/file_name.h"
 #include "delight/core/error.h"
 #include "delight/core/log.h"
 #include "delight/core/parallel.h"
@@ -162,7 +163,7 @@ int cmd_render(const RenderArgs& a, const Common& c) {
     for (std::size_t idx : which) {
         const auto& se = s.sensors[idx];
         std::string name = se.id.empty() ? std::to_string(idx) : se.id;
-        std::string out = single_file ? a.out : (fs::path(a.out) / (name + ".exr")).string();
+        std::string out = single_file ? a.out : (fs::path(a.out) / (file_stem(name) + ".exr")).string();
         ProgressScope scope("render " + s.sensors[idx].id, "rows");
         render::RenderResult r = render::render_view(s, tracer, idx, ro);
         image::write(r.mean, out);

@@ -1,3 +1,4 @@
+#include "delight/core/file_name.h"
 #include "delight/bake/captures.h"
 
 #include <algorithm>
@@ -70,6 +71,9 @@ Capture read_capture(const scene::Scene& scene, std::size_t sensor, const std::s
 std::vector<Capture> load_captures(const scene::Scene& scene, const CaptureOptions& o) {
     std::map<std::string, std::size_t> by_name;
     for (std::size_t i = 0; i < scene.sensors.size(); ++i) by_name[sensor_name(scene, i)] = i;
+    // Files are also matched by the name `delight render` gives them (ids with '/', ':'… encoded).
+    std::map<std::string, std::size_t> by_stem;
+    for (std::size_t i = 0; i < scene.sensors.size(); ++i) by_stem[file_stem(sensor_name(scene, i))] = i;
     std::map<std::size_t, std::string> files;
 
     if (!o.dir.empty()) {
@@ -83,11 +87,13 @@ std::vector<Capture> load_captures(const scene::Scene& scene, const CaptureOptio
             if (!is_linear_ext(ext) && !is_ldr_ext(ext)) continue;  // not an image: notes, scripts…
             if (stem.size() > 9 && stem.ends_with("_variance")) continue;  // `delight render --variance` side files
             auto it = by_name.find(stem);
-            if (it == by_name.end())
+            const auto its = by_stem.find(stem);
+            if (it == by_name.end() && its == by_stem.end())
                 throw Error(ErrorKind::Input, Location{p.string()},
                             fmt::format("image matches no sensor of {} (expected <sensor id>.<ext>, or <index>.<ext> for "
                                         "sensors without id)", scene.path));
-            auto [prev, fresh] = files.emplace(it->second, p.string());
+            const std::size_t sensor = it != by_name.end() ? it->second : its->second;
+            auto [prev, fresh] = files.emplace(sensor, p.string());
             if (!fresh)
                 throw Error(ErrorKind::Input, Location{p.string()},
                             fmt::format("sensor '{}' already has an image: {}", stem, prev->second));

@@ -1,5 +1,6 @@
 // `evaluate`: checks everything first, then the albedo part, the re-renders, the regions, the
 // per-view images, and OUT/evaluation.json last.
+#include "delight/core/file_name.h"
 #include "delight/eval/evaluate.h"
 
 #include <chrono>
@@ -260,7 +261,7 @@ EvaluationResult evaluate(const EvaluateOptions& o) {
             if (find_shape(*truth, id) == truth->meshes.size())
                 throw Error(ErrorKind::Input, Location{truth->path},
                             fmt::format("the truth has no shape '{}' (a shape of {})", id, scene_path.string()));
-            fs::path cov = out / "maps" / (id + "_coverage.exr");
+            fs::path cov = out / "maps" / (file_stem(id) + "_coverage.exr");
             if (!fs::is_regular_file(cov))
                 throw Error(ErrorKind::Input, Location{cov.string()}, fmt::format("missing: the coverage map of shape '{}'", id));
             coverage.push_back(image::read(cov.string()));
@@ -364,7 +365,7 @@ EvaluationResult evaluate(const EvaluateOptions& o) {
             const bake::Capture& cap = caps[c];
             ProgressScope scope("re-render " + cap.name, "rows");
             render::RenderResult rr = render::render_view(rec, *tracer, cap.sensor, ro);
-            std::string rel = "eval/" + cap.name + "_render.exr";
+            std::string rel = "eval/" + file_stem(cap.name) + "_render.exr";
             image::write(rr.mean, (out / rel).string());
             std::vector<uint8_t> used(cap.valid.size());
             std::size_t excluded = 0;
@@ -439,12 +440,12 @@ EvaluationResult evaluate(const EvaluateOptions& o) {
                     }
                     shading.set_rgb(x, y, sh);
                 }
-            image::write(alb, sub_file(out, "views", cap.name + "_albedo.exr").string());
-            image::write(shading, sub_file(out, "views", cap.name + "_shading.exr").string());
+            image::write(alb, sub_file(out, "views", file_stem(cap.name) + "_albedo.exr").string());
+            image::write(shading, sub_file(out, "views", file_stem(cap.name) + "_shading.exr").string());
             if (o.render) {
                 double eps = res.views[c].epsilon;
                 image::write(error_image(cap.image, renders[c], cap.valid, eps, 0.10),
-                             sub_file(out, "views", cap.name + "_error.png").string());
+                             sub_file(out, "views", file_stem(cap.name) + "_error.png").string());
             }
         }
     }

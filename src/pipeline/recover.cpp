@@ -1,3 +1,4 @@
+#include "delight/core/file_name.h"
 #include "delight/pipeline/recover.h"
 
 #include <chrono>
@@ -180,19 +181,20 @@ RecoverResult recover(const RecoverOptions& o) {
         for (std::size_t k = k0; k < k1; ++k) {
             const solve::ShapeData& sd = shapes[k];
             const scene::Mesh& m = sc.meshes[sd.shape];
-            std::string mesh_rel = "meshes/" + m.id + ".obj";
+            const std::string stem = file_stem(m.id);
+            std::string mesh_rel = "meshes/" + stem + ".obj";
             exporter::write_obj((out / mesh_rel).string(), m, sd.atlas);
             exporter::ExportedShape es{sd.shape, mesh_rel, ""};
             if (sd.solved) {
-                es.texture_file = "textures/" + m.id + ".exr";
+                es.texture_file = "textures/" + stem + ".exr";
                 image::write(sd.albedo, (out / es.texture_file).string());
-                image::write(sd.albedo, (out / "textures" / (m.id + ".png")).string());
+                image::write(sd.albedo, (out / "textures" / (stem + ".png")).string());
                 fs::path maps = out / "maps";
-                image::write(sd.observed.radiance, (maps / (m.id + "_radiance.exr")).string());
-                image::write(sd.direct, (maps / (m.id + "_direct.exr")).string());
-                image::write(sd.indirect, (maps / (m.id + "_indirect.exr")).string());
-                image::write(sd.error, (maps / (m.id + "_error.exr")).string());
-                image::write(coverage_image(sd.observed), (maps / (m.id + "_coverage.exr")).string());
+                image::write(sd.observed.radiance, (maps / (stem + "_radiance.exr")).string());
+                image::write(sd.direct, (maps / (stem + "_direct.exr")).string());
+                image::write(sd.indirect, (maps / (stem + "_indirect.exr")).string());
+                image::write(sd.error, (maps / (stem + "_error.exr")).string());
+                image::write(coverage_image(sd.observed), (maps / (stem + "_coverage.exr")).string());
             }
             exported[k] = es;
         }
@@ -252,7 +254,7 @@ std::vector<ShapeSummary> bake(const RecoverOptions& o) {
     for (std::size_t k = 0; k < shapes.size(); ++k) {
         const auto& sd = shapes[k];
         if (!sd.solved) continue;
-        const std::string& id = in.scene.meshes[sd.shape].id;
+        const std::string id = file_stem(in.scene.meshes[sd.shape].id);
         image::write(sd.observed.radiance, (maps / (id + "_radiance.exr")).string());
         image::write(sd.observed.variance, (maps / (id + "_variance.exr")).string());
         image::write(sd.observed.count, (maps / (id + "_count.exr")).string());

@@ -2,6 +2,7 @@
 // number comes from OUT/report.json or OUT/evaluation.json, every picture from the files in OUT,
 // so the report can be regenerated at any time (`delight report OUT`). Missing parts are named,
 // never fatal: only report.json is required.
+#include "delight/core/file_name.h"
 #include "delight/report/report.h"
 
 #include <algorithm>
@@ -386,8 +387,9 @@ std::string shape_section(Page& pg, const std::string& id, const json& info) {
     s += "<div class=\"maps\">\n";
     const int big = pg.opt.max_image_side, small = pg.opt.max_map_side;
 
-    auto albedo = try_read(tex / (id + ".exr"), &pg.notes, false);
-    if (!albedo) albedo = try_read(tex / (id + ".png"), &pg.notes);
+    const std::string stem = file_stem(id);
+    auto albedo = try_read(tex / (stem + ".exr"), &pg.notes, false);
+    if (!albedo) albedo = try_read(tex / (stem + ".png"), &pg.notes);
     if (albedo) {
         image::Image d = downscale(*albedo, big);
         s += figure(img_tag(png_data_uri(tone_map(d, 1.0)), d.width(), d.height(), id + " albedo", d.width() < 256),
@@ -396,7 +398,7 @@ std::string shape_section(Page& pg, const std::string& id, const json& info) {
         s += figure(missing_box("no texture in textures/"), "<b>albedo ρ</b>");
     }
 
-    fs::path obj = pg.out / "meshes" / (id + ".obj");
+    fs::path obj = pg.out / "meshes" / (stem + ".obj");
     int atlas_side = std::max(128, albedo ? std::min(small, std::max(albedo->width(), albedo->height())) : small);
     if (fs::exists(obj)) {
         try {
@@ -411,14 +413,14 @@ std::string shape_section(Page& pg, const std::string& id, const json& info) {
         s += figure(missing_box("no mesh in meshes/"), "<b>atlas</b>");
     }
 
-    auto cov = try_read(maps / (id + "_coverage.exr"), &pg.notes, false);
+    auto cov = try_read(maps / (stem + "_coverage.exr"), &pg.notes, false);
     std::vector<uint8_t> observed;  // also the mask for the radiance exposure and the error map
     if (cov) {
         observed.resize(std::size_t(cov->width()) * cov->height());
         for (std::size_t k = 0; k < observed.size(); ++k) observed[k] = std::lround(cov->data()[k * std::size_t(cov->channels())]) == 1;
     }
 
-    auto rad = try_read(maps / (id + "_radiance.exr"), &pg.notes, false);
+    auto rad = try_read(maps / (stem + "_radiance.exr"), &pg.notes, false);
     if (rad) {
         bool mask_ok = cov && cov->width() == rad->width() && cov->height() == rad->height();
         double ex = auto_exposure(*rad, mask_ok ? &observed : nullptr);
@@ -440,7 +442,7 @@ std::string shape_section(Page& pg, const std::string& id, const json& info) {
         s += figure(missing_box("no coverage map in maps/"), "<b>coverage</b>");
     }
 
-    auto err = try_read(maps / (id + "_error.exr"), &pg.notes, false);
+    auto err = try_read(maps / (stem + "_error.exr"), &pg.notes, false);
     if (err) {
         ErrorView ev = error_view(*err, rad, cov, observed, small);
         s += figure(img_tag(png_data_uri(ev.picture), ev.picture.width, ev.picture.height, id + " error", ev.picture.width < 128) +
@@ -533,10 +535,11 @@ std::string view_figures(Page& pg, const std::string& name, const std::string& f
         s += figure(missing_box("input image not found: " + file), "<b>" + escape(name) + "</b> · input");
     }
     fs::path vd = pg.out / "views";
-    auto render = try_read(pg.out / "eval" / (name + "_render.exr"), &pg.notes, false);
-    auto alb = try_read(vd / (name + "_albedo.exr"), &pg.notes, false);
-    auto sh = try_read(vd / (name + "_shading.exr"), &pg.notes, false);
-    auto er = try_read(vd / (name + "_error.png"), &pg.notes, false);
+    const std::string stem = file_stem(name);
+    auto render = try_read(pg.out / "eval" / (stem + "_render.exr"), &pg.notes, false);
+    auto alb = try_read(vd / (stem + "_albedo.exr"), &pg.notes, false);
+    auto sh = try_read(vd / (stem + "_shading.exr"), &pg.notes, false);
+    auto er = try_read(vd / (stem + "_error.png"), &pg.notes, false);
     if (render || alb || sh || er) *any_extra = true;
     if (render) {
         image::Image d = downscale(*render, side);

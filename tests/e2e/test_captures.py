@@ -136,6 +136,27 @@ class Captures(unittest.TestCase):
         self.assert_input_error(proc, "cam_a.hdr", "100000", "too large")
         self.assertFalse(out.exists(), f"{out} was created")
 
+    def test_ids_with_paths_stay_inside_the_output(self):
+        # Ids are free text: a shape '../../evil' wrote OUT/textures/../../evil.exr, outside OUT.
+        # Files are named by the encoded id (%XX), render's views too, and recover finds them.
+        root = Path(tempfile.mkdtemp(dir=self.root))
+        scene = root / "deep" / "er" / "scene.xml"
+        scene.parent.mkdir(parents=True)
+        scene.write_text(SCENE.replace('id="plane"', 'id="../../evil"').replace('id="cam_a"', 'id="cams/a"'))
+        views = root / "views"
+        proc = run("render", scene, "--spp", 4, "-o", views, "-q")
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertEqual(sorted(p.name for p in views.iterdir()), ["cam_b.exr", "cams%2Fa.exr"])
+        out = root / "deep" / "er" / "out"
+        proc = run("recover", scene, "--images", views, "-o", out, "--texture-size", 32, "-q")
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        outside = [p for p in root.rglob("*") if p.is_file() and out not in p.parents and p != scene and p.parent != views]
+        self.assertEqual(outside, [], "files written outside OUT")
+        self.assertTrue((out / "textures" / "%2E.%2F..%2Fevil.exr").exists(), sorted(p.name for p in (out / "textures").iterdir()))
+        rep = (out / "report.json").read_text()
+        self.assertIn("cams/a", rep)  # both cameras were used
+        self.assertIn("cam_b", rep)
+
     def test_ldr_images_warn(self):
         import mitsuba as mi
         d = Path(tempfile.mkdtemp(dir=self.root))
