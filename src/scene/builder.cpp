@@ -444,6 +444,16 @@ private:
             input_error(e->site->loc, "property '{}' of {}: a texture is not supported here", name, p.what());
         return parse_color(*e->target, "property '" + name + "' of " + p.what());
     }
+    /// A light's radiance or intensity: no component may be negative.
+    Color emission(Props& p, const std::string& name) {
+        const Color c = color(p, name, Color{1.0f});
+        if (c.x < 0.0f || c.y < 0.0f || c.z < 0.0f) {
+            const Props::Entry* e = p.find(name);
+            input_error(e ? e->site->loc : Location{}, "property '{}' of {}: ({}, {}, {}) has a negative component", name, p.what(),
+                        c.x, c.y, c.z);
+        }
+        return c;
+    }
 
     Bsdf build_bsdf(const Record& r) {
         Bsdf b;
@@ -568,13 +578,13 @@ private:
         Props p(r, m_doc, describe(r));
         if (r.type == "area") {
             e.type = Emitter::Type::Area;
-            e.radiance = color(p, "radiance", Color{1.0f});
+            e.radiance = emission(p, "radiance");
         } else if (r.type == "constant") {
             e.type = Emitter::Type::Constant;
-            e.radiance = color(p, "radiance", Color{1.0f});
+            e.radiance = emission(p, "radiance");
         } else if (r.type == "point" || r.type == "spot") {
             e.type = r.type == "point" ? Emitter::Type::Point : Emitter::Type::Spot;
-            e.intensity = color(p, "intensity", Color{1.0f});
+            e.intensity = emission(p, "intensity");
             auto pos = p.opt_point("position");
             auto tw = p.opt_transform("to_world");
             if (pos && tw) input_error(r.loc, "{}: give either 'position' or 'to_world', not both", describe(r));
