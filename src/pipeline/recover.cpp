@@ -127,8 +127,32 @@ std::vector<solve::ShapeData> bake_shapes(const Inputs& in, const trace::Tracer&
 
 }  // namespace
 
-void prepare_output(const std::string& out, bool force) {
+/// Refuses an output folder where an input would be overwritten: the scene, a mesh, a bitmap or an
+/// image lying in OUT or in the folders recover writes into (--force or not).
+void check_inputs_outside(const std::string& out, const Inputs& in) {
+    std::error_code ec;
+    const fs::path o = fs::weakly_canonical(fs::absolute(out), ec);
+    if (ec) return;
+    std::vector<std::string> files = {in.scene.path};
+    for (const auto& m : in.scene.meshes)
+        if (!m.filename.empty()) files.push_back(m.filename);
+    for (const auto& b : in.scene.bsdfs)
+        if (!b.reflectance.filename.empty()) files.push_back(b.reflectance.filename);
+    for (const auto& c : in.captures) files.push_back(c.file);
+    for (const std::string& f : files) {
+        const fs::path dir = fs::weakly_canonical(fs::absolute(f), ec).parent_path();
+        if (ec) continue;
+        for (const char* sub : {"", "textures", "maps", "meshes"})
+            if (dir == (*sub ? o / sub : o))
+                throw Error(ErrorKind::Usage,
+                            fmt::format("output folder {} holds the input {}: writing there could overwrite it; choose another -o",
+                                        out, f));
+    }
+}
+
+void prepare_output(const std::string& out, bool force, const Inputs& in) {
     if (fs::exists(out) && !fs::is_directory(out)) throw Error(ErrorKind::IO, Location{out}, "output exists and is not a folder");
+    check_inputs_outside(out, in);
     if (fs::exists(out) && !fs::is_empty(out) && !force)
         throw Error(ErrorKind::Usage, fmt::format("output folder {} exists and is not empty; use --force to write into it", out));
     std::error_code ec;
@@ -150,7 +174,7 @@ RecoverResult recover(const RecoverOptions& o) {
     auto t0 = Clock::now();
     Inputs in = load_inputs(o);
     const scene::Scene& sc = in.scene;
-    prepare_output(o.out, o.force);
+    prepare_output(o.out, o.force, in);
     result.timings["load"] = since(t0);
 
     t0 = Clock::now();
@@ -245,7 +269,7 @@ RecoverResult recover(const RecoverOptions& o) {
 
 std::vector<ShapeSummary> bake(const RecoverOptions& o) {
     Inputs in = load_inputs(o);
-    prepare_output(o.out, o.force);
+    prepare_output(o.out, o.force, in);
     trace::Tracer tracer(in.scene);
     std::vector<ShapeSummary> summaries;
     double atlas_seconds = 0;

@@ -157,6 +157,22 @@ class Captures(unittest.TestCase):
         self.assertIn("cams/a", rep)  # both cameras were used
         self.assertIn("cam_b", rep)
 
+    def test_output_folder_holding_the_inputs_is_refused(self):
+        # `-o` the scene's own folder with --force replaced scene.xml (and the meshes) by the outputs.
+        root = Path(tempfile.mkdtemp(dir=self.root))
+        scene = root / "scene.xml"
+        scene.write_text(SCENE)
+        before = scene.read_bytes()
+        for out in (root, self.views):
+            with self.subTest(out=out):
+                proc = run("recover", scene, "--images", self.views, "-o", out, "--force", "--texture-size", 32, "-q")
+                self.assertEqual(proc.returncode, 1, proc.stderr)
+                lines = proc.stderr.strip().splitlines()
+                self.assertEqual(len(lines), 1, lines)
+                self.assertIn("holds the input", lines[0])
+        self.assertEqual(scene.read_bytes(), before)
+        self.assertEqual(sorted(p.name for p in root.iterdir()), ["scene.xml"])
+
     def test_ldr_images_warn(self):
         import mitsuba as mi
         d = Path(tempfile.mkdtemp(dir=self.root))
