@@ -266,7 +266,8 @@ void finish_job_options(JobArgs& a, const Common& c) {
     need(o.atlas.max_chart_area >= 0.0f, "--max-chart-area", "0 (automatic) or a positive area", o.atlas.max_chart_area);
     need(o.atlas.max_cost > 0.0f, "--chart-max-cost", "positive", o.atlas.max_cost);
     need(o.atlas.max_iterations >= 1, "--chart-iterations", "at least 1", o.atlas.max_iterations);
-    need(o.bake.median_radius >= 0, "--median-filter", "0 (off) or a radius in texels", o.bake.median_radius);
+    need(o.bake.median_radius >= 0 && o.bake.median_radius <= 64, "--median-filter", "0 (off) or a radius from 1 to 64 texels",
+         o.bake.median_radius);
     need(o.solve.iterations >= 1, "--iterations", "at least 1", o.solve.iterations);
     need(o.solve.tolerance >= 0.0, "--tolerance", "0 or positive", o.solve.tolerance);
     need(o.solve.alpha0 > 0.0, "--alpha", "positive", o.solve.alpha0);
@@ -333,7 +334,8 @@ int main(int argc, char** argv) {
     rend->add_option("-o,--output", ra.out, "OUT.exr (one sensor) or a folder (one EXR per sensor)")->required();
     rend->add_option("--sensor", ra.sensor, "Sensor id or 0-based index (default: all, or 0 for a .exr output)");
     ra.spp_option = rend->add_option("--spp", ra.spp, "Samples per pixel (default: the scene's sampler)");
-    rend->add_option("--max-depth", ra.max_depth, "Longest path, Mitsuba's meaning (default: the scene's integrator)");
+    rend->add_option("--max-depth", ra.max_depth, "Longest path, Mitsuba's meaning (default: the scene's integrator)")
+        ->check(CLI::Range(-1, 1 << 30));
     rend->add_option("--seed", ra.seed, "Random seed (same seed, same bytes)");
     rend->add_flag("--variance", ra.variance, "Also write <name>_variance.exr (variance of each pixel's mean)");
     add_common(rend, common);

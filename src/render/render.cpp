@@ -1,5 +1,6 @@
 // Forward path tracer for diffuse scenes, estimating what Mitsuba 3's `path` integrator estimates
 // (same depth convention, NEE + BSDF sampling combined by the power heuristic, Russian roulette).
+#include "delight/core/progress.h"
 #include "delight/render/render.h"
 
 #include <algorithm>
@@ -278,6 +279,9 @@ RenderResult render_view(const scene::Scene& scene, const trace::Tracer& tracer,
                     Pcg32 rng(mix64(seed_key ^ mix64(pixel)), mix64(pixel + seed_key));
                     double mean[3] = {0, 0, 0}, m2[3] = {0, 0, 0};
                     for (int s = 0; s < spp; ++s) {
+                        // A pixel of many samples can take minutes: Ctrl-C is heard inside it
+                        // (the image is then not returned, see below).
+                        if ((s & 255) == 255 && interrupted()) break;
                         // Film position by importance-sampling the filter; without sample_border
                         // positions outside the image are resampled (the filter is truncated).
                         auto axis = [&](int i, int n) {
@@ -314,6 +318,7 @@ RenderResult render_view(const scene::Scene& scene, const trace::Tracer& tracer,
             tile_rays[tile] = rays;
         }
     });
+    check_interrupt();  // an interrupted render is incomplete: never handed on
     for (uint64_t r : tile_rays) out.rays += r;
     out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return out;
