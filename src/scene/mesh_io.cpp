@@ -72,6 +72,146 @@ void check_obj_text(const std::string& text, const std::string& path, const Loca
     }
 }
 
+/// A PLY file's structure checked before assimp reads it: assimp loops forever on a header
+/// without end_header and allocates whatever a count claims (a face list of 2·10^9 indices in a
+/// 200-byte file took 14 GB). The header must end within 64 KB; every element's records and
+/// every list must fit in what the file holds.
+void check_ply_file(const std::string& path, const Location& loc) {
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    if (!in && !in.eof()) input_error(loc, "cannot read mesh '{}'", path);
+    const std::string data = ss.str();
+    auto bad = [&](const std::string& what) { input_error(loc, "mesh '{}': {}", path, what); };
+    if (data.compare(0, 3, "ply") != 0 || (data.size() > 3 && data[3] != '\n' && data[3] != '\r')) bad("not a PLY file (no 'ply' first line)");
+    const std::size_t hend = data.find("end_header");
+    if (hend == std::string::npos || hend > 65536) bad("the PLY header has no end_header (truncated?)");
+    std::size_t body = data.find('\n', hend);
+    if (body == std::string::npos) bad("the PLY file ends after its header");
+    ++body;
+    struct Prop {
+        bool list = false;
+        int count_size = 0, size = 0;  // bytes (binary)
+        bool count_signed = false;
+    };
+    struct Elem {
+        std::string name;
+        uint64_t count = 0;
+        std::vector<Prop> props;
+    };
+    auto type_size = [&](const std::string& t) {
+        if (t == "char" || t == "int8" || t == "uchar" || t == "uint8") return 1;
+        if (t == "short" || t == "int16" || t == "ushort" || t == "uint16") return 2;
+        if (t == "int" || t == "int32" || t == "uint" || t == "uint32" || t == "float" || t == "float32") return 4;
+        if (t == "double" || t == "float64") return 8;
+        bad("unknown PLY property type '" + t + "'");
+        return 0;
+    };
+    std::vector<Elem> elems;
+    std::string format;
+    std::istringstream header(data.substr(0, hend));
+    std::string line;
+    while (std::getline(header, line)) {
+        std::istringstream ls(line);
+        std::string key;
+        ls >> key;
+        if (key == "format") {
+            ls >> format;
+        } else if (key == "element") {
+            Elem e;
+            long long n = -1;
+            ls >> e.name >> n;
+            if (!ls || n < 0) bad("bad PLY element line '" + first_line(line) + "'");
+            e.count = uint64_t(n);
+            elems.push_back(e);
+        } else if (key == "property") {
+            if (elems.empty()) bad("a PLY property before any element");
+            std::string t;
+            ls >> t;
+            Prop pr;
+            if (t == "list") {
+                std::string ct, it;
+                ls >> ct >> it;
+                pr.list = true;
+                pr.count_size = type_size(ct);
+                pr.count_signed = ct == "char" || ct == "int8" || ct == "short" || ct == "int16" || ct == "int" || ct == "int32";
+                pr.size = type_size(it);
+            } else {
+                pr.size = type_size(t);
+            }
+            elems.back().props.push_back(pr);
+        }
+    }
+    const std::size_t n = data.size();
+    if (format == "ascii") {
+        // Whitespace-separated tokens in order, whatever the lines.
+        std::size_t pos = body;
+        auto next = [&](std::string_view* tok) {
+            while (pos < n && std::isspace(static_cast<unsigned char>(data[pos]))) ++pos;
+            if (pos >= n) return false;
+            const std::size_t a = pos;
+            while (pos < n && !std::isspace(static_cast<unsigned char>(data[pos]))) ++pos;
+            *tok = std::string_view(data.data() + a, pos - a);
+            return true;
+        };
+        for (const Elem& e : elems) {
+            if (e.props.empty()) continue;
+            if (e.count > (n - body) / 2 + 1) bad(fmt::format("element '{}' claims {} records, more than the file holds", e.name, e.count));
+            for (uint64_t r = 0; r < e.count; ++r)
+                for (const Prop& pr : e.props) {
+                    std::string_view tok;
+                    if (!next(&tok)) bad(fmt::format("the file ends inside element '{}' (record {} of {})", e.name, r + 1, e.count));
+                    if (!pr.list) continue;
+                    long long k = -1;
+                    const auto res = std::from_chars(tok.data(), tok.data() + tok.size(), k);
+                    if (res.ec != std::errc() || k < 0 || uint64_t(k) > (n - pos) / 2 + 1)
+                        bad(fmt::format("element '{}' record {}: a list of '{}' items, more than the file holds", e.name, r + 1, tok));
+                    for (long long i = 0; i < k; ++i)
+                        if (!next(&tok)) bad(fmt::format("the file ends inside element '{}' (record {} of {})", e.name, r + 1, e.count));
+                }
+        }
+    } else if (format == "binary_little_endian" || format == "binary_big_endian") {
+        const bool big = format == "binary_big_endian";
+        std::size_t pos = body;
+        for (const Elem& e : elems) {
+            bool fixed = true;
+            uint64_t rec = 0, min_rec = 0;
+            for (const Prop& pr : e.props) {
+                fixed &= !pr.list;
+                rec += uint64_t(pr.list ? pr.count_size : pr.size);
+                min_rec += uint64_t(pr.list ? pr.count_size : pr.size);
+            }
+            if (min_rec > 0 && e.count > (n - pos) / min_rec)
+                bad(fmt::format("element '{}' claims {} records, more than the file holds", e.name, e.count));
+            if (fixed) {
+                pos += std::size_t(e.count * rec);
+                continue;
+            }
+            for (uint64_t r = 0; r < e.count; ++r)
+                for (const Prop& pr : e.props) {
+                    if (!pr.list) {
+                        pos += std::size_t(pr.size);
+                        continue;
+                    }
+                    if (pos + std::size_t(pr.count_size) > n)
+                        bad(fmt::format("the file ends inside element '{}' (record {} of {})", e.name, r + 1, e.count));
+                    uint8_t b[4] = {0, 0, 0, 0};
+                    for (int i = 0; i < pr.count_size; ++i) b[i] = uint8_t(data[pos + std::size_t(big ? pr.count_size - 1 - i : i)]);
+                    pos += std::size_t(pr.count_size);
+                    int64_t k = int64_t(uint64_t(b[0]) | uint64_t(b[1]) << 8 | uint64_t(b[2]) << 16 | uint64_t(b[3]) << 24);
+                    if (pr.count_signed && pr.count_size < 8 && (b[pr.count_size - 1] & 0x80)) k -= int64_t(1) << (8 * pr.count_size);
+                    if (k < 0 || uint64_t(k) > (n - pos) / uint64_t(pr.size))
+                        bad(fmt::format("element '{}' record {}: a list of {} items, more than the file holds", e.name, r + 1, k));
+                    pos += std::size_t(k) * std::size_t(pr.size);
+                }
+            if (pos > n) bad(fmt::format("the file ends inside element '{}'", e.name));
+        }
+        if (pos > n) bad("the file is shorter than its header says");
+    } else {
+        bad("unknown PLY format '" + format + "'");
+    }
+}
+
 }  // namespace
 
 Mesh load_obj(const std::string& path, bool flip_tex_coords, bool face_normals, const Location& loc) {
@@ -162,6 +302,7 @@ Mesh load_obj(const std::string& path, bool flip_tex_coords, bool face_normals, 
 }
 
 Mesh load_ply(const std::string& path, bool flip_tex_coords, bool face_normals, const Location& loc) {
+    check_ply_file(path, loc);
     Assimp::Importer importer;
     // Only the file's own data: no triangulation (fanned below), no vertex joining, no generated normals.
     const aiScene* sc = importer.ReadFile(path, 0);
