@@ -121,11 +121,14 @@ json read_report(const fs::path& path) {
         throw Error(ErrorKind::Input, Location{path.string()}, "missing: not an output folder of `delight recover`");
     std::ifstream f(path);
     if (!f) throw Error(ErrorKind::IO, Location{path.string()}, "cannot read file");
+    json j;
     try {
-        return json::parse(f);
+        j = json::parse(f);
     } catch (const json::exception& e) {
         throw Error(ErrorKind::Input, Location{path.string()}, fmt::format("not valid JSON ({})", e.what()));
     }
+    if (!j.is_object()) throw Error(ErrorKind::Input, Location{path.string()}, "not a report of `delight recover` (not a JSON object)");
+    return j;
 }
 
 /// The captures: --images DIR, else exactly the files `recover` used (report.json "captures",
@@ -228,7 +231,8 @@ void make_dir(const fs::path& p) {
 
 }  // namespace
 
-EvaluationResult evaluate(const EvaluateOptions& o) {
+namespace {
+EvaluationResult evaluate_unchecked(const EvaluateOptions& o) {
     const auto t_start = Clock::now();
     EvaluationResult res;
     const fs::path out(o.out);
@@ -316,7 +320,7 @@ EvaluationResult evaluate(const EvaluateOptions& o) {
             const int w = cap.image.width(), h = cap.image.height();
             std::vector<uint8_t> mask(std::size_t(w) * h, 0);
             if (r.kind == Region::Kind::Rect) {
-                if (r.x + r.w > w || r.y + r.h > h)
+                if (r.x < 0 || r.y < 0 || r.w <= 0 || r.h <= 0 || int64_t(r.x) + r.w > w || int64_t(r.y) + r.h > h)
                     throw Error(ErrorKind::Input, Location{cap.file},
                                 fmt::format("--region {}:{},{},{},{} lies outside the {}x{} image", r.view, r.x, r.y, r.w, r.h, w, h));
                 for (int y = r.y; y < r.y + r.h; ++y)
@@ -495,6 +499,17 @@ EvaluationResult evaluate(const EvaluateOptions& o) {
     res.json = j.dump(2) + "\n";
     exporter::write_atomically((out / "evaluation.json").string(), res.json);
     return res;
+}
+}  // namespace
+
+EvaluationResult evaluate(const EvaluateOptions& o) {
+    // report.json is read field by field; a field of an unexpected type is the file's fault.
+    try {
+        return evaluate_unchecked(o);
+    } catch (const json::exception& e) {
+        throw Error(ErrorKind::Input, Location{(fs::path(o.out) / "report.json").string()},
+                    fmt::format("not a report of `delight recover` ({})", e.what()));
+    }
 }
 
 namespace {

@@ -157,6 +157,14 @@ class Evaluate(unittest.TestCase):
         self.assert_error(run("evaluate", out, "--truth", self.root / "truth_no_side.xml"), 2, out, "truth_no_side.xml",
                           "'side'")
         self.assert_error(run("evaluate", out, "--truth", self.root / "nothing.xml"), 2, out, "nothing.xml")
+        # x + w beyond int wrapped around and passed the bounds check (a 0-pixel region, exit 0).
+        self.assert_error(run("evaluate", out, "--truth", truth, "--region", "cam_a:1,0,2147483647,1"), 2, out, "outside")
+        # A report.json of the wrong shape was an "internal error" (a JSON type error, exit 4).
+        for text in ("[]", '{"captures": 5, "options": []}', '{"images": 7}'):
+            with self.subTest(report=text):
+                bad = self.fresh_copy()
+                (bad / "report.json").write_text(text)
+                self.assert_error(run("evaluate", bad, "--truth", truth), 2, bad, "report.json")
         (out / "report.json").unlink()
         self.assert_error(run("evaluate", out), 2, out, "report.json")
         self.assert_error(run("evaluate", self.root / "missing"), 2, self.root / "missing", "missing")
