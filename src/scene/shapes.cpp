@@ -136,6 +136,13 @@ void finish_mesh(Mesh& mesh, const Transform& to_world, bool flip_normals, bool 
         if (!all_finite(mesh.positions[i])) input_error(loc, "{}: vertex {} is not finite", what, i);
         mesh.positions[i] = to_world.point(mesh.positions[i]);
         if (!all_finite(mesh.positions[i])) input_error(loc, "{}: vertex {} is not finite after to_world", what, i);
+        // Beyond this, float positions have no precision left for texels, and xatlas's packing
+        // did not return (a triangle with corners at 1e10: measured; 1e9 still unwrapped).
+        constexpr float kFar = 1e9f;
+        const Vec3f& q = mesh.positions[i];
+        if (std::abs(q.x) > kFar || std::abs(q.y) > kFar || std::abs(q.z) > kFar)
+            input_error(loc, "{}: vertex {} lies at ({}, {}, {}) in the world, beyond ±1e9 (floats cannot hold such a scene to texel "
+                        "precision; scale it down)", what, i, q.x, q.y, q.z);
     }
     for (const auto& uv : mesh.uvs)
         if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) input_error(loc, "{}: a texture coordinate is not finite", what);
