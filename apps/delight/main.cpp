@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <cstdio>
 #include <filesystem>
+#include <new>
 #include <map>
 #include <string>
 #include <vector>
@@ -313,6 +314,32 @@ int cmd_evaluate(EvaluateArgs& a, const Common& c) {
 
 }  // namespace
 
+/// An output folder that did not exist before the run: removed again when the run fails before
+/// writing any file into it (no empty textures/, maps/, meshes/ left behind).
+class FreshOutput {
+public:
+    explicit FreshOutput(const std::string& out) : m_out(out) {
+        std::error_code ec;
+        m_fresh = !fs::exists(out, ec);
+    }
+    ~FreshOutput() {
+        if (!m_fresh || m_kept) return;
+        std::error_code ec;
+        if (!fs::is_directory(m_out, ec)) return;
+        for (auto it = fs::recursive_directory_iterator(m_out, ec); !ec && it != fs::recursive_directory_iterator(); it.increment(ec))
+            if (!it->is_directory(ec)) return;  // something was written: keep it all
+        if (!ec) fs::remove_all(m_out, ec);
+    }
+    void keep() const { m_kept = true; }
+    FreshOutput(const FreshOutput&) = delete;
+    FreshOutput& operator=(const FreshOutput&) = delete;
+
+private:
+    std::string m_out;
+    bool m_fresh = false;
+    mutable bool m_kept = false;
+};
+
 int main(int argc, char** argv) {
     CLI::App app{"delight: recover lighting-free albedo textures from HDR images of diffuse scenes"};
     app.set_version_flag("--version", std::string("delight ") + DELIGHT_VERSION);
@@ -397,13 +424,23 @@ int main(int argc, char** argv) {
         if (*rend) return cmd_render(ra, common);
         if (*bk) {
             finish_job_options(ba, common);
+            const FreshOutput fresh(ba.o.out);
             pipeline::bake(ba.o);
+            fresh.keep();
             return 0;
         }
         if (*rec) {
             finish_job_options(rc, common);
+            const FreshOutput fresh(rc.o.out);
             pipeline::RecoverResult r = pipeline::recover(rc.o);
+            fresh.keep();
             if (!r.report_error.empty()) {
+                if (interrupted()) {  // Ctrl-C while the report was written: an interruption, not an I/O failure
+                    std::fprintf(stderr, "delight: interrupted while writing %s/report.html (all other outputs are complete; "
+                                         "`delight report %s` writes it)\n",
+                                 rc.o.out.c_str(), rc.o.out.c_str());
+                    return static_cast<int>(ErrorKind::Interrupted);
+                }
                 // Everything else was written; say so, and fail, since a promised output is missing.
                 std::fprintf(stderr, "delight: %s/report.html not written: %s (all other outputs are complete; "
                                      "`delight report %s` retries)\n",
@@ -420,6 +457,9 @@ int main(int argc, char** argv) {
     } catch (const Error& e) {
         std::fprintf(stderr, "%s\n", e.what());
         return e.exit_code();
+    } catch (const std::bad_alloc&) {
+        std::fprintf(stderr, "delight: out of memory (try a smaller --texture-size or --texture-range, or fewer --threads)\n");
+        return 4;
     } catch (const std::exception& e) {
         std::fprintf(stderr, "delight: internal error: %s\n", e.what());
         return 4;

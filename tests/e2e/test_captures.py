@@ -173,6 +173,20 @@ class Captures(unittest.TestCase):
         self.assertEqual(scene.read_bytes(), before)
         self.assertEqual(sorted(p.name for p in root.iterdir()), ["scene.xml"])
 
+    def test_a_run_that_fails_leaves_no_empty_output(self):
+        # --keep-uvs on a mesh without uvs fails at the atlas, after the output folders were made:
+        # they went on existing, empty.
+        root = Path(tempfile.mkdtemp(dir=self.root))
+        (root / "quad.obj").write_text("v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3 4\n")
+        scene = root / "scene.xml"
+        scene.write_text(SCENE.replace('<shape type="rectangle" id="plane">',
+                                       '<shape type="obj" id="plane"><string name="filename" value="quad.obj"/>'))
+        out = root / "out"
+        proc = run("bake", scene, "--images", self.views, "-o", out, "--keep-uvs")
+        self.assertEqual(proc.returncode, 2, proc.stderr)
+        self.assertIn("no uvs to keep", proc.stderr)
+        self.assertFalse(out.exists(), sorted(str(p) for p in out.rglob("*")) if out.exists() else None)
+
     def test_ldr_images_warn(self):
         import mitsuba as mi
         d = Path(tempfile.mkdtemp(dir=self.root))
