@@ -77,7 +77,8 @@ std::vector<Capture> load_captures(const scene::Scene& scene, const CaptureOptio
     std::map<std::size_t, std::string> files;
 
     if (!o.dir.empty()) {
-        if (!fs::is_directory(o.dir)) throw Error(ErrorKind::Input, Location{o.dir}, "image folder not found");
+        if (!fs::is_directory(o.dir))
+            throw Error(ErrorKind::Input, Location{o.dir}, fs::exists(o.dir) ? "--images: not a folder" : "image folder not found");
         std::vector<fs::path> entries;
         for (const auto& e : fs::directory_iterator(o.dir))
             if (e.is_regular_file()) entries.push_back(e.path());
@@ -99,10 +100,17 @@ std::vector<Capture> load_captures(const scene::Scene& scene, const CaptureOptio
                             fmt::format("sensor '{}' already has an image: {}", stem, prev->second));
         }
     }
+    // --image ID=FILE: ID is a sensor's id or its 0-based index (sensors with an id too).
+    std::map<std::string, std::size_t> by_key = by_name;
+    for (std::size_t i = 0; i < scene.sensors.size(); ++i) by_key.emplace(std::to_string(i), i);  // an id "3" wins over index 3
+    std::map<std::size_t, std::string> overridden;
     for (const auto& [key, file] : o.overrides) {
-        auto it = by_name.find(key);
-        if (it == by_name.end())
+        auto it = by_key.find(key);
+        if (it == by_key.end())
             throw Error(ErrorKind::Usage, fmt::format("--image {}={}: no sensor with id or index '{}'", key, file, key));
+        if (auto [prev, fresh] = overridden.emplace(it->second, file); !fresh)
+            throw Error(ErrorKind::Usage, fmt::format("--image {}={}: sensor '{}' already has --image {}", key, file,
+                                                      sensor_name(scene, it->second), prev->second));
         files[it->second] = file;
     }
     if (files.empty())

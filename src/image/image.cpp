@@ -23,6 +23,14 @@ Image read(const std::string& path, ImageInfo* info) {
     const OIIO::ImageSpec& spec = in->spec();
     if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
         throw Error(ErrorKind::IO, Location{path}, "image has no pixels");
+    // Pixels stored for part of the picture only, or shifted (an EXR data window unlike its display
+    // window): read as they are, they would sit at the wrong pixels.
+    if (spec.x != 0 || spec.y != 0 || spec.full_x != 0 || spec.full_y != 0 || spec.full_width != spec.width ||
+        spec.full_height != spec.height)
+        throw Error(ErrorKind::Input, Location{path},
+                    fmt::format("its pixels cover {}x{} at ({}, {}) of a {}x{} picture at ({}, {}) (data window unlike the display "
+                                "window); store the whole picture, from its top-left pixel",
+                                spec.width, spec.height, spec.x, spec.y, spec.full_width, spec.full_height, spec.full_x, spec.full_y));
     // A header can claim any size: refuse what cannot be a picture before allocating for it
     // (2^31 floats, 8 GiB: a 23k × 23k RGBA image), and report memory running out as such.
     const double floats = double(spec.width) * double(spec.height) * double(spec.nchannels);
@@ -38,8 +46,10 @@ Image read(const std::string& path, ImageInfo* info) {
                     fmt::format("not enough memory for its {}×{} pixels × {} channels ({:.1f} GiB as float)", spec.width, spec.height,
                                 spec.nchannels, floats * 4.0 / 1073741824.0));
     }
-    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.data().data()))
-        throw Error(ErrorKind::IO, Location{path}, "cannot decode image: " + in->geterror());
+    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.data().data())) {
+        const std::string why = in->geterror();
+        throw Error(ErrorKind::IO, Location{path}, "cannot decode image: " + (why.empty() ? std::string("truncated or corrupt pixel data") : why));
+    }
     if (info) {
         info->bits = int(spec.format.size() * 8);
         bool is_int = spec.format.basetype == OIIO::TypeDesc::UINT8 || spec.format.basetype == OIIO::TypeDesc::UINT16 ||

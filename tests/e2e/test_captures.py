@@ -127,6 +127,17 @@ class Captures(unittest.TestCase):
         self.assertEqual(proc.returncode, 1, proc.stderr)
         self.assertIn("no sensor with id or index 'nope'", proc.stderr)
 
+    def test_override_by_index_and_twice(self):
+        # A sensor with an id is also its index; two --image for one sensor is a mistake (the
+        # last one won, silently).
+        a = str(self.views / "cam_a.exr")
+        proc, _ = self.bake(self.views, "--image", "0=" + a)
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        proc, out = self.bake(self.views, "--image", "0=" + a, "--image", "cam_a=" + a)
+        self.assertEqual(proc.returncode, 1, proc.stderr)
+        self.assertIn("sensor 'cam_a' already has --image", proc.stderr)
+        self.assertFalse(out.exists())
+
     def test_header_claiming_a_huge_image_is_refused(self):
         # A Radiance HDR header claiming 100000 x 100000 pixels: refused from the header (it was an
         # "internal error: std::bad_alloc", exit 4), naming the file.

@@ -1,0 +1,46 @@
+// Reading images: what a file claims is checked before it is trusted.
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include <OpenImageIO/imageio.h>
+#include <gtest/gtest.h>
+
+#include "delight/core/error.h"
+#include "delight/image/image.h"
+
+using namespace delight;
+
+namespace {
+/// A 4x4 RGB EXR whose data window is `dx, dy, w, h` inside a display window of fw x fh.
+std::string write_windowed(const std::string& name, int dx, int dy, int w, int h, int fw, int fh) {
+    const std::string path = ::testing::TempDir() + name;
+    OIIO::ImageSpec spec(w, h, 3, OIIO::TypeDesc::FLOAT);
+    spec.x = dx, spec.y = dy, spec.full_x = 0, spec.full_y = 0, spec.full_width = fw, spec.full_height = fh;
+    std::vector<float> px(std::size_t(w) * h * 3, 0.5f);
+    auto out = OIIO::ImageOutput::create(path);
+    EXPECT_TRUE(out && out->open(path, spec) && out->write_image(OIIO::TypeDesc::FLOAT, px.data()) && out->close());
+    return path;
+}
+}  // namespace
+
+TEST(ImageRead, DataWindowUnlikeTheDisplayWindowIsRefused) {
+    // Read as stored, a shifted or partial data window puts its pixels at the wrong places.
+    for (auto [name, dx, dy, w, h, fw, fh] : {std::tuple{"shifted.exr", 2, 1, 4, 4, 4, 4}, std::tuple{"part.exr", 0, 0, 4, 4, 6, 6}}) {
+        const std::string path = write_windowed(name, dx, dy, w, h, fw, fh);
+        try {
+            (void)image::read(path);
+            ADD_FAILURE() << name << ": read without an error";
+        } catch (const Error& e) {
+            EXPECT_EQ(e.kind(), ErrorKind::Input) << e.what();
+            EXPECT_NE(std::string(e.what()).find("data window unlike the display window"), std::string::npos) << e.what();
+            EXPECT_EQ(e.location().file, path);
+        }
+        std::remove(path.c_str());
+    }
+    const std::string whole = write_windowed("whole.exr", 0, 0, 4, 4, 4, 4);
+    const image::Image img = image::read(whole);
+    EXPECT_EQ(img.width(), 4);
+    EXPECT_FLOAT_EQ(img.at(3, 3, 2), 0.5f);
+    std::remove(whole.c_str());
+}
