@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <cstdio>
+#include <charconv>
 #include <filesystem>
 #include <new>
 #include <map>
@@ -29,6 +30,19 @@
 #include "delight/trace/tracer.h"
 
 namespace fs = std::filesystem;
+
+/// --seed: a whole number from 0 to 2^64 − 1 (CLI11 alone read −1 as 2^64 − 1 and an overlong
+/// number as something else, silently).
+const CLI::Validator kSeed(
+    [](std::string& v) -> std::string {
+        uint64_t x = 0;
+        const auto r = std::from_chars(v.data(), v.data() + v.size(), x);
+        if (v.empty() || v[0] == '-' || v[0] == '+' || r.ec != std::errc() || r.ptr != v.data() + v.size())
+            return "a whole number from 0 to 18446744073709551615, got '" + v + "'";
+        return {};
+    },
+    "UINT64");
+
 using namespace delight;
 
 namespace {
@@ -213,7 +227,7 @@ void add_job_options(CLI::App* cmd, JobArgs& a, bool solving) {
     cmd->add_option("--iterations", o.solve.iterations, "paper / fixed-point: most iterations (default 5)");
     cmd->add_option("--tolerance", o.solve.tolerance, "Stop below this (paper: max relative L error; fixed-point: albedo change)");
     a.photons_option = cmd->add_option("--photons", a.photons, "Light paths per light-tracing pass (default 1e8)");
-    cmd->add_option("--seed", o.solve.seed, "Random seed (same seed, same result at any thread count)");
+    cmd->add_option("--seed", o.solve.seed, "Random seed (same seed, same result at any thread count)")->check(kSeed);
     cmd->add_option("--alpha", o.solve.alpha0, "paper: first correction step alpha_0 (default 2)");
     cmd->add_flag("!--no-outlier-fences", o.solve.outlier_fences, "paper: do not exclude quartile outliers from the correction");
     cmd->add_option("--fixed-point-source", a.fixed_point_source, "fixed-point: E_i by gather (default) or trace");
@@ -363,7 +377,7 @@ int main(int argc, char** argv) {
     ra.spp_option = rend->add_option("--spp", ra.spp, "Samples per pixel (default: the scene's sampler)");
     rend->add_option("--max-depth", ra.max_depth, "Longest path, Mitsuba's meaning (default: the scene's integrator)")
         ->check(CLI::Range(-1, 1 << 30));
-    rend->add_option("--seed", ra.seed, "Random seed (same seed, same bytes)");
+    rend->add_option("--seed", ra.seed, "Random seed (same seed, same bytes)")->check(kSeed);
     rend->add_flag("--variance", ra.variance, "Also write <name>_variance.exr (variance of each pixel's mean)");
     add_common(rend, common);
     rend->footer("Examples:\n  delight render scene.xml -o view.exr --sensor 0 --spp 256\n"
@@ -392,7 +406,7 @@ int main(int argc, char** argv) {
     ev->add_option("--truth", ea.o.truth, "The scene with the true reflectances (same shape ids); without it no albedo part");
     ev->add_option("--images", ea.o.images, "Input image folder (default: the images OUT/report.json records)");
     ev->add_option("--spp", ea.o.spp, "Re-render samples per pixel (default 32)");
-    ev->add_option("--seed", ea.o.seed, "Re-render random seed");
+    ev->add_option("--seed", ea.o.seed, "Re-render random seed")->check(kSeed);
     ev->add_option("--region", ea.regions, "Region statistics: VIEW:x,y,w,h or VIEW:shape=ID (repeatable; default: per shape, "
                                            "its pixels in the view where it covers most)")->type_name("REGION");
     ev->add_flag("--views", ea.o.views, "Also write OUT/views/<view>_{albedo,shading}.exr and <view>_error.png");
@@ -410,7 +424,9 @@ int main(int argc, char** argv) {
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        return app.exit(e) == 0 ? 0 : 1;
+        if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+        std::fprintf(stderr, "%s (see --help)\n", e.what());  // one line, as every error
+        return 1;
     }
     log::set_level(common.quiet ? log::Level::Quiet : (common.verbose ? log::Level::Verbose : log::Level::Normal));
     install_interrupt_handler();
