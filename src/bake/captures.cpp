@@ -1,4 +1,3 @@
-#include "delight/core/file_name.h"
 #include "delight/bake/captures.h"
 
 #include <algorithm>
@@ -9,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "delight/core/error.h"
+#include "delight/core/file_name.h"
 #include "delight/core/log.h"
 
 namespace delight::bake {

@@ -1,6 +1,5 @@
 // `evaluate`: checks everything first, then the albedo part, the re-renders, the regions, the
 // per-view images, and OUT/evaluation.json last.
-#include "delight/core/file_name.h"
 #include "delight/eval/evaluate.h"
 
 #include <chrono>
@@ -14,6 +13,7 @@
 
 #include "delight/bake/captures.h"
 #include "delight/core/error.h"
+#include "delight/core/file_name.h"
 #include "delight/core/log.h"
 #include "delight/core/parallel.h"
 #include "delight/core/progress.h"

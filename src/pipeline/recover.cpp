@@ -1,15 +1,16 @@
-#include "delight/core/file_name.h"
 #include "delight/pipeline/recover.h"
 
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <set>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "delight/bake/captures.h"
 #include "delight/core/error.h"
+#include "delight/core/file_name.h"
 #include "delight/core/parallel.h"
 #include "delight/core/log.h"
 #include "delight/core/progress.h"
@@ -150,6 +151,24 @@ void check_inputs_outside(const std::string& out, const Inputs& in) {
     }
 }
 
+/// With --force an output folder may hold files of an earlier run in the folders this run writes
+/// into; they stay (nothing is deleted) but are named, since they are not part of this result.
+void warn_stale(const fs::path& out, const std::set<std::string>& written) {
+    std::vector<std::string> stale;
+    std::error_code ec;
+    for (const char* sub : {"textures", "maps", "meshes"})
+        for (auto it = fs::directory_iterator(out / sub, ec); !ec && it != fs::directory_iterator(); it.increment(ec)) {
+            const std::string rel = std::string(sub) + "/" + it->path().filename().string();
+            if (it->is_regular_file(ec) && !written.count(rel) && !rel.ends_with(".tmp")) stale.push_back(rel);
+        }
+    if (stale.empty()) return;
+    std::sort(stale.begin(), stale.end());
+    std::string names;
+    for (std::size_t i = 0; i < std::min<std::size_t>(3, stale.size()); ++i) names += (i ? ", " : "") + stale[i];
+    log::warn("{}: {} file(s) of an earlier run left as they were ({}{}); they are not part of this result", out.string(), stale.size(),
+              names, stale.size() > 3 ? ", …" : "");
+}
+
 void prepare_output(const std::string& out, bool force, const Inputs& in) {
     if (fs::exists(out) && !fs::is_directory(out)) throw Error(ErrorKind::IO, Location{out}, "output exists and is not a folder");
     check_inputs_outside(out, in);
@@ -224,6 +243,17 @@ RecoverResult recover(const RecoverOptions& o) {
         }
     });
     exporter::write_atomically((out / "scene.xml").string(), exporter::mitsuba_scene_xml(sc, exported));
+    {
+        std::set<std::string> written;
+        for (const solve::ShapeData& sd : shapes) {
+            const std::string stem = file_stem(sc.meshes[sd.shape].id);
+            written.insert("meshes/" + stem + ".obj");
+            if (!sd.solved) continue;
+            for (const char* f : {".exr", ".png"}) written.insert("textures/" + stem + f);
+            for (const char* f : {"_radiance", "_direct", "_indirect", "_error", "_coverage"}) written.insert("maps/" + stem + f + ".exr");
+        }
+        if (o.force) warn_stale(out, written);
+    }
     result.timings["write"] = since(t0);
     result.timings["total"] = since(t_all);
 
@@ -284,6 +314,16 @@ std::vector<ShapeSummary> bake(const RecoverOptions& o) {
         image::write(sd.observed.count, (maps / (id + "_count.exr")).string());
         image::write(coverage_image(sd.observed), (maps / (id + "_coverage.exr")).string());
         exporter::write_obj((fs::path(o.out) / "meshes" / (id + ".obj")).string(), in.scene.meshes[sd.shape], sd.atlas);
+    }
+    if (o.force) {
+        std::set<std::string> written;
+        for (const auto& sd : shapes) {
+            if (!sd.solved) continue;
+            const std::string id = file_stem(in.scene.meshes[sd.shape].id);
+            written.insert("meshes/" + id + ".obj");
+            for (const char* f : {"_radiance", "_variance", "_count", "_coverage"}) written.insert("maps/" + id + f + ".exr");
+        }
+        warn_stale(maps.parent_path(), written);
     }
     return summaries;
 }

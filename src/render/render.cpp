@@ -1,6 +1,5 @@
 // Forward path tracer for diffuse scenes, estimating what Mitsuba 3's `path` integrator estimates
 // (same depth convention, NEE + BSDF sampling combined by the power heuristic, Russian roulette).
-#include "delight/core/progress.h"
 #include "delight/render/render.h"
 
 #include <algorithm>
@@ -10,6 +9,7 @@
 
 #include "delight/core/error.h"
 #include "delight/core/parallel.h"
+#include "delight/core/progress.h"
 #include "delight/core/random.h"
 #include "delight/light/emitter_sampler.h"
 

@@ -2,7 +2,6 @@
 // number comes from OUT/report.json or OUT/evaluation.json, every picture from the files in OUT,
 // so the report can be regenerated at any time (`delight report OUT`). Missing parts are named,
 // never fatal: only report.json is required.
-#include "delight/core/file_name.h"
 #include "delight/report/report.h"
 
 #include <algorithm>
@@ -18,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "delight/core/error.h"
+#include "delight/core/file_name.h"
 #include "delight/core/log.h"
 #include "delight/core/parallel.h"
 #include "delight/export/obj.h"

@@ -90,6 +90,12 @@ class Captures(unittest.TestCase):
         again = run("recover", self.scene, "--images", self.views, "-o", rec, "--texture-size", 32, "-q")
         self.assertEqual(again.returncode, 1, again.stderr)
         self.assertIn("--force", again.stderr)
+        # With --force, files of an earlier run that this one does not write stay, and are named.
+        (rec / "textures" / "gone.exr").write_bytes(b"old")
+        again = run("recover", self.scene, "--images", self.views, "-o", rec, "--texture-size", 32, "-q", "--force")
+        self.assertEqual(again.returncode, 0, again.stderr)
+        self.assertIn("1 file(s) of an earlier run left as they were (textures/gone.exr)", again.stderr)
+        self.assertEqual((rec / "textures" / "gone.exr").read_bytes(), b"old")
 
     def test_file_matching_no_sensor(self):
         d = self.folder({"cam_a.exr": self.image, "cam_c.exr": self.image})
