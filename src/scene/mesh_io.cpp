@@ -49,7 +49,8 @@ void check_obj_text(const std::string& text, const std::string& path, const Loca
             const std::string_view tok(t, std::size_t(q - t));
             if (coords) {
                 float v = 0.0f;
-                const auto r = std::from_chars(tok.data(), tok.data() + tok.size(), v);
+                const char* first = tok.data() + (tok.size() > 1 && tok[0] == '+' ? 1 : 0);  // from_chars takes no '+'
+                const auto r = std::from_chars(first, tok.data() + tok.size(), v);
                 if (r.ec != std::errc() || r.ptr != tok.data() + tok.size() || !std::isfinite(v))
                     input_error(loc, "mesh '{}': line {}: '{}' is not a finite number", path, line, tok);
                 continue;
@@ -63,7 +64,8 @@ void check_obj_text(const std::string& text, const std::string& path, const Loca
                 start = slash + 1;
                 if (num.empty() && part > 0) continue;
                 long long k = 0;
-                const auto r = std::from_chars(num.data(), num.data() + num.size(), k);
+                const char* first = num.data() + (num.size() > 1 && num[0] == '+' ? 1 : 0);
+                const auto r = std::from_chars(first, num.data() + num.size(), k);
                 if (r.ec != std::errc() || r.ptr != num.data() + num.size() || k == 0 || k < INT_MIN + 1 || k > INT_MAX)
                     input_error(loc, "mesh '{}': line {}: '{}' is not a valid face index", path, line, tok);
             }
