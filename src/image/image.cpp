@@ -31,6 +31,11 @@ Image read(const std::string& path, ImageInfo* info) {
                     fmt::format("its pixels cover {}x{} at ({}, {}) of a {}x{} picture at ({}, {}) (data window unlike the display "
                                 "window); store the whole picture, from its top-left pixel",
                                 spec.width, spec.height, spec.x, spec.y, spec.full_width, spec.full_height, spec.full_x, spec.full_y));
+    // CIE XYZ (Mitsuba's pixel_format "xyz") read as RGB would be wrong colours, silently.
+    if (spec.nchannels >= 3 && spec.channel_name(0) == "X" && spec.channel_name(1) == "Y" && spec.channel_name(2) == "Z")
+        throw Error(ErrorKind::Input, Location{path},
+                    "its channels are X, Y, Z (CIE XYZ); delight reads linear RGB: write it as RGB (Mitsuba's hdrfilm: "
+                    "pixel_format \"rgb\")");
     // A header can claim any size: refuse what cannot be a picture before allocating for it
     // (2^31 floats, 8 GiB: a 23k × 23k RGBA image), and report memory running out as such.
     const double floats = double(spec.width) * double(spec.height) * double(spec.nchannels);

@@ -44,3 +44,21 @@ TEST(ImageRead, DataWindowUnlikeTheDisplayWindowIsRefused) {
     EXPECT_FLOAT_EQ(img.at(3, 3, 2), 0.5f);
     std::remove(whole.c_str());
 }
+
+TEST(ImageRead, XyzChannelsAreRefusedNotReadAsRgb) {
+    // Mitsuba's hdrfilm writes X, Y, Z with pixel_format "xyz"; read as R, G, B the colours were wrong.
+    const std::string path = ::testing::TempDir() + "xyz.exr";
+    OIIO::ImageSpec spec(2, 2, 3, OIIO::TypeDesc::FLOAT);
+    spec.channelnames = {"X", "Y", "Z"};
+    std::vector<float> px(12, 0.25f);
+    auto out = OIIO::ImageOutput::create(path);
+    ASSERT_TRUE(out && out->open(path, spec) && out->write_image(OIIO::TypeDesc::FLOAT, px.data()) && out->close());
+    try {
+        (void)image::read(path);
+        ADD_FAILURE() << "read without an error";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.kind(), ErrorKind::Input) << e.what();
+        EXPECT_NE(std::string(e.what()).find("X, Y, Z"), std::string::npos) << e.what();
+    }
+    std::remove(path.c_str());
+}
