@@ -220,39 +220,38 @@ RecoverResult recover(const RecoverOptions& o) {
     fs::path out(o.out);
     // One shape's files per task (each written atomically; EXR compression dominates).
     std::vector<exporter::ExportedShape> exported(shapes.size());
+    std::vector<std::vector<std::string>> files(shapes.size());  // per shape, what it wrote (relative to OUT)
     parallel_for(shapes.size(), 1, [&](std::size_t k0, std::size_t k1) {
         for (std::size_t k = k0; k < k1; ++k) {
             const solve::ShapeData& sd = shapes[k];
             const scene::Mesh& m = sc.meshes[sd.shape];
             const std::string stem = file_stem(m.id);
+            auto put = [&](const image::Image& img, const std::string& rel) {
+                image::write(img, (out / rel).string());
+                files[k].push_back(rel);
+            };
             std::string mesh_rel = "meshes/" + stem + ".obj";
             exporter::write_obj((out / mesh_rel).string(), m, sd.atlas);
+            files[k].push_back(mesh_rel);
             exporter::ExportedShape es{sd.shape, mesh_rel, ""};
             if (sd.solved) {
                 es.texture_file = "textures/" + stem + ".exr";
-                image::write(sd.albedo, (out / es.texture_file).string());
-                image::write(sd.albedo, (out / "textures" / (stem + ".png")).string());
-                fs::path maps = out / "maps";
-                image::write(sd.observed.radiance, (maps / (stem + "_radiance.exr")).string());
-                image::write(sd.direct, (maps / (stem + "_direct.exr")).string());
-                image::write(sd.indirect, (maps / (stem + "_indirect.exr")).string());
-                image::write(sd.error, (maps / (stem + "_error.exr")).string());
-                image::write(coverage_image(sd.observed), (maps / (stem + "_coverage.exr")).string());
+                put(sd.albedo, es.texture_file);
+                put(sd.albedo, "textures/" + stem + ".png");
+                put(sd.observed.radiance, "maps/" + stem + "_radiance.exr");
+                put(sd.direct, "maps/" + stem + "_direct.exr");
+                put(sd.indirect, "maps/" + stem + "_indirect.exr");
+                put(sd.error, "maps/" + stem + "_error.exr");
+                put(coverage_image(sd.observed), "maps/" + stem + "_coverage.exr");
             }
             exported[k] = es;
         }
     });
     exporter::write_atomically((out / "scene.xml").string(), exporter::mitsuba_scene_xml(sc, exported));
-    {
+    if (o.force) {
         std::set<std::string> written;
-        for (const solve::ShapeData& sd : shapes) {
-            const std::string stem = file_stem(sc.meshes[sd.shape].id);
-            written.insert("meshes/" + stem + ".obj");
-            if (!sd.solved) continue;
-            for (const char* f : {".exr", ".png"}) written.insert("textures/" + stem + f);
-            for (const char* f : {"_radiance", "_direct", "_indirect", "_error", "_coverage"}) written.insert("maps/" + stem + f + ".exr");
-        }
-        if (o.force) warn_stale(out, written);
+        for (const auto& f : files) written.insert(f.begin(), f.end());
+        warn_stale(out, written);
     }
     result.timings["write"] = since(t0);
     result.timings["total"] = since(t_all);
@@ -304,27 +303,24 @@ std::vector<ShapeSummary> bake(const RecoverOptions& o) {
     std::vector<ShapeSummary> summaries;
     double atlas_seconds = 0;
     std::vector<solve::ShapeData> shapes = bake_shapes(in, tracer, o, &summaries, &atlas_seconds);
-    fs::path maps = fs::path(o.out) / "maps";
+    const fs::path out(o.out);
+    std::set<std::string> written;  // relative to OUT
+    auto put = [&](const image::Image& img, const std::string& rel) {
+        image::write(img, (out / rel).string());
+        written.insert(rel);
+    };
     for (std::size_t k = 0; k < shapes.size(); ++k) {
         const auto& sd = shapes[k];
         if (!sd.solved) continue;
         const std::string id = file_stem(in.scene.meshes[sd.shape].id);
-        image::write(sd.observed.radiance, (maps / (id + "_radiance.exr")).string());
-        image::write(sd.observed.variance, (maps / (id + "_variance.exr")).string());
-        image::write(sd.observed.count, (maps / (id + "_count.exr")).string());
-        image::write(coverage_image(sd.observed), (maps / (id + "_coverage.exr")).string());
-        exporter::write_obj((fs::path(o.out) / "meshes" / (id + ".obj")).string(), in.scene.meshes[sd.shape], sd.atlas);
+        put(sd.observed.radiance, "maps/" + id + "_radiance.exr");
+        put(sd.observed.variance, "maps/" + id + "_variance.exr");
+        put(sd.observed.count, "maps/" + id + "_count.exr");
+        put(coverage_image(sd.observed), "maps/" + id + "_coverage.exr");
+        exporter::write_obj((out / "meshes" / (id + ".obj")).string(), in.scene.meshes[sd.shape], sd.atlas);
+        written.insert("meshes/" + id + ".obj");
     }
-    if (o.force) {
-        std::set<std::string> written;
-        for (const auto& sd : shapes) {
-            if (!sd.solved) continue;
-            const std::string id = file_stem(in.scene.meshes[sd.shape].id);
-            written.insert("meshes/" + id + ".obj");
-            for (const char* f : {"_radiance", "_variance", "_count", "_coverage"}) written.insert("maps/" + id + f + ".exr");
-        }
-        warn_stale(maps.parent_path(), written);
-    }
+    if (o.force) warn_stale(out, written);
     return summaries;
 }
 

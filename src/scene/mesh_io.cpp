@@ -26,6 +26,15 @@ std::string first_line(const std::string& s) {
     return out;
 }
 
+/// The whole mesh file, for the checks below (and tinyobjloader, which parses it from memory).
+std::string read_mesh_file(const std::string& path, const Location& loc) {
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    if (!in && !in.eof()) input_error(loc, "cannot read mesh '{}'", path);
+    return ss.str();
+}
+
 /// tinyobjloader reads a number it cannot parse as 0 (a coordinate "nan", "1.#QNAN", "abc") and
 /// an index beyond int's range as −1 (the last vertex): both are caught here first, by line.
 void check_obj_text(const std::string& text, const std::string& path, const Location& loc) {
@@ -79,11 +88,7 @@ void check_obj_text(const std::string& text, const std::string& path, const Loca
 /// 200-byte file took 14 GB). The header must end within 64 KB; every element's records and
 /// every list must fit in what the file holds.
 void check_ply_file(const std::string& path, const Location& loc) {
-    std::ifstream in(path, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    if (!in && !in.eof()) input_error(loc, "cannot read mesh '{}'", path);
-    const std::string data = ss.str();
+    const std::string data = read_mesh_file(path, loc);
     auto bad = [&](const std::string& what) { input_error(loc, "mesh '{}': {}", path, what); };
     if (data.compare(0, 3, "ply") != 0 || (data.size() > 3 && data[3] != '\n' && data[3] != '\r')) bad("not a PLY file (no 'ply' first line)");
     const std::size_t hend = data.find("end_header");
@@ -177,13 +182,12 @@ void check_ply_file(const std::string& path, const Location& loc) {
         std::size_t pos = body;
         for (const Elem& e : elems) {
             bool fixed = true;
-            uint64_t rec = 0, min_rec = 0;
+            uint64_t rec = 0;  // a record's bytes (the least, lists counted empty)
             for (const Prop& pr : e.props) {
                 fixed &= !pr.list;
                 rec += uint64_t(pr.list ? pr.count_size : pr.size);
-                min_rec += uint64_t(pr.list ? pr.count_size : pr.size);
             }
-            if (min_rec > 0 && e.count > (n - pos) / min_rec)
+            if (rec > 0 && e.count > (n - pos) / rec)
                 bad(fmt::format("element '{}' claims {} records, more than the file holds", e.name, e.count));
             if (fixed) {
                 pos += std::size_t(e.count * rec);
@@ -221,14 +225,7 @@ Mesh load_obj(const std::string& path, bool flip_tex_coords, bool face_normals, 
     config.triangulate = false;  // fan-triangulated below, as Mitsuba does
     config.vertex_color = false;
     config.mtl_search_path = "";
-    std::string text;
-    {
-        std::ifstream in(path, std::ios::binary);
-        std::stringstream ss;
-        ss << in.rdbuf();
-        if (!in && !in.eof()) input_error(loc, "cannot read mesh '{}'", path);
-        text = ss.str();
-    }
+    const std::string text = read_mesh_file(path, loc);
     check_obj_text(text, path, loc);
     tinyobj::ObjReader reader;
     if (!reader.ParseFromString(text, "", config)) {
