@@ -11,8 +11,21 @@ endif()
 
 option(DELIGHT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(DELIGHT_BUILD_TESTS "Build the tests" ON)
+# delight is built from source on the machine that runs it: its own vector code (Sobol points,
+# light samples, hit reading) then uses that CPU's instructions (AVX2 and FMA where there are).
+# Embree picks its kernels at run time either way. bench_irradiance on the 2-core EPYC VM: E_d
+# 0.60 → 0.64 of plain Embree. OFF gives a binary for any x86-64 (results differ in the last bits:
+# FMA contraction), e.g. to copy it to another machine.
+option(DELIGHT_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
 
 add_compile_options(-Wall -Wextra)
+if(DELIGHT_NATIVE)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native DELIGHT_HAS_MARCH_NATIVE)
+  if(DELIGHT_HAS_MARCH_NATIVE)
+    add_compile_options(-march=native)
+  endif()
+endif()
 if(DELIGHT_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)

@@ -77,102 +77,103 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
     // kPilot points (replicate R), as one Embree stream written in place (every ray leaves p on
     // the side of ng, so they share an origin; the stream without Embree's "coherent" flag:
     // faster on cbox, 15.7 vs 14.6 Mrays/s, and on a 250k-triangle terrain, 10.6 vs 7.6,
-    // `bench_irradiance`), and adds the samples into `sums`. Samples are made four at a time
-    // (four replicates of one point index, or four consecutive points of the pilot) and stay in
-    // their four lanes through the stream: lanes that carry nothing (below the horizon, no light)
-    // are traced as inactive rays and weigh 0. Each replicate sees its points in order.
+    // `bench_irradiance`), and adds the samples into `sums`. Samples are made eight at a time
+    // (the eight replicates of one point index, or the pilot's eight points) and stay in their
+    // lanes through the stream: lanes that carry nothing (below the horizon, no light) are traced
+    // as inactive rays and weigh 0. Each replicate sees its points in order.
     auto trace_points = [&](const Texel& tx, const EmitterSampler::Local& local, bool with_pilot, uint32_t j0, uint32_t j1,
                             Sums& sums) {
         using namespace simd;
         const detail::ReplicatePoints &seq_light = tx.seq_light, &seq_env = tx.seq_env;
-        // One group of four lanes: its values f (RGB), which lanes are integrated in closed form
-        // (their g = f), and whose they are (0: replicates 0–3, 1: 4–7, 2: the pilot).
+        // One group of eight lanes: its values f (RGB), which lanes are integrated in closed form
+        // (their g = f), and whose they are (0: replicates 0–7, 1: the pilot).
         struct Group {
-            v4f fr, fg, fb;
-            v4i analytic;
+            v8f fr, fg, fb;
+            v8i analytic;
             int slot;
         };
-        static_assert(R == 8, "the groups' slots assume two quads of replicates");
+        static_assert(R == 8 && kPilot == 8, "a group's eight lanes are the eight replicates, or the pilot's eight points");
         thread_local trace::RayBatch batch;
         thread_local std::vector<Group> groups;
         std::size_t rays = 0;  // active lanes
         batch.clear();
         groups.clear();
-        // The scramblings of the three slots' lanes, for the lights and the environment.
-        Sobol3::Scramble4 scr_light[3], scr_env[3];
-        for (int slot = 0; slot < 3; ++slot) {
-            const int r0 = slot == 2 ? R : 4 * slot, step = slot == 2 ? 0 : 1;
-            if (has_lights) scr_light[slot] = seq_light.pack(r0, r0 + step, r0 + 2 * step, r0 + 3 * step);
-            if (has_env) scr_env[slot] = seq_env.pack(r0, r0 + step, r0 + 2 * step, r0 + 3 * step);
+        // The scramblings of the two slots' lanes, for the lights and the environment.
+        Sobol3::Scramble8 scr_light[2], scr_env[2];
+        if (has_lights) {
+            scr_light[0] = Sobol3::join(seq_light.pack(0, 1, 2, 3), seq_light.pack(4, 5, 6, 7));
+            scr_light[1] = Sobol3::join(seq_light.pack(R, R, R, R), seq_light.pack(R, R, R, R));
         }
-        // One group: lane l is point idx[l] of the slot's lane l (lanes with active[l] = 0 are not used).
-        auto group = [&](v4u idx, int slot, v4i active) {
+        if (has_env) {
+            scr_env[0] = Sobol3::join(seq_env.pack(0, 1, 2, 3), seq_env.pack(4, 5, 6, 7));
+            scr_env[1] = Sobol3::join(seq_env.pack(R, R, R, R), seq_env.pack(R, R, R, R));
+        }
+        // One group: lane l is point idx[l] of the slot's lane l.
+        auto group = [&](v8u idx, int slot) {
             if (has_lights) {
-                v4f u[3];
+                v8f u[3];
                 // One light: its point takes the first two (best stratified) dimensions.
                 if (one_light) {
-                    sobol.point4(idx, scr_light[slot], u + 1, 2);
-                    u[0] = v4f{} + 0.5f;
+                    sobol.point8(idx, scr_light[slot], u + 1, 2);
+                    u[0] = v8f{} + 0.5f;
                 } else {
-                    sobol.point4(idx, scr_light[slot], u, 3);
+                    sobol.point8(idx, scr_light[slot], u, 3);
                 }
-                EmitterSampler::Sample4 ls;
-                lights.sample4(local, u[0], u[1], u[2], ls);
-                const v4f cos_s = tx.ns.x * ls.wx + tx.ns.y * ls.wy + tx.ns.z * ls.wz;
-                const v4f cos_g = tx.ng.x * ls.wx + tx.ng.y * ls.wy + tx.ng.z * ls.wz;
-                const v4i ok = active & (ls.pdf > 0.0f) & (cos_s > 0.0f) & (cos_g > 0.0f);
+                EmitterSampler::Sample8 ls;
+                lights.sample8(local, u[0], u[1], u[2], ls);
+                const v8f cos_s = tx.ns.x * ls.wx + tx.ns.y * ls.wy + tx.ns.z * ls.wz;
+                const v8f cos_g = tx.ng.x * ls.wx + tx.ng.y * ls.wy + tx.ng.z * ls.wz;
+                const v8i ok = (ls.pdf > 0.0f) & (cos_s > 0.0f) & (cos_g > 0.0f);
                 if (any(ok)) {
-                    const v4f tmax = select(ls.delta, ls.dist * (1.0f - 1e-5f), ls.dist * (1.0f - 1e-4f));
-                    const v4f w = cos_s / select(ok, ls.pdf, v4f{} + 1.0f);
-                    batch.push4(tx.origin, ls.wx, ls.wy, ls.wz, tmax, ok);
-                    rays += std::size_t(-(ok[0] + ok[1] + ok[2] + ok[3]));
+                    const v8f tmax = select(ls.delta, ls.dist * (1.0f - 1e-5f), ls.dist * (1.0f - 1e-4f));
+                    const v8f w = cos_s / select(ok, ls.pdf, v8f{} + 1.0f);
+                    batch.push8(tx.origin, ls.wx, ls.wy, ls.wz, tmax, ok);
+                    rays += std::size_t(count(ok));
                     // Unused lanes weigh exactly 0 (whatever their other fields hold).
-                    groups.push_back({select(ok, ls.vr * w, v4f{}), select(ok, ls.vg * w, v4f{}), select(ok, ls.vb * w, v4f{}),
+                    groups.push_back({select(ok, ls.vr * w, v8f{}), select(ok, ls.vg * w, v8f{}), select(ok, ls.vb * w, v8f{}),
                                       ls.analytic, slot});
                 }
             }
             if (has_env) {
-                v4f u[2], lx, ly, lz;
-                sobol.point4(idx, scr_env[slot], u, 2);
-                detail::cosine_hemisphere4(u[0], u[1], &lx, &ly, &lz);
+                v8f u[2], lx, ly, lz;
+                sobol.point8(idx, scr_env[slot], u, 2);
+                detail::cosine_hemisphere8(u[0], u[1], &lx, &ly, &lz);
                 const Frame& fr = tx.frame;
-                const v4f dx = fr.s.x * lx + fr.t.x * ly + fr.n.x * lz, dy = fr.s.y * lx + fr.t.y * ly + fr.n.y * lz,
+                const v8f dx = fr.s.x * lx + fr.t.x * ly + fr.n.x * lz, dy = fr.s.y * lx + fr.t.y * ly + fr.n.y * lz,
                           dz = fr.s.z * lx + fr.t.z * ly + fr.n.z * lz;
-                const v4i above = active & (dx * tx.ng.x + dy * tx.ng.y + dz * tx.ng.z > 0.0f);
+                const v8i above = dx * tx.ng.x + dy * tx.ng.y + dz * tx.ng.z > 0.0f;
                 if (any(above)) {
-                    batch.push4(tx.origin, dx, dy, dz, v4f{} + INFINITY, above);
-                    rays += std::size_t(-(above[0] + above[1] + above[2] + above[3]));
-                    const v4f pi_env = select(above, v4f{} + 1.0f, v4f{}) * float(kPi);
-                    groups.push_back({pi_env * env.x, pi_env * env.y, pi_env * env.z, v4i{} - 1, slot});
+                    batch.push8(tx.origin, dx, dy, dz, v8f{} + INFINITY, above);
+                    rays += std::size_t(count(above));
+                    const v8f pi_env = select(above, v8f{} + 1.0f, v8f{}) * float(kPi);
+                    groups.push_back({pi_env * env.x, pi_env * env.y, pi_env * env.z, v8i{} - 1, slot});
                 }
             }
         };
-        if (with_pilot)
-            for (uint32_t j = 0; j < kPilot; j += 4) group(v4u{j, j + 1, j + 2, j + 3}, 2, v4i{0, 1, 2, 3} < int(kPilot - j));
-        for (uint32_t j = j0; j < j1; ++j)
-            for (int slot = 0; slot < 2; ++slot) group(v4u{} + j, slot, v4i{} - 1);
+        if (with_pilot) group(v8u{0, 1, 2, 3, 4, 5, 6, 7}, 1);
+        for (uint32_t j = j0; j < j1; ++j) group(v8u{} + j, 0);
         if (rays == 0) return rays;
         tracer.occluded(batch);
         // Per slot and lane in float over at most kFlush groups at a time (rounding stays at
         // the 1e-5 level), then into the double sums.
-        constexpr std::size_t kFlush = 256;
+        constexpr std::size_t kFlush = 128;
         for (std::size_t k0 = 0; k0 < groups.size(); k0 += kFlush) {
-            v4f acc[3][3][3] = {};  // [slot][f·V, g, g·V][channel]
+            v8f acc[2][3][3] = {};  // [slot][f·V, g, g·V][channel]
             for (std::size_t k = k0; k < std::min(groups.size(), k0 + kFlush); ++k) {
                 const Group& gr = groups[k];
-                const v4i vis = batch.visible4(4 * k);
-                const v4f f[3] = {gr.fr, gr.fg, gr.fb};
-                v4f(&a)[3][3] = acc[gr.slot];
+                const v8i vis = batch.visible8(8 * k);
+                const v8f f[3] = {gr.fr, gr.fg, gr.fb};
+                v8f(&a)[3][3] = acc[gr.slot];
                 for (int c = 0; c < 3; ++c) {
-                    const v4f g = select(gr.analytic, f[c], v4f{});
-                    a[0][c] += select(vis, f[c], v4f{});
+                    const v8f g = select(gr.analytic, f[c], v8f{});
+                    a[0][c] += select(vis, f[c], v8f{});
                     a[1][c] += g;
-                    a[2][c] += select(vis, g, v4f{});
+                    a[2][c] += select(vis, g, v8f{});
                 }
             }
-            for (int slot = 0; slot < 3; ++slot)
-                for (int l = 0; l < 4; ++l) {
-                    const std::size_t r = slot == 2 ? std::size_t(R) : std::size_t(4 * slot + l);
+            for (int slot = 0; slot < 2; ++slot)
+                for (int l = 0; l < 8; ++l) {
+                    const std::size_t r = slot == 1 ? std::size_t(R) : std::size_t(l);
                     sums.fv[r] += Vec3d(acc[slot][0][0][l], acc[slot][0][1][l], acc[slot][0][2][l]);
                     sums.g[r] += Vec3d(acc[slot][1][0][l], acc[slot][1][1][l], acc[slot][1][2][l]);
                     sums.gv[r] += Vec3d(acc[slot][2][0][l], acc[slot][2][1][l], acc[slot][2][2][l]);

@@ -374,17 +374,29 @@ LightSample EmitterSampler::sample(const Local& local, float u0, float u1, float
 }
 
 void EmitterSampler::sample4(const Local& local, simd::v4f u0, simd::v4f u1, simd::v4f u2, Sample4& out) const {
+    sample_lanes<4>(local, u0, u1, u2, out);
+}
+
+void EmitterSampler::sample8(const Local& local, simd::v8f u0, simd::v8f u1, simd::v8f u2, Sample8& out) const {
+    sample_lanes<8>(local, u0, u1, u2, out);
+}
+
+template <int N>
+void EmitterSampler::sample_lanes(const Local& local, typename simd::Lanes<N>::f u0, typename simd::Lanes<N>::f u1,
+                                  typename simd::Lanes<N>::f u2, SampleN<N>& out) const {
     using namespace simd;
+    using vf = typename Lanes<N>::f;
+    using vi = typename Lanes<N>::i;
     if (m_lights.empty()) {
-        out = Sample4{v4f{}, v4f{}, v4f{}, v4f{}, v4f{}, v4f{}, v4f{}, v4f{}, v4i{}, v4i{}};
+        out = SampleN<N>{vf{}, vf{}, vf{}, vf{}, vf{}, vf{}, vf{}, vf{}, vi{}, vi{}};
         return;
     }
     const std::size_t n = m_lights.size();
     std::size_t k = std::min(n - 1, std::size_t(u0[0] * float(n)));
     bool together = k < local.by_area.size() && local.by_area[k] && local.total[k] > 0.0;
-    for (int l = 1; l < 4 && together && n > 1; ++l) together = std::min(n - 1, std::size_t(u0[l] * float(n))) == k;
+    for (int l = 1; l < N && together && n > 1; ++l) together = std::min(n - 1, std::size_t(u0[l] * float(n))) == k;
     if (!together) {
-        for (int l = 0; l < 4; ++l) {
+        for (int l = 0; l < N; ++l) {
             const LightSample s = sample(local, u0[l], u1[l], u2[l]);
             out.wx[l] = s.wi.x, out.wy[l] = s.wi.y, out.wz[l] = s.wi.z;
             out.dist[l] = s.dist, out.pdf[l] = s.pdf;
@@ -394,38 +406,38 @@ void EmitterSampler::sample4(const Local& local, simd::v4f u0, simd::v4f u1, sim
         }
         return;
     }
-    // The small-light area path of `sample`, four lanes at once (same operations, same order).
+    // The small-light area path of `sample`, all lanes at once (same operations, same order).
     const Light& light = m_lights[k];
     const float* cum = local.cum.data() + light.local;
-    v4i tri = v4i{} + 0;
-    for (uint32_t t = 0; t + 1 < light.count; ++t) tri -= (v4f{} + cum[t]) <= u1;  // the first cum > u1
-    v4f lo{}, isel{}, pe{}, p0x{}, p0y{}, p0z{}, e1x{}, e1y{}, e1z{}, e2x{}, e2y{}, e2z{}, nx{}, ny{}, nz{};
+    vi tri = vi{} + 0;
+    for (uint32_t t = 0; t + 1 < light.count; ++t) tri -= (vf{} + cum[t]) <= u1;  // the first cum > u1
+    vf lo{}, isel{}, pe{}, p0x{}, p0y{}, p0z{}, e1x{}, e1y{}, e1z{}, e2x{}, e2y{}, e2z{}, nx{}, ny{}, nz{};
     for (uint32_t t = 0; t < light.count; ++t) {
-        const v4i m = tri == int(t);
+        const vi m = tri == int(t);
         if (!any(m)) continue;
         const std::size_t e = light.local + t;
         const Triangle& tr = m_triangles[light.first + t];
-        auto put = [&](v4f& v, float x) { v = select(m, v4f{} + x, v); };
+        auto put = [&](vf& v, float x) { v = select(m, vf{} + x, v); };
         put(lo, t ? cum[t - 1] : 0.0f), put(isel, local.inv_select[e]), put(pe, local.pdf[e]);
         put(p0x, tr.p0.x), put(p0y, tr.p0.y), put(p0z, tr.p0.z);
         put(e1x, tr.e1.x), put(e1y, tr.e1.y), put(e1z, tr.e1.z);
         put(e2x, tr.e2.x), put(e2y, tr.e2.y), put(e2z, tr.e2.z);
         put(nx, tr.n.x), put(ny, tr.n.y), put(nz, tr.n.z);
     }
-    const v4f v1 = clamp((u1 - lo) * isel, 0.0f, 1.0f);
-    const v4f su = simd::sqrt(v1), a = su * (1.0f - u2), b = su * u2;
-    const v4f dx = p0x + e1x * a + e2x * b - local.p.x, dy = p0y + e1y * a + e2y * b - local.p.y,
+    const vf v1 = clamp((u1 - lo) * isel, 0.0f, 1.0f);
+    const vf su = simd::sqrt(v1), a = su * (1.0f - u2), b = su * u2;
+    const vf dx = p0x + e1x * a + e2x * b - local.p.x, dy = p0y + e1y * a + e2y * b - local.p.y,
               dz = p0z + e1z * a + e2z * b - local.p.z;
-    const v4f d2 = dx * dx + dy * dy + dz * dz;
-    const v4f inv = 1.0f / simd::sqrt(d2);
-    const v4f cos_l = -(dx * nx + dy * ny + dz * nz);
-    const v4i ok = (isel > 0.0f) & (d2 > 0.0f) & (cos_l > 0.0f);
+    const vf d2 = dx * dx + dy * dy + dz * dz;
+    const vf inv = 1.0f / simd::sqrt(d2);
+    const vf cos_l = -(dx * nx + dy * ny + dz * nz);
+    const vi ok = (isel > 0.0f) & (d2 > 0.0f) & (cos_l > 0.0f);
     out.dist = d2 * inv;
     out.wx = dx * inv, out.wy = dy * inv, out.wz = dz * inv;
-    out.pdf = select(ok, pe * d2 * out.dist / cos_l, v4f{});
-    out.vr = v4f{} + light.radiance.x, out.vg = v4f{} + light.radiance.y, out.vb = v4f{} + light.radiance.z;
-    out.delta = v4i{};
-    out.analytic = v4i{} + (light.count <= kAnalyticTriangles ? -1 : 0);
+    out.pdf = select(ok, pe * d2 * out.dist / cos_l, vf{});
+    out.vr = vf{} + light.radiance.x, out.vg = vf{} + light.radiance.y, out.vb = vf{} + light.radiance.z;
+    out.delta = vi{};
+    out.analytic = vi{} + (light.count <= kAnalyticTriangles ? -1 : 0);
 }
 
 Color EmitterSampler::unoccluded(const Local& local, const Vec3f& ns, const Vec3f& ng) const {

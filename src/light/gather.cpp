@@ -114,26 +114,24 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
         const Vec3f origin = trace::Tracer::offset_origin(p, ng, ng);
         // All of the texel's rays first, written straight into Embree's records, then one
         // Embree stream for them (cheaper per ray than one call each), then their radiance.
-        // Ray k is replicate k mod R: four replicates a group, R / 4 groups per point, every
-        // group pushed (lanes below the surface as inactive rays: no light from there).
+        // Ray k is replicate k mod R: the eight replicates of one point made together, every
+        // lane pushed (lanes below the surface as inactive rays: no light from there).
         thread_local trace::RayBatch batch(true);
         batch.clear();
-        static_assert(R % 4 == 0);
-        Sobol3::Scramble4 scr[R / 4];
-        for (int g = 0; g < R / 4; ++g) scr[g] = seq.pack(4 * g, 4 * g + 1, 4 * g + 2, 4 * g + 3);
-        for (uint32_t j = j0; j < j1; ++j)
-            for (int g = 0; g < R / 4; ++g) {
-                using namespace simd;
-                v4f u[2], lx, ly, lz;
-                sobol.point4(v4u{} + j, scr[g], u, 2);
-                detail::cosine_hemisphere4(u[0], u[1], &lx, &ly, &lz);
-                const v4f dx = frame.s.x * lx + frame.t.x * ly + frame.n.x * lz;
-                const v4f dy = frame.s.y * lx + frame.t.y * ly + frame.n.y * lz;
-                const v4f dz = frame.s.z * lx + frame.t.z * ly + frame.n.z * lz;
-                const v4i above = dx * ng.x + dy * ng.y + dz * ng.z > 0.0f;
-                batch.push4(origin, dx, dy, dz, v4f{} + INFINITY, above);
-                rays += uint64_t(-(above[0] + above[1] + above[2] + above[3]));
-            }
+        static_assert(R == 8, "one group of eight lanes a point");
+        const Sobol3::Scramble8 scr = Sobol3::join(seq.pack(0, 1, 2, 3), seq.pack(4, 5, 6, 7));
+        for (uint32_t j = j0; j < j1; ++j) {
+            using namespace simd;
+            v8f u[2], lx, ly, lz;
+            sobol.point8(v8u{} + j, scr, u, 2);
+            detail::cosine_hemisphere8(u[0], u[1], &lx, &ly, &lz);
+            const v8f dx = frame.s.x * lx + frame.t.x * ly + frame.n.x * lz;
+            const v8f dy = frame.s.y * lx + frame.t.y * ly + frame.n.y * lz;
+            const v8f dz = frame.s.z * lx + frame.t.z * ly + frame.n.z * lz;
+            const v8i above = dx * ng.x + dy * ng.y + dz * ng.z > 0.0f;
+            batch.push8(origin, dx, dy, dz, v8f{} + INFINITY, above);
+            rays += uint64_t(count(above));
+        }
         tracer.intersect(batch);
         // The hits' radiance lookups in two passes: where each reads (four hits at a time;
         // prefetched), then the reads (the radiance maps are read at random texels). Sums per

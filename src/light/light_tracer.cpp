@@ -130,22 +130,22 @@ struct Context {
     static uint64_t slot(const ShapeInfo& si, long texel, const PathState& st) {
         return (si.base + uint64_t(texel)) * 6 + (st.bounces > 0 ? 3 : 0);
     }
-    /// Prefetches the accumulator line (and albedo) a later hit will touch: the deposits go to
-    /// random texels of a buffer far larger than the caches, and their misses cost more than the
-    /// rest of a hit's work. Forced inline: GCC 12 deems an out-of-line function whose only
-    /// effect is a prefetch to be const and deletes its calls.
-    template <class Sink> [[gnu::always_inline]] void prefetch(const trace::Hit& hit, const trace::TRay& ray, const PathState& st, const Sink& sink) const {
-        long texel = texel_hit(hit, ray);
-        if (texel < 0) return;
+    /// The texel of a later hit (texel_hit), and a prefetch of the accumulator line (and albedo)
+    /// it will touch: the deposits go to random texels of a buffer far larger than the caches,
+    /// and their misses cost more than the rest of a hit's work. Forced inline: GCC 12 deems an
+    /// out-of-line function whose only effect is a prefetch to be const and deletes its calls.
+    template <class Sink> [[gnu::always_inline]] long prefetch(const trace::Hit& hit, const trace::TRay& ray, const PathState& st, const Sink& sink) const {
+        const long texel = texel_hit(hit, ray);
+        if (texel < 0) return texel;
         const ShapeInfo& si = shapes[hit.shape];
         sink.prefetch(slot(si, texel, st));
         if (si.albedo) __builtin_prefetch(si.albedo->data().data() + std::size_t(texel) * std::size_t(si.albedo->channels()));
+        return texel;
     }
 
-    /// What happens at a hit: deposit, then absorb or bounce. Updates `ray` to the bounced ray and
-    /// returns true when the path goes on.
-    template <class Sink> bool interact(const trace::Hit& hit, trace::TRay& ray, PathState& st, const Sink& sink) const {
-        long texel = texel_hit(hit, ray);
+    /// What happens at a hit whose texel_hit is `texel`: deposit, then absorb or bounce. Updates
+    /// `ray` to the bounced ray and returns true when the path goes on.
+    template <class Sink> bool interact(const trace::Hit& hit, long texel, trace::TRay& ray, PathState& st, const Sink& sink) const {
         if (texel < 0) return false;
         const ShapeInfo& si = shapes[hit.shape];
         const float cos_g = -dot(ray.d, hit.ng);
@@ -159,7 +159,7 @@ struct Context {
         // The hit's position and shading normal, only for paths that go on (the tracer returns
         // cheap hit records: shape, triangle, barycentrics, ng).
         trace::Hit full = hit;
-        tracer->complete(full);
+        tracer->surface(full);
         // Reflect on the side the photon arrived from.
         Vec3f ng = full.ng, ns = full.ns;
         if (cos_g < 0.0f) {
@@ -209,7 +209,7 @@ uint64_t trace_item(const Context& cx, uint64_t item, bool wavefront, Scratch& s
                 trace::Hit hit = cx.tracer->intersect(ray, false);
                 ++rays;
                 if (record) record->push_back(ray);
-                if (!cx.interact(hit, ray, st, sink)) break;
+                if (!cx.interact(hit, cx.texel_hit(hit, ray), ray, st, sink)) break;
             }
         }
         return rays;
@@ -225,9 +225,14 @@ uint64_t trace_item(const Context& cx, uint64_t item, bool wavefront, Scratch& s
         rays += active;
         if (record) record->insert(record->end(), sc.rays.begin(), sc.rays.begin() + std::ptrdiff_t(active));
         std::size_t live = 0;
+        // Each hit's texel found once, kPrefetch hits ahead (with the prefetch), in a ring.
+        long ahead[kPrefetch];
+        for (std::size_t i = 0; i < std::min(kPrefetch, active); ++i) ahead[i] = cx.prefetch(sc.hits[i], sc.rays[i], sc.states[i], sink);
         for (std::size_t i = 0; i < active; ++i) {
-            if (i + kPrefetch < active) cx.prefetch(sc.hits[i + kPrefetch], sc.rays[i + kPrefetch], sc.states[i + kPrefetch], sink);
-            if (!cx.interact(sc.hits[i], sc.rays[i], sc.states[i], sink)) continue;
+            const long texel = ahead[i % kPrefetch];
+            if (i + kPrefetch < active)
+                ahead[i % kPrefetch] = cx.prefetch(sc.hits[i + kPrefetch], sc.rays[i + kPrefetch], sc.states[i + kPrefetch], sink);
+            if (!cx.interact(sc.hits[i], texel, sc.rays[i], sc.states[i], sink)) continue;
             if (live != i) {
                 sc.rays[live] = sc.rays[i];
                 sc.states[live] = sc.states[i];

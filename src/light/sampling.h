@@ -185,17 +185,24 @@ inline void cosine_hemisphere(float u1, float u2, float* x, float* y, float* z) 
 
 /// The same four at a time: lane l equals cosine_hemisphere(u1[l], u2[l]) (both branches of
 /// the map computed and selected, the same float operations).
-inline void cosine_hemisphere4(simd::v4f u1, simd::v4f u2, simd::v4f* x, simd::v4f* y, simd::v4f* z) {
+template <class F> inline void cosine_hemisphere_lanes(F u1, F u2, F* x, F* y, F* z) {
     using namespace simd;
-    const v4f a = 2.0f * u1 - 1.0f, b = 2.0f * u2 - 1.0f;
-    const v4i wide = a * a > b * b, centre = (a == 0.0f) & (b == 0.0f);
-    const v4f t = 0.78539816f * select(wide, b / select(centre, v4f{} + 1.0f, a), a / select(centre | wide, v4f{} + 1.0f, b));
-    const v4f t2 = t * t;
-    const v4f s = t * (1.0f + t2 * (-1.0f / 6 + t2 * (1.0f / 120 + t2 * (-1.0f / 5040 + t2 * (1.0f / 362880)))));
-    const v4f c = 1.0f + t2 * (-0.5f + t2 * (1.0f / 24 + t2 * (-1.0f / 720 + t2 * (1.0f / 40320 + t2 * (-1.0f / 3628800)))));
-    *x = select(centre, v4f{}, select(wide, a * c, b * s));
-    *y = select(centre, v4f{}, select(wide, a * s, b * c));
-    *z = select(centre, v4f{} + 1.0f, simd::sqrt(max(v4f{}, 1.0f - *x * *x - *y * *y)));
+    const F a = 2.0f * u1 - 1.0f, b = 2.0f * u2 - 1.0f;
+    const auto wide = a * a > b * b, centre = (a == 0.0f) & (b == 0.0f);
+    const F t = 0.78539816f * select(wide, b / select(centre, F{} + 1.0f, a), a / select(centre | wide, F{} + 1.0f, b));
+    const F t2 = t * t;
+    const F s = t * (1.0f + t2 * (-1.0f / 6 + t2 * (1.0f / 120 + t2 * (-1.0f / 5040 + t2 * (1.0f / 362880)))));
+    const F c = 1.0f + t2 * (-0.5f + t2 * (1.0f / 24 + t2 * (-1.0f / 720 + t2 * (1.0f / 40320 + t2 * (-1.0f / 3628800)))));
+    *x = select(centre, F{}, select(wide, a * c, b * s));
+    *y = select(centre, F{}, select(wide, a * s, b * c));
+    *z = select(centre, F{} + 1.0f, simd::sqrt(max(F{}, 1.0f - *x * *x - *y * *y)));
+}
+inline void cosine_hemisphere4(simd::v4f u1, simd::v4f u2, simd::v4f* x, simd::v4f* y, simd::v4f* z) {
+    cosine_hemisphere_lanes(u1, u2, x, y, z);
+}
+/// Eight at a time, the same.
+inline void cosine_hemisphere8(simd::v8f u1, simd::v8f u2, simd::v8f* x, simd::v8f* y, simd::v8f* z) {
+    cosine_hemisphere_lanes(u1, u2, x, y, z);
 }
 
 }  // namespace delight::light::detail

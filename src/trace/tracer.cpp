@@ -172,21 +172,12 @@ Tracer::Tracer(const scene::Scene& scene) : m_impl(std::make_unique<Impl>()), m_
 Tracer::~Tracer() = default;
 
 void Tracer::complete(Hit& hit) const {
+    hit.ng = m_impl->face_normals[hit.shape][hit.triangle];
+    surface(hit);
     const scene::Mesh& mesh = m_scene.meshes[hit.shape];
     const auto& tri = mesh.triangles[hit.triangle];
-    const Vec3f& p0 = mesh.positions[tri[0]];
-    const Vec3f& p1 = mesh.positions[tri[1]];
-    const Vec3f& p2 = mesh.positions[tri[2]];
-    float b0 = 1.0f - hit.b1 - hit.b2;
-    hit.p = p0 * b0 + p1 * hit.b1 + p2 * hit.b2;
-    hit.ng = m_impl->face_normals[hit.shape][hit.triangle];
-    hit.ns = hit.ng;
-    if (!mesh.normals.empty() && !mesh.face_normals) {
-        Vec3f s = mesh.normals[tri[0]] * b0 + mesh.normals[tri[1]] * hit.b1 + mesh.normals[tri[2]] * hit.b2;
-        float sl = length(s);
-        if (sl > 0.0f && std::isfinite(sl)) hit.ns = s / sl;
-    }
     if (!mesh.uvs.empty()) {
+        const float b0 = 1.0f - hit.b1 - hit.b2;
         hit.uv = mesh.uvs[tri[0]] * b0 + mesh.uvs[tri[1]] * hit.b1 + mesh.uvs[tri[2]] * hit.b2;
     } else {
         hit.uv = {0.0f, 0.0f};
@@ -289,26 +280,6 @@ void Tracer::occluded(std::span<const TRay> rays, std::span<uint8_t> result, boo
         rtcOccluded1M(m_impl->scene, &ctx, buf, unsigned(n), sizeof(RTCRay));
         for (std::size_t i = 0; i < n; ++i) result[base + i] = buf[i].tfar < 0.0f ? 1 : 0;
     }
-}
-
-Vec3f Tracer::offset_origin(const Vec3f& p, const Vec3f& ng, const Vec3f& dir) {
-    // Wächter & Binder, "A Fast and Robust Method for Avoiding Self-Intersection" (Ray Tracing
-    // Gems, ch. 6): move p a fixed number of float ULPs along the normal on the side of `dir`, so
-    // the offset scales with the rounding error of p whatever its magnitude; near the origin,
-    // where ULPs are tiny, fall back to a small absolute offset.
-    constexpr float kOrigin = 1.0f / 32.0f;
-    constexpr float kFloatScale = 1.0f / 65536.0f;
-    constexpr float kIntScale = 256.0f;
-    Vec3f n = dot(ng, dir) < 0.0f ? -ng : ng;
-    Vec3f out;
-    for (int a = 0; a < 3; ++a) {
-        float pa = p[a], na = n[a];
-        int32_t of = int32_t(kIntScale * na);
-        int32_t bits = std::bit_cast<int32_t>(pa);
-        float pi = std::bit_cast<float>(bits + (pa < 0.0f ? -of : of));
-        out[a] = std::abs(pa) < kOrigin ? pa + kFloatScale * na : pi;
-    }
-    return out;
 }
 
 }  // namespace delight::trace

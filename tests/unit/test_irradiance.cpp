@@ -230,14 +230,27 @@ TEST(Irradiance, FourLightSamplesAtOnceEqualOneByOne) {
             light::EmitterSampler::Local local;
             lights.prepare(p, local);
             together += local.by_area[0];
-            float u[3][4];
+            float u[3][8];
             for (auto& d : u)
                 for (float& v : d) v = rng.next_float();
-            if (n % 2) u[0][1] = u[0][2] = u[0][3] = u[0][0];  // the same light in every lane
+            if (n % 2) u[0][1] = u[0][2] = u[0][3] = u[0][4] = u[0][5] = u[0][6] = u[0][7] = u[0][0];  // one light in every lane
             light::EmitterSampler::Sample4 s4;
             lights.sample4(local, simd::load4(u[0]), simd::load4(u[1]), simd::load4(u[2]), s4);
-            for (int l = 0; l < 4; ++l) {
+            // Eight lanes: lane l must equal the one-by-one sample too (and so sample4's).
+            light::EmitterSampler::Sample8 s8;
+            auto v8 = [](const float* a) { return simd::join(simd::load4(a), simd::load4(a + 4)); };
+            lights.sample8(local, v8(u[0]), v8(u[1]), v8(u[2]), s8);
+            for (int l = 0; l < 8; ++l) {
                 const light::LightSample s = lights.sample(local, u[0][l], u[1][l], u[2][l]);
+                ASSERT_FLOAT_EQ(s8.pdf[l], s.pdf) << "eight lanes: point " << n << " lane " << l;
+                if (s.pdf > 0.0f) {
+                    EXPECT_FLOAT_EQ(s8.wx[l], s.wi.x);
+                    EXPECT_FLOAT_EQ(s8.wz[l], s.wi.z);
+                    EXPECT_FLOAT_EQ(s8.dist[l], s.dist);
+                    EXPECT_EQ(s8.vg[l], s.value.y);
+                    EXPECT_EQ(s8.analytic[l] != 0, s.analytic);
+                }
+                if (l >= 4) continue;
                 ASSERT_FLOAT_EQ(s4.pdf[l], s.pdf) << "point " << n << " lane " << l;
                 if (!(s.pdf > 0.0f)) continue;
                 ++compared;

@@ -114,6 +114,29 @@ TEST(Sobol, FourAtOnceEqualsOneByOne) {
     }
 }
 
+TEST(Sobol, EightAtOnceEqualsOneByOne) {
+    // point8 is point4's arithmetic on eight lanes (two scramblings joined): each lane, `point`.
+    Sobol3 s;
+    uint32_t h = 777u;
+    auto next = [&] { return h = h * 1664525u + 1013904223u; };
+    for (int n = 0; n < 3000; ++n) {
+        Sobol3::Scramble sc[8];
+        uint32_t idx[8];
+        for (int l = 0; l < 8; ++l) {
+            sc[l] = Sobol3::scramble(next());
+            idx[l] = n < 600 ? uint32_t(n * 8 + l) : next();
+        }
+        simd::v8f out[3];
+        s.point8(simd::v8u{idx[0], idx[1], idx[2], idx[3], idx[4], idx[5], idx[6], idx[7]},
+                 Sobol3::join(Sobol3::pack(sc[0], sc[1], sc[2], sc[3]), Sobol3::pack(sc[4], sc[5], sc[6], sc[7])), out, 3);
+        for (int l = 0; l < 8; ++l) {
+            float ref[3];
+            s.point(idx[l], sc[l], ref, 3);
+            for (int d = 0; d < 3; ++d) ASSERT_EQ(out[d][l], ref[d]) << "index " << idx[l] << " lane " << l << " dim " << d;
+        }
+    }
+}
+
 TEST(Sobol, CosineMapFourAtOnceEqualsOneByOne) {
     // cosine_hemisphere4 takes both branches of the concentric map and selects: each lane must be
     // cosine_hemisphere's direction exactly, centre and diagonals included.
@@ -129,12 +152,22 @@ TEST(Sobol, CosineMapFourAtOnceEqualsOneByOne) {
         if (n == 0) u[0][0] = u[1][0] = 0.5f, u[0][1] = u[1][1] = 0.25f, u[0][2] = 0.0f, u[1][2] = 1.0f;  // centre, diagonals
         simd::v4f x, y, z;
         light::detail::cosine_hemisphere4(simd::load4(u[0]), simd::load4(u[1]), &x, &y, &z);
+        // And eight lanes: these four, then the same reversed.
+        const simd::v4f u0 = simd::load4(u[0]), u1 = simd::load4(u[1]);
+        simd::v8f x8, y8, z8;
+        light::detail::cosine_hemisphere8(simd::join(u0, __builtin_shufflevector(u0, u0, 3, 2, 1, 0)),
+                                          simd::join(u1, __builtin_shufflevector(u1, u1, 3, 2, 1, 0)), &x8, &y8, &z8);
         for (int l = 0; l < 4; ++l) {
             float rx, ry, rz;
             light::detail::cosine_hemisphere(u[0][l], u[1][l], &rx, &ry, &rz);
             ASSERT_EQ(x[l], rx) << u[0][l] << " " << u[1][l];
             ASSERT_EQ(y[l], ry) << u[0][l] << " " << u[1][l];
             ASSERT_EQ(z[l], rz) << u[0][l] << " " << u[1][l];
+            for (int k : {l, 7 - l}) {
+                ASSERT_EQ(x8[k], rx) << "eight lanes, lane " << k;
+                ASSERT_EQ(y8[k], ry) << "eight lanes, lane " << k;
+                ASSERT_EQ(z8[k], rz) << "eight lanes, lane " << k;
+            }
         }
     }
 }

@@ -1,12 +1,16 @@
 #pragma once
-/// Four-lane vectors by GCC / Clang vector extensions: SSE2 on x86-64, NEON on ARM, portable C
-/// elsewhere. Lane-wise arithmetic and comparisons are the compiler's (a comparison gives a v4i
-/// mask: −1 where true, 0 where false); what the extensions lack is here.
+/// Four- and eight-lane vectors by GCC / Clang vector extensions: SSE2 (AVX where the build
+/// targets it) on x86-64, NEON on ARM, portable C elsewhere; eight lanes are two four-lane halves
+/// where the target has no 256-bit registers. Lane-wise arithmetic and comparisons are the
+/// compiler's (a comparison gives an integer mask: −1 where true, 0 where false); what the
+/// extensions lack is here.
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 
-#if defined(__SSE2__)
+#if defined(__AVX__)
+#include <immintrin.h>
+#elif defined(__SSE2__)
 #include <emmintrin.h>
 #elif defined(__ARM_NEON) && defined(__aarch64__)
 #include <arm_neon.h>
@@ -68,13 +72,54 @@ inline void transpose4(v4f& a, v4f& b, v4f& c, v4f& d) {
 #endif
 }
 
-/// Bits reversed lane-wise.
-inline v4u reverse_bits(v4u x) {
+/// Bits reversed lane-wise (four or eight lanes).
+template <class U> inline U reverse_bits(U x) {
     x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
     x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
     x = ((x >> 4) & 0x0f0f0f0fu) | ((x & 0x0f0f0f0fu) << 4);
     x = ((x >> 8) & 0x00ff00ffu) | ((x & 0x00ff00ffu) << 8);
     return (x >> 16) | (x << 16);
 }
+
+// ---- Eight lanes.
+typedef float v8f __attribute__((vector_size(32)));
+typedef int32_t v8i __attribute__((vector_size(32)));
+typedef uint32_t v8u __attribute__((vector_size(32)));
+
+/// Lanes 0–3 and 4–7.
+inline v4f lo(v8f v) { return __builtin_shufflevector(v, v, 0, 1, 2, 3); }
+inline v4f hi(v8f v) { return __builtin_shufflevector(v, v, 4, 5, 6, 7); }
+inline v4i lo(v8i v) { return __builtin_shufflevector(v, v, 0, 1, 2, 3); }
+inline v4i hi(v8i v) { return __builtin_shufflevector(v, v, 4, 5, 6, 7); }
+/// (a, b): a in lanes 0–3, b in 4–7.
+inline v8f join(v4f a, v4f b) { return __builtin_shufflevector(a, b, 0, 1, 2, 3, 4, 5, 6, 7); }
+inline v8i join(v4i a, v4i b) { return __builtin_shufflevector(a, b, 0, 1, 2, 3, 4, 5, 6, 7); }
+inline v8u join(v4u a, v4u b) { return __builtin_shufflevector(a, b, 0, 1, 2, 3, 4, 5, 6, 7); }
+
+inline v8f select(v8i m, v8f a, v8f b) {
+    const v8i r = (m & reinterpret_cast<v8i>(a)) | (~m & reinterpret_cast<v8i>(b));
+    return reinterpret_cast<v8f>(r);
+}
+inline v8i select(v8i m, v8i a, v8i b) { return (m & a) | (~m & b); }
+inline v8f min(v8f a, v8f b) { return select(a < b, a, b); }
+inline v8f max(v8f a, v8f b) { return select(a > b, a, b); }
+inline v8f clamp(v8f x, float lo, float hi) { return min(max(x, v8f{} + lo), v8f{} + hi); }
+inline bool any(v8i m) { return any(lo(m) | hi(m)); }
+/// Lanes set in the mask.
+inline int count(v8i m) { return -(m[0] + m[1] + m[2] + m[3] + m[4] + m[5] + m[6] + m[7]); }
+inline int count(v4i m) { return -(m[0] + m[1] + m[2] + m[3]); }
+inline v8f sqrt(v8f x) {
+#if defined(__AVX__)
+    return reinterpret_cast<v8f>(_mm256_sqrt_ps(reinterpret_cast<__m256>(x)));
+#else
+    return join(sqrt(lo(x)), sqrt(hi(x)));
+#endif
+}
+inline v8f to_float(v8i x) { return __builtin_convertvector(x, v8f); }
+
+/// The lane types that go together: V<v4f>::i is v4i, …
+template <int N> struct Lanes;
+template <> struct Lanes<4> { using f = v4f; using i = v4i; using u = v4u; };
+template <> struct Lanes<8> { using f = v8f; using i = v8i; using u = v8u; };
 
 }  // namespace delight::simd

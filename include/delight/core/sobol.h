@@ -70,14 +70,23 @@ public:
         }
     }
 
-    /// Four sets' constants, lane by lane (for point4).
-    struct Scramble4 {
-        simd::v4u index{}, dim[3]{};
+    /// Four (or eight) sets' constants, lane by lane (for point4, point8).
+    template <int N> struct ScrambleN {
+        typename simd::Lanes<N>::u index{}, dim[3]{};
     };
+    using Scramble4 = ScrambleN<4>;
+    using Scramble8 = ScrambleN<8>;
     static Scramble4 pack(const Scramble& a, const Scramble& b, const Scramble& c, const Scramble& d) {
         Scramble4 s;
         s.index = simd::v4u{a.index, b.index, c.index, d.index};
         for (std::size_t k = 0; k < 3; ++k) s.dim[k] = simd::v4u{a.dim[k], b.dim[k], c.dim[k], d.dim[k]};
+        return s;
+    }
+    /// Eight sets: a's in lanes 0–3, b's in 4–7.
+    static Scramble8 join(const Scramble4& a, const Scramble4& b) {
+        Scramble8 s;
+        s.index = simd::join(a.index, b.index);
+        for (std::size_t k = 0; k < 3; ++k) s.dim[k] = simd::join(a.dim[k], b.dim[k]);
         return s;
     }
     /// Four points at once, identical to `point`: lane l is point i[l] of set l of `s`, its first
@@ -85,9 +94,17 @@ public:
     /// domain: dimension 0 is the reversed index itself, and dimension 1's generator (Pascal's
     /// triangle mod 2: bit m of its value is the XOR of the index bits k ⊇ m, by Lucas) is the
     /// superset XOR transform, five shift-and-mask steps; dimension 2 comes from the tables.
-    void point4(simd::v4u i, const Scramble4& s, simd::v4f* out, int dims = 3) const {
-        const simd::v4u j = mix4(simd::reverse_bits(i) + s.index);  // the shuffled index, reversed
-        simd::v4u xr = simd::reverse_bits(j);                         // dimension 0, reversed
+    void point4(simd::v4u i, const Scramble4& s, simd::v4f* out, int dims = 3) const { points<4>(i, s, out, dims); }
+    /// The same, eight lanes at once.
+    void point8(simd::v8u i, const Scramble8& s, simd::v8f* out, int dims = 3) const { points<8>(i, s, out, dims); }
+
+private:
+    template <int N>
+    void points(typename simd::Lanes<N>::u i, const ScrambleN<N>& s, typename simd::Lanes<N>::f* out, int dims) const {
+        using U = typename simd::Lanes<N>::u;
+        using I = typename simd::Lanes<N>::i;
+        const U j = mix4(simd::reverse_bits(i) + s.index);  // the shuffled index, reversed
+        U xr = simd::reverse_bits(j);                         // dimension 0, reversed
         for (int d = 0; d < dims; ++d) {
             if (d == 1) {
                 xr ^= (xr >> 1) & 0x55555555u;
@@ -97,16 +114,14 @@ public:
                 xr ^= (xr >> 16) & 0x0000ffffu;
             } else if (d == 2) {
                 const auto& t = m_r[2];
-                for (int l = 0; l < 4; ++l)
+                for (int l = 0; l < N; ++l)
                     xr[l] = t[0][j[l] & 255u] ^ t[1][(j[l] >> 8) & 255u] ^ t[2][(j[l] >> 16) & 255u] ^ t[3][j[l] >> 24];
             }
-            const simd::v4u x = simd::reverse_bits(mix4(xr + s.dim[std::size_t(d)]));
-            out[d] = simd::to_float(reinterpret_cast<simd::v4i>(x >> 8)) * 0x1p-24f;
+            const U x = simd::reverse_bits(mix4(xr + s.dim[std::size_t(d)]));
+            out[d] = simd::to_float(reinterpret_cast<I>(x >> 8)) * 0x1p-24f;
         }
     }
-
-private:
-    static simd::v4u mix4(simd::v4u x) {
+    template <class U> static U mix4(U x) {
         x ^= x * 0x6c50b47cu;
         x ^= x * 0xb82f1e52u;
         x ^= x * 0xc7afe638u;

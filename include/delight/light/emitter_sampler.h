@@ -47,10 +47,12 @@ public:
     /// Four light samples as structure of arrays: lane l is one LightSample (wi, dist, pdf,
     /// value, and the delta / analytic flags as masks: −1 set, 0 not); pdf = 0: useless (its
     /// other fields unspecified). Not zeroed on construction: `sample4` sets every field.
-    struct Sample4 {
-        simd::v4f wx, wy, wz, dist, pdf, vr, vg, vb;
-        simd::v4i delta, analytic;
+    template <int N> struct SampleN {
+        typename simd::Lanes<N>::f wx, wy, wz, dist, pdf, vr, vg, vb;
+        typename simd::Lanes<N>::i delta, analytic;
     };
+    using Sample4 = SampleN<4>;
+    using Sample8 = SampleN<8>;
     explicit EmitterSampler(const scene::Scene& scene);
 
     /// True when there is at least one light to sample.
@@ -68,6 +70,8 @@ public:
     /// sampled by area from local.p, they are computed together, in the same float arithmetic;
     /// other lanes one by one.
     void sample4(const Local& local, simd::v4f u0, simd::v4f u1, simd::v4f u2, Sample4& out) const;
+    /// The same, eight lanes at once (lane l equals sample4's, and sample's).
+    void sample8(const Local& local, simd::v8f u0, simd::v8f u1, simd::v8f u2, Sample8& out) const;
     /// The irradiance at local.p (receiver shading normal ns, geometric normal ng) from the lights
     /// whose samples are marked `analytic`, without occlusion, in closed form: the integral that
     /// value · max(0, ns·wi) · [ng·wi > 0] / pdf estimates over those samples. Area lights of at
@@ -94,6 +98,9 @@ public:
     bool all_analytic() const { return m_all_analytic; }
 
 private:
+    template <int N>
+    void sample_lanes(const Local& local, typename simd::Lanes<N>::f u0, typename simd::Lanes<N>::f u1,
+                      typename simd::Lanes<N>::f u2, SampleN<N>& out) const;
     struct Triangle {
         Vec3f p0, e1, e2, n;  // vertex, edges, unit geometric normal
         float area = 0;

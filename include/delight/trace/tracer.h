@@ -2,6 +2,8 @@
 /// The one facade over Embree 3: every shape of a scene in one BVH; closest-hit and occlusion
 /// queries, single and batched; thread-safe after construction.
 #include <algorithm>
+#include <bit>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -61,6 +63,12 @@ public:
         }
         m_n += 4;
     }
+    /// Eight rays from o: lanes 0–3 then 4–7, as push4.
+    void push8(const Vec3f& o, simd::v8f dx, simd::v8f dy, simd::v8f dz, simd::v8f tmax, simd::v8i active) {
+        using namespace simd;
+        push4(o, lo(dx), lo(dy), lo(dz), lo(tmax), lo(active));
+        push4(o, hi(dx), hi(dy), hi(dz), hi(tmax), hi(active));
+    }
     /// Appends one ray.
     void push(const TRay& ray) {
         using namespace simd;
@@ -78,6 +86,8 @@ public:
     float t(std::size_t k) const { return field(k, 2)[0]; }
     /// After Tracer::occluded: rays k..k+3 that reached their tmax unoccluded (inactive: 0).
     simd::v4i visible4(std::size_t k) const { return simd::v4f{t(k), t(k + 1), t(k + 2), t(k + 3)} >= 0.0f; }
+    /// The same for rays k..k+7.
+    simd::v8i visible8(std::size_t k) const { return simd::join(visible4(k), visible4(k + 4)); }
     /// After Tracer::intersect: whether ray k hit anything, and what (shape, triangle and
     /// barycentrics, as in a cheap Hit record).
     bool hit(std::size_t k) const { return uint_at(k, 4, 2) != ~0u; }
@@ -160,8 +170,41 @@ public:
 
     /// Fills shading normal, uv and position of a hit from (shape, triangle, b1, b2).
     void complete(Hit& hit) const;
+    /// Only the position and the shading normal (ns = ng where the mesh has no smooth normals;
+    /// ng must be set, as a cheap hit record has it): what a bounce needs, inline.
+    void surface(Hit& hit) const {
+        const scene::Mesh& mesh = m_scene.meshes[hit.shape];
+        const auto& tri = mesh.triangles[hit.triangle];
+        const float b0 = 1.0f - hit.b1 - hit.b2;
+        hit.p = mesh.positions[tri[0]] * b0 + mesh.positions[tri[1]] * hit.b1 + mesh.positions[tri[2]] * hit.b2;
+        hit.ns = hit.ng;
+        if (!mesh.normals.empty() && !mesh.face_normals) {
+            const Vec3f s = mesh.normals[tri[0]] * b0 + mesh.normals[tri[1]] * hit.b1 + mesh.normals[tri[2]] * hit.b2;
+            const float sl = length(s);
+            if (sl > 0.0f && std::isfinite(sl)) hit.ns = s / sl;
+        }
+    }
     /// Offset origin for a ray leaving surface point p with geometric normal ng towards `dir`.
-    static Vec3f offset_origin(const Vec3f& p, const Vec3f& ng, const Vec3f& dir);
+    static Vec3f offset_origin(const Vec3f& p, const Vec3f& ng, const Vec3f& dir) {
+        // Wächter & Binder, "A Fast and Robust Method for Avoiding Self-Intersection" (Ray Tracing
+        // Gems, ch. 6): move p a fixed number of float ULPs along the normal on the side of `dir`, so
+        // the offset scales with the rounding error of p whatever its magnitude; near the origin,
+        // where ULPs are tiny, fall back to a small absolute offset. Inline: the light tracer and
+        // the estimators call it once per ray.
+        constexpr float kOrigin = 1.0f / 32.0f;
+        constexpr float kFloatScale = 1.0f / 65536.0f;
+        constexpr float kIntScale = 256.0f;
+        const Vec3f n = dot(ng, dir) < 0.0f ? -ng : ng;
+        Vec3f out;
+        for (int a = 0; a < 3; ++a) {
+            const float pa = p[a], na = n[a];
+            const int32_t of = int32_t(kIntScale * na);
+            const int32_t bits = std::bit_cast<int32_t>(pa);
+            const float pi = std::bit_cast<float>(bits + (pa < 0.0f ? -of : of));
+            out[a] = std::abs(pa) < kOrigin ? pa + kFloatScale * na : pi;
+        }
+        return out;
+    }
     const scene::Scene& scene() const { return m_scene; }
 
 private:
