@@ -542,8 +542,26 @@ private:
             if (!(radius > 0)) input_error(p.find("radius")->site->loc, "sphere radius must be positive");
             to_world = to_world * Transform::translate(center) * Transform::scale(Vec3d{radius});
             mesh = shapes::make_sphere(m_opt.sphere_segments);
+        } else if (r.type == "cylinder") {
+            // As Mitsuba: to_world · translate(p0) · frame(p1 − p0) · scale(radius, radius, |p1 − p0|).
+            const Vec3d p0 = p.opt_point("p0").value_or(Vec3d{0, 0, 0}), p1 = p.opt_point("p1").value_or(Vec3d{0, 0, 1});
+            const double radius = p.get_float("radius", 1.0);
+            if (!(radius > 0) || !std::isfinite(radius))
+                input_error(p.find("radius") ? p.find("radius")->site->loc : r.loc, "cylinder radius must be positive");
+            const Vec3d d = p1 - p0;
+            const double len = length(d);
+            if (!(len > 0) || !std::isfinite(len)) input_error(r.loc, "cylinder: p0 and p1 must be distinct points");
+            const Frame f(Vec3f(d / len));
+            Mat4 frame = Mat4::identity();
+            for (int row = 0; row < 3; ++row) {
+                frame.m[row][0] = double(f.s[row]);
+                frame.m[row][1] = double(f.t[row]);
+                frame.m[row][2] = d[row] / len;
+            }
+            to_world = to_world * Transform::translate(p0) * Transform(frame) * Transform::scale(Vec3d{radius, radius, len});
+            mesh = shapes::make_cylinder(m_opt.sphere_segments);
         } else {
-            input_error(r.loc, "unsupported shape type '{}' (obj, ply, rectangle, cube, disk, sphere)", r.type);
+            input_error(r.loc, "unsupported shape type '{}' (obj, ply, rectangle, cube, disk, sphere, cylinder)", r.type);
         }
         mesh.type = r.type;
         mesh.loc = r.loc;

@@ -70,6 +70,28 @@ Mesh make_disk(int segments) {
     return m;
 }
 
+Mesh make_cylinder(int segments) {
+    segments = std::max(segments, 3);
+    Mesh m;
+    // Mitsuba's cylinder: the tube of radius 1 about z from z = 0 to 1, no caps, normals
+    // outwards; u = φ / 2π (the seam duplicated), v = z.
+    for (int k = 0; k <= 1; ++k)
+        for (int i = 0; i <= segments; ++i) {
+            const double phi = 2.0 * kPi * i / segments;
+            const Vec3d r{std::cos(phi), std::sin(phi), 0.0};
+            m.positions.push_back(Vec3f(Vec3d{r.x, r.y, double(k)}));
+            m.normals.push_back(Vec3f(r));
+            m.uvs.push_back({float(double(i) / segments), float(k)});
+        }
+    const uint32_t ring = uint32_t(segments + 1);
+    for (uint32_t i = 0; i < uint32_t(segments); ++i) {
+        // (p_i, p_i+1) along φ, then up: (φ tangent) × z points outwards.
+        m.triangles.push_back({i, i + 1, ring + i + 1});
+        m.triangles.push_back({i, ring + i + 1, ring + i});
+    }
+    return m;
+}
+
 Mesh make_sphere(int segments) {
     int nphi = std::max(segments, 4);
     int ntheta = std::max(nphi / 2, 2);

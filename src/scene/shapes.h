@@ -14,6 +14,8 @@ Mesh make_cube();
 Mesh make_disk(int segments);
 /// Unit UV sphere: `segments` around, segments/2 from pole to pole; uv = (φ/2π, θ/π) (local space).
 Mesh make_sphere(int segments);
+/// Mitsuba's cylinder in its own space: radius 1 about z, z in [0, 1], open ends.
+Mesh make_cylinder(int segments);
 
 /// A mesh file read as Mitsuba reads it: faces fan-triangulated, vertices deduplicated by their
 /// (position, uv, normal) index triple, uv flipped (v → 1 − v) when `flip_tex_coords`.

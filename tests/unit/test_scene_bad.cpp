@@ -40,7 +40,7 @@ void expect_error(const std::string& file, const std::string& reported_file, int
 
 BAD_CASE(malformed_xml, 4, 7, "malformed XML")
 BAD_CASE(unknown_tag, 3, 5, "unknown tag <shap>")
-BAD_CASE(unknown_shape_type, 2, 5, "unsupported shape type 'cylinder'")
+BAD_CASE(unknown_shape_type, 2, 5, "unsupported shape type 'serialized'")
 BAD_CASE(unknown_bsdf_type, 3, 9, "unknown bsdf type 'difuse'")
 BAD_CASE(unused_property, 3, 9, "unused property 'radius'")
 BAD_CASE(mistyped_property, 3, 9, "property 'fov' of sensor 'perspective' has the wrong type")

@@ -121,6 +121,28 @@ TEST(SceneShapes, SphereCentreRadiusNormalsUv) {
         EXPECT_GT(dot(m.face_normal(t), centroid(m, t) - c), 0.0f) << "triangle " << t;
 }
 
+TEST(SceneShapes, CylinderAxisRadiusNormalsOutwards) {
+    // Mitsuba's cylinder from p0 = (1, 0, 0) to p1 = (1, 0, 2), radius 0.5, then translated by
+    // (0, 3, 0): an open tube about x = 1, y = 3, z in [0, 2]; area 2π r h less the polygon's loss.
+    const Mesh& m = mesh_by_id("cylinder");
+    EXPECT_EQ(m.triangles.size(), 2u * 32);
+    const double exact = 2 * kPi * 0.5 * 2.0;
+    EXPECT_LT(m.area(), exact);
+    EXPECT_NEAR(m.area(), exact, exact * 0.01);
+    for (std::size_t i = 0; i < m.positions.size(); ++i) {
+        const Vec3f& p = m.positions[i];
+        const Vec3f radial{p.x - 1.0f, p.y - 3.0f, 0.0f};
+        EXPECT_NEAR(length(radial), 0.5f, 1e-5f);
+        EXPECT_TRUE(std::abs(p.z) < 1e-5f || std::abs(p.z - 2.0f) < 1e-5f) << p.z;
+        expect_near3(m.normals[i], radial / 0.5f, 1e-4f);
+        EXPECT_NEAR(m.uvs[i].y, p.z / 2.0f, 1e-5f);
+    }
+    for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+        const Vec3f c = centroid(m, t);
+        EXPECT_GT(dot(m.face_normal(t), Vec3f{c.x - 1.0f, c.y - 3.0f, 0.0f}), 0.0f) << "triangle " << t;
+    }
+}
+
 TEST(SceneShapes, SphereFullResolutionArea) {
     Scene s = load_scene(data("shapes.xml"));  // default 256 segments
     for (const auto& m : s.meshes)

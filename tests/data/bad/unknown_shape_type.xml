@@ -1,3 +1,3 @@
 <scene version="3.0.0">
-    <shape type="cylinder"/>
+    <shape type="serialized"/>
 </scene>

@@ -26,6 +26,12 @@
     <shape type="ply" id="ply">
         <string name="filename" value="assets/tetra.ply"/>
     </shape>
+    <shape type="cylinder" id="cylinder">
+        <point name="p0" value="1, 0, 0"/>
+        <point name="p1" value="1, 0, 2"/>
+        <float name="radius" value="0.5"/>
+        <transform name="to_world"><translate x="0" y="3" z="0"/></transform>
+    </shape>
     <shape type="rectangle">
         <emitter type="area"><rgb name="radiance" value="1, 2, 3"/></emitter>
     </shape>
