@@ -37,6 +37,7 @@ find_package(OpenImageIO REQUIRED)
 find_package(pugixml REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_package(assimp REQUIRED)
+find_package(ZLIB REQUIRED)
 find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(CLI11 QUIET)
@@ -61,7 +62,8 @@ target_include_directories(delight_image SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 delight_module(scene SOURCES src/scene/camera.cpp src/scene/texture.cpp src/scene/lights.cpp
                # parser, builder, shapes, mesh files:
                src/scene/scene.cpp src/scene/xml.cpp src/scene/builder.cpp src/scene/shapes.cpp src/scene/mesh_io.cpp
-               PUBLIC delight_image PRIVATE pugixml::pugixml tinyobjloader::tinyobjloader assimp::assimp)
+               src/scene/serialized.cpp
+               PUBLIC delight_image PRIVATE pugixml::pugixml tinyobjloader::tinyobjloader assimp::assimp ZLIB::ZLIB)
 delight_module(trace SOURCES src/trace/tracer.cpp PUBLIC delight_scene PRIVATE embree)
 delight_module(atlas SOURCES src/atlas/atlas.cpp src/atlas/texel_map.cpp PUBLIC delight_scene PRIVATE xatlas)
 delight_module(bake SOURCES src/bake/captures.cpp src/bake/bake.cpp PUBLIC delight_atlas delight_trace)

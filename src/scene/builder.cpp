@@ -530,6 +530,15 @@ private:
                                    : shapes::load_ply(path, flip_tc, face_normals, r.loc);
             mesh.filename = path;
             what = "mesh '" + path + "'";
+        } else if (r.type == "serialized") {
+            auto filename = p.opt_string("filename");
+            if (!filename) input_error(r.loc, "{} needs a 'filename'", what);
+            std::string path = xml::resolve_file(m_doc, *filename, p.find("filename")->site->loc);
+            face_normals = p.get_bool("face_normals", false);
+            const int index = p.get_int_range("shape_index", 0, 0, 2147483647);
+            mesh = shapes::load_serialized(path, index, face_normals, r.loc);
+            mesh.filename = path;
+            what = "mesh '" + path + "'";
         } else if (r.type == "rectangle") {
             mesh = shapes::make_rectangle();
         } else if (r.type == "cube") {
@@ -561,7 +570,7 @@ private:
             to_world = to_world * Transform::translate(p0) * Transform(frame) * Transform::scale(Vec3d{radius, radius, len});
             mesh = shapes::make_cylinder(m_opt.sphere_segments);
         } else {
-            input_error(r.loc, "unsupported shape type '{}' (obj, ply, rectangle, cube, disk, sphere, cylinder)", r.type);
+            input_error(r.loc, "unsupported shape type '{}' (obj, ply, serialized, rectangle, cube, disk, sphere, cylinder)", r.type);
         }
         mesh.type = r.type;
         mesh.loc = r.loc;

@@ -24,6 +24,10 @@ Mesh load_obj(const std::string& path, bool flip_tex_coords, bool face_normals, 
 /// PLY through assimp, same conventions as load_obj.
 Mesh load_ply(const std::string& path, bool flip_tex_coords, bool face_normals, const Location& loc);
 
+/// Mesh `shape_index` of a Mitsuba serialized file (version 3 or 4), uvs as stored. Normals are
+/// dropped when `face_normals` (the file's own face-normal flag is ignored, as Mitsuba 3 does).
+Mesh load_serialized(const std::string& path, int shape_index, bool face_normals, const Location& loc);
+
 /// Moves a local-space mesh to world space (points by point(), normals by normal(), renormalised),
 /// applies flip_normals (winding and normals), and computes smooth normals when the mesh has none
 /// and `face_normals` is false. Checks finiteness and index ranges; throws Error(Input) at `loc`.

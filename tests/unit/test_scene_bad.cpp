@@ -40,7 +40,7 @@ void expect_error(const std::string& file, const std::string& reported_file, int
 
 BAD_CASE(malformed_xml, 4, 7, "malformed XML")
 BAD_CASE(unknown_tag, 3, 5, "unknown tag <shap>")
-BAD_CASE(unknown_shape_type, 2, 5, "unsupported shape type 'serialized'")
+BAD_CASE(unknown_shape_type, 2, 5, "unsupported shape type 'instance'")
 BAD_CASE(unknown_bsdf_type, 3, 9, "unknown bsdf type 'difuse'")
 BAD_CASE(unused_property, 3, 9, "unused property 'radius'")
 BAD_CASE(mistyped_property, 3, 9, "property 'fov' of sensor 'perspective' has the wrong type")
@@ -57,6 +57,13 @@ BAD_CASE(obj_bad_index, 2, 5, "refers to vertex 9, but the file has 3 vertices")
 BAD_CASE(obj_inf_vertex, 2, 5, "line 2: '1e999' is not a finite number")
 // tinyobjloader alone read these as 0 and as the last vertex, silently.
 BAD_CASE(obj_nan_vertex, 2, 5, "nan_vertex.obj': line 3: 'nan' is not a finite number")
+// Mitsuba serialized meshes (tests/data/make_serialized.py writes the files).
+BAD_CASE(ser_bad_index, 2, 5, "triangle 0 of mesh 0 refers to vertex 9, but it has 4")
+BAD_CASE(ser_truncated, 2, 5, "the file ends inside the triangles (truncated?)")
+BAD_CASE(ser_huge_count, 2, 5, "claims 100000000000 vertices and 100000000000 triangles, more than its 28 bytes can hold")
+BAD_CASE(ser_nan_vertex, 2, 5, "vertex 1 of mesh 0 is not finite")
+BAD_CASE(ser_index_range, 2, 5, "shape_index 2 is out of range: the file holds 2 meshes")
+BAD_CASE(ser_not_serialized, 2, 5, "not a Mitsuba serialized mesh (no 0x041C header)")
 BAD_CASE(obj_huge_index, 2, 5, "huge_index.obj': line 5: '99999999999999999999' is not a valid face index")
 BAD_CASE(obj_zero_area, 2, 5, "all its 2 triangles have zero area")
 // assimp alone looped forever on the first and allocated the claimed 2·10^9 indices for the second.

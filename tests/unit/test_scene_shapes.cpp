@@ -143,6 +143,38 @@ TEST(SceneShapes, CylinderAxisRadiusNormalsOutwards) {
     }
 }
 
+TEST(SceneShapes, SerializedMeshesAsMitsubaReadsThem) {
+    // Versions 4 (64-bit offsets, names) and 3; single and double precision; normals, uvs as
+    // stored (no flip), vertex colours skipped; the file's face-normal flag ignored as Mitsuba 3
+    // does, the face_normals property obeyed.
+    const Scene s = load_scene(data("serialized.xml"));
+    auto by_id = [&](const std::string& id) -> const Mesh& {
+        for (const auto& m : s.meshes)
+            if (m.id == id) return m;
+        throw std::runtime_error("no mesh " + id);
+    };
+    const Mesh& q = by_id("quad4");
+    ASSERT_EQ(q.positions.size(), 4u);
+    ASSERT_EQ(q.triangles.size(), 2u);
+    expect_near3(q.positions[1], {2, 0, 0});
+    EXPECT_EQ(q.triangles[1], (std::array<uint32_t, 3>{0, 2, 3}));
+    ASSERT_EQ(q.uvs.size(), 4u);
+    EXPECT_EQ(q.uvs[2], (Vec2f{1, 1}));
+    EXPECT_EQ(q.uvs[1], (Vec2f{1, 0}));
+    EXPECT_NEAR(q.area(), 2.0, 1e-6);
+    const Mesh& t = by_id("tetra4");
+    ASSERT_EQ(t.triangles.size(), 4u);
+    expect_near3(t.positions[3], {5, 0, 1});
+    EXPECT_TRUE(t.uvs.empty());
+    EXPECT_NEAR(t.area(), 1.5 + std::sqrt(3.0) / 2.0, 1e-5);
+    const Mesh& q3 = by_id("quad3");
+    ASSERT_EQ(q3.normals.size(), 4u);
+    expect_near3(q3.normals[0], {0, 0.6f, 0.8f});
+    EXPECT_TRUE(by_id("quad3_flat").normals.empty());
+    EXPECT_TRUE(by_id("quad3_flat").face_normals);
+    EXPECT_FALSE(q3.face_normals);
+}
+
 TEST(SceneShapes, SphereFullResolutionArea) {
     Scene s = load_scene(data("shapes.xml"));  // default 256 segments
     for (const auto& m : s.meshes)
