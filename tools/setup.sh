@@ -7,7 +7,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 debs=(build-essential cmake pkg-config git ca-certificates
       libembree-dev libtbb-dev libopenimageio-dev openimageio-tools libpugixml-dev
       libassimp-dev libtinyobjloader-dev libcli11-dev nlohmann-json3-dev libfmt-dev libspdlog-dev
-      libgtest-dev libgmock-dev libbenchmark-dev libopencv-dev
+      libgtest-dev libgmock-dev libbenchmark-dev libopencv-dev zlib1g-dev
       python3 python3-venv python3-pip
       # Dr.Jit's LLVM backend (llvm_ad_rgb): 15 and 16 abort in instruction selection ("Cannot
       # select: fminimum"), 19 works; tools/mitsuba_env.py points DRJIT_LIBLLVM_PATH at it.
