@@ -28,21 +28,17 @@
 #include "delight/light/irradiance.h"
 #include "delight/scene/scene.h"
 #include "delight/trace/tracer.h"
+#include "timing.h"
 
 using namespace delight;
-using Clock = std::chrono::steady_clock;
 
-static double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
+/// CPU seconds (all threads) of the run that median_time returned last (timing.h).
+static double last_cpu = 0.0;
 template <class F> static double median_time(int repeat, F&& f) {
-    std::vector<double> t;
-    for (int r = 0; r < repeat; ++r) {
-        auto t0 = Clock::now();
-        f();
-        t.push_back(since(t0));
-    }
-    std::sort(t.begin(), t.end());
-    return t[t.size() / 2];
+    const bench::Times t = bench::median_times(repeat, f);
+    last_cpu = t.cpu;
+    return t.wall;
 }
 
 int main(int argc, char** argv) {
@@ -122,6 +118,7 @@ int main(int argc, char** argv) {
             ed_rays += st.rays;
         }
     });
+    const double ed_cpu = last_cpu;
     if (only == "ed-delight") {  // profiling: delight's E_d alone
         std::printf("E_d:    delight %.2f Mrays/s (%llu rays, %.2f s)\n", double(ed_rays) / ed_t * 1e-6, (unsigned long long)ed_rays, ed_t);
         return 0;
@@ -211,6 +208,7 @@ int main(int argc, char** argv) {
             for (std::size_t i = a; i < b; ++i) occ[i] = tracer.occluded(shadow[i]);
         });
     });
+    double plain_cpu = last_cpu;  // the least CPU time of the plain ways below
     // Streams of k rays (one call each), with or without Embree's coherent flag.
     auto streams = [&](std::size_t k, bool coherent) {
         return median_time(repeat, [&] {
@@ -222,7 +220,12 @@ int main(int argc, char** argv) {
             });
         });
     };
-    const double coh16_t = streams(16, true), coh_t = streams(std::size_t(samples), true), inc_t = streams(std::size_t(samples), false);
+    const double coh16_t = streams(16, true);
+    plain_cpu = std::min(plain_cpu, last_cpu);
+    const double coh_t = streams(std::size_t(samples), true);
+    plain_cpu = std::min(plain_cpu, last_cpu);
+    const double inc_t = streams(std::size_t(samples), false);
+    plain_cpu = std::min(plain_cpu, last_cpu);
     // Streams of k rays written straight into Embree's records (Tracer::occluded(RayBatch&)), the rays
     // written into the batch's arrays inside the timing as the TRay streams convert theirs.
     auto soa_streams = [&](std::size_t k) {
@@ -240,6 +243,7 @@ int main(int argc, char** argv) {
         });
     };
     const double soa_t = soa_streams(std::size_t(samples));
+    plain_cpu = std::min(plain_cpu, last_cpu);
     double ed_rate = double(ed_rays) / ed_t, plain_best = double(shadow.size()) / std::min({single_t, coh16_t, coh_t, inc_t, soa_t});
     auto mrays = [&](double t) { return double(shadow.size()) / t * 1e-6; };
     std::printf("E_d:    plain occluded (%zu rays), Mrays/s: one by one %.2f; streams of 16 coherent %.2f; streams of a texel's %d "
@@ -247,6 +251,10 @@ int main(int argc, char** argv) {
                 shadow.size(), mrays(single_t), mrays(coh16_t), samples, mrays(coh_t), mrays(inc_t), mrays(soa_t));
     std::printf("E_d:    delight %.2f Mrays/s (%llu rays, %.2f s); best plain %.2f Mrays/s; ratio %.3f\n", ed_rate * 1e-6,
                 (unsigned long long)ed_rays, ed_t, plain_best * 1e-6, ed_rate / plain_best);
+    std::printf("E_d:    CPU time per ray (all threads; meaningful when the machine is shared): delight %.1f ns, best plain %.1f ns; "
+                "ratio %.3f\n",
+                ed_cpu / double(ed_rays) * 1e9, plain_cpu / double(shadow.size()) * 1e9,
+                (plain_cpu / double(shadow.size())) / (ed_cpu / double(ed_rays)));
     }
     if (only == "ed") return 0;
 
@@ -260,6 +268,7 @@ int main(int argc, char** argv) {
             g_rays += st.rays;
         }
     });
+    const double g_cpu = last_cpu;
     if (only == "gather-delight") {  // profiling: delight's gather alone
         std::printf("gather: delight %.2f Mrays/s (%llu rays, %.2f s)\n", double(g_rays) / g_t * 1e-6, (unsigned long long)g_rays, g_t);
         return 0;
@@ -285,12 +294,14 @@ int main(int argc, char** argv) {
             for (std::size_t i = a; i < b; ++i) hits[i] = tracer.intersect(rays[i], false);
         });
     });
+    double gplain_cpu = last_cpu;
     double gb_t = median_time(repeat, [&] {
         parallel_for(rays.size() / 256, 4, [&](std::size_t a, std::size_t b) {
             tracer.intersect(std::span<const trace::TRay>(rays.data() + a * 256, (b - a) * 256),
                              std::span<trace::Hit>(hits.data() + a * 256, (b - a) * 256), false);
         });
     });
+    gplain_cpu = std::min(gplain_cpu, last_cpu);
     double gc_t = median_time(repeat, [&] {
         parallel_for(rays.size() / 16, 64, [&](std::size_t a, std::size_t b) {
             for (std::size_t k = a; k < b; ++k)
@@ -305,5 +316,8 @@ int main(int argc, char** argv) {
                 "(%zu rays); ratio %.3f\n",
                 g_rate * 1e-6, (unsigned long long)g_rays, g_t, double(rays.size()) / gs_t * 1e-6, double(rays.size()) / gb_t * 1e-6,
                 rays.size(), g_rate / g_best);
+    std::printf("gather: CPU time per ray (all threads): delight %.1f ns, best plain %.1f ns; ratio %.3f\n",
+                g_cpu / double(g_rays) * 1e9, gplain_cpu / double(rays.size()) * 1e9,
+                (gplain_cpu / double(rays.size())) / (g_cpu / double(g_rays)));
     return 0;
 }

@@ -24,11 +24,10 @@
 #include "delight/light/light_tracer.h"
 #include "delight/scene/scene.h"
 #include "delight/trace/tracer.h"
+#include "timing.h"
 
 using namespace delight;
-using Clock = std::chrono::steady_clock;
 
-static double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 /// Quad p0, p0+e1, p0+e1+e2, p0+e2; normal e1 × e2.
 static scene::Mesh quad(Vec3f p0, Vec3f e1, Vec3f e2, const std::string& id) {
@@ -128,17 +127,20 @@ int main(int argc, char** argv) {
         w.photons = std::min<uint64_t>(photons, 200'000);
         light::trace_light(sc, tracer, targets, w);
     }
-    double lt_rays_s[2] = {0, 0}, lt_photons_s[2] = {0, 0};
+    double lt_rays_s[2] = {0, 0}, lt_photons_s[2] = {0, 0}, lt_cpu_ns[2] = {0, 0};
     uint64_t lt_rays = 0;
     for (int wf = 1; wf >= (only_wavefront ? 1 : 0); --wf) {
         o.wavefront = wf == 1;
-        std::vector<double> rs, ps;
+        std::vector<double> rs, ps, cpu;
         for (int r = 0; r < repeat; ++r) {
-            light::LightTracerResult res = light::trace_light(sc, tracer, targets, o);
+            light::LightTracerResult res;
+            const bench::Times t = bench::time_once([&] { res = light::trace_light(sc, tracer, targets, o); });
             rs.push_back(double(res.rays) / res.seconds);
             ps.push_back(double(res.photons) / res.seconds);
+            cpu.push_back(t.cpu / double(res.rays) * 1e9);
             lt_rays = res.rays;
         }
+        lt_cpu_ns[wf] = median(cpu);
         lt_rays_s[wf] = median(rs);
         lt_photons_s[wf] = median(ps);
         std::printf("light tracer %-10s: %llu photons, %llu rays (%.2f per photon): %.2f Mrays/s, %.2f Mphotons/s (median of %d)\n",
@@ -158,35 +160,43 @@ int main(int argc, char** argv) {
     constexpr std::size_t kChunk = 1 << 14;
     const std::size_t chunks = (rays.size() + kChunk - 1) / kChunk;
     tbb::enumerable_thread_specific<std::vector<trace::Hit>> hits_tls([] { return std::vector<trace::Hit>(kChunk); });
-    std::vector<double> batched, cheap, single;
+    std::vector<double> batched, cheap, single, cpu_cheap, cpu_single;
     for (int r = 0; r < repeat; ++r) {
         for (bool full : {true, false}) {
-            auto t0 = Clock::now();
+            const bench::Times t = bench::time_once([&] {
+                parallel_for(chunks, 1, [&](std::size_t b, std::size_t e) {
+                    std::vector<trace::Hit>& hits = hits_tls.local();
+                    for (std::size_t c = b; c < e; ++c) {
+                        std::size_t lo = c * kChunk, n = std::min(kChunk, rays.size() - lo);
+                        tracer.intersect(std::span<const trace::TRay>(rays.data() + lo, n), std::span<trace::Hit>(hits.data(), n), full);
+                    }
+                });
+            });
+            (full ? batched : cheap).push_back(double(rays.size()) / t.wall);
+            if (!full) cpu_cheap.push_back(t.cpu / double(rays.size()) * 1e9);
+        }
+        std::vector<uint32_t> sink(chunks, 0);  // keeps the single hits alive
+        const bench::Times t = bench::time_once([&] {
             parallel_for(chunks, 1, [&](std::size_t b, std::size_t e) {
-                std::vector<trace::Hit>& hits = hits_tls.local();
                 for (std::size_t c = b; c < e; ++c) {
                     std::size_t lo = c * kChunk, n = std::min(kChunk, rays.size() - lo);
-                    tracer.intersect(std::span<const trace::TRay>(rays.data() + lo, n), std::span<trace::Hit>(hits.data(), n), full);
+                    uint32_t s = 0;
+                    for (std::size_t i = 0; i < n; ++i) s += tracer.intersect(rays[lo + i], false).triangle;
+                    sink[c] = s;
                 }
             });
-            (full ? batched : cheap).push_back(double(rays.size()) / seconds_since(t0));
-        }
-        auto t0 = Clock::now();
-        std::vector<uint32_t> sink(chunks, 0);  // keeps the single hits alive
-        parallel_for(chunks, 1, [&](std::size_t b, std::size_t e) {
-            for (std::size_t c = b; c < e; ++c) {
-                std::size_t lo = c * kChunk, n = std::min(kChunk, rays.size() - lo);
-                uint32_t s = 0;
-                for (std::size_t i = 0; i < n; ++i) s += tracer.intersect(rays[lo + i], false).triangle;
-                sink[c] = s;
-            }
         });
-        single.push_back(double(rays.size()) / seconds_since(t0));
+        single.push_back(double(rays.size()) / t.wall);
+        cpu_single.push_back(t.cpu / double(rays.size()) * 1e9);
     }
     double rb = median(batched), rc = median(cheap), rsgl = median(single), best = std::max({rb, rc, rsgl});
     std::printf("plain Tracer::intersect, same rays: batched %.2f Mrays/s (full hit records), %.2f (cheap records: shape, "
                 "triangle, barycentrics, ng, as the light tracer takes them), single (cheap) %.2f Mrays/s (median of %d)\n",
                 rb * 1e-6, rc * 1e-6, rsgl * 1e-6, repeat);
     std::printf("ratio light tracer / best plain: wavefront %.3f, one-by-one %.3f\n", lt_rays_s[1] / best, lt_rays_s[0] / best);
+    const double plain_cpu = std::min(median(cpu_cheap), median(cpu_single));
+    std::printf("CPU time per ray (all threads; meaningful when the machine is shared): light tracer wavefront %.1f ns, "
+                "plain %.1f ns; ratio %.3f\n",
+                lt_cpu_ns[1], plain_cpu, plain_cpu / lt_cpu_ns[1]);
     return 0;
 }

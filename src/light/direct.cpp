@@ -55,11 +55,11 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
         Frame frame;
         Vec3f origin;
         detail::ReplicatePoints seq_light, seq_env;
-        Texel(const Sobol3& sobol, uint64_t seed, uint64_t key)
-            : seq_light(sobol, seed, key * 2 + 0), seq_env(sobol, seed, key * 2 + 1) {}
+        Texel(const Sobol3& sobol, uint64_t seed, uint64_t key, bool lights, bool env)
+            : seq_light(sobol, seed, key * 2 + 0, lights), seq_env(sobol, seed, key * 2 + 1, env) {}
     };
     auto texel = [&](std::size_t i) {
-        Texel t(sobol, o.seed, (uint64_t(shape) << 40) ^ uint64_t(i));
+        Texel t(sobol, o.seed, (uint64_t(shape) << 40) ^ uint64_t(i), has_lights, has_env);
         t.p = texels.position[i];
         t.ns = texels.normal[i];
         t.ng = mesh.face_normal(std::size_t(texels.triangle[i]));

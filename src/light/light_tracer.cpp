@@ -153,8 +153,7 @@ struct Context {
 
         if (!si.albedo) return false;
         if (max_bounces >= 0 && st.bounces >= max_bounces) return false;
-        const int size = si.atlas->size;
-        st.throughput *= si.albedo->rgb(int(texel % size), int(texel / size));
+        st.throughput *= si.albedo->rgb_at(std::size_t(texel));  // texel = y · size + x
         if (!(max_component(st.throughput) > 0.0f)) return false;
         // The hit's position and shading normal, only for paths that go on (the tracer returns
         // cheap hit records: shape, triangle, barycentrics, ng).

@@ -25,8 +25,9 @@ struct ReplicatePoints {
     static constexpr int R = 8;
     const Sobol3& sobol;
     std::array<Sobol3::Scramble, R + 1> scramble{};  ///< R replicates, and one more for a pilot
-    ReplicatePoints(const Sobol3& s, uint64_t seed, uint64_t key) : sobol(s) {
-        for (int r = 0; r <= R; ++r)
+    /// `make` false: a placeholder for a sequence the caller will not draw from (not scrambled).
+    ReplicatePoints(const Sobol3& s, uint64_t seed, uint64_t key, bool make = true) : sobol(s) {
+        for (int r = 0; r <= R && make; ++r)
             scramble[std::size_t(r)] =
                 Sobol3::scramble(uint32_t(mix64(seed ^ mix64(key ^ mix64(uint64_t(r) + 0x632be59bd9b4e019ULL)))));
     }

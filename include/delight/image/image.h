@@ -24,6 +24,11 @@ public:
         const float* p = &m_data[(std::size_t(y) * m_w + x) * m_c];
         return m_c >= 3 ? Color{p[0], p[1], p[2]} : Color{p[0]};
     }
+    /// The same by pixel index y · width + x (no division where the caller holds the index).
+    Color rgb_at(std::size_t pixel) const {
+        const float* p = &m_data[pixel * std::size_t(m_c)];
+        return m_c >= 3 ? Color{p[0], p[1], p[2]} : Color{p[0]};
+    }
     void set_rgb(int x, int y, const Color& v) {
         float* p = &m_data[(std::size_t(y) * m_w + x) * m_c];
         for (int c = 0; c < std::min(m_c, 3); ++c) p[c] = v[c];
