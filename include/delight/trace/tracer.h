@@ -52,13 +52,18 @@ public:
         using namespace simd;
         if (m_n + 4 > m_cap) grow(m_n + 4);
         const v4f org{o.x, o.y, o.z, 0.0f};
-        const v4f tfar = select(active, tmax, v4f{} - 1.0f);
+        // Lanes to records by one 4×4 transpose: row l = (dir_x, dir_y, dir_z, time = 0) of ray l;
+        // and (tfar, mask = all, id = 0, flags = 0) by a second.
+        v4f d0 = dx, d1 = dy, d2 = dz, d3{};
+        transpose4(d0, d1, d2, d3);
+        v4f t0 = select(active, tmax, v4f{} - 1.0f), t1 = bits(v4u{} + ~0u), t2{}, t3{};
+        transpose4(t0, t1, t2, t3);
+        const v4f dir[4] = {d0, d1, d2, d3}, far[4] = {t0, t1, t2, t3};
         v4f* r = m_data.data() + m_n * m_stride;
         for (int l = 0; l < 4; ++l, r += m_stride) {
-            r[0] = org;                           // org_x, org_y, org_z, tnear = 0
-            r[1] = v4f{dx[l], dy[l], dz[l], 0.0f};  // dir_x, dir_y, dir_z, time = 0
-            r[2] = bits(v4u{0u, ~0u, 0u, 0u});    // tfar, mask = all, id = 0, flags = 0
-            r[2][0] = tfar[l];
+            r[0] = org;     // org_x, org_y, org_z, tnear = 0
+            r[1] = dir[l];
+            r[2] = far[l];
             if (m_stride == 5) r[4] = bits(v4u{0u, 0u, ~0u, ~0u});  // v, primID, geomID, instID = invalid
         }
         m_n += 4;
