@@ -4,6 +4,7 @@
 #include <cctype>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <set>
 #include <sstream>
 
@@ -73,7 +74,7 @@ bool is_ident_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) 
 
 class Parser {
 public:
-    explicit Parser(const std::map<std::string, std::string>& defines) : m_params(defines) {}
+    explicit Parser(const std::map<std::string, std::string>& defines) : m_params(defines), m_defines(defines) {}
 
     Document parse(const std::string& path) {
         Document doc;
@@ -121,19 +122,20 @@ private:
         m_stack.push_back(canon);
         FileCtx ctx{path, &lines};
         std::vector<Record> out;
+        // An included file is a scene of its own, as in Mitsuba: one <scene> root with a version.
         for (pugi::xml_node n : elems) {
             Location loc = location(ctx, n);
-            if (top && (elems.size() != 1 || std::string(n.name()) != "scene"))
-                input_error(loc, "the root element must be a single <scene>, found <{}>", n.name());
-            if (std::string(n.name()) == "scene") {
-                Record scene = convert(ctx, n);
-                if (top) {
-                    out.push_back(std::move(scene));
-                } else {
-                    for (auto& c : scene.children) out.push_back(std::move(c));
-                }
+            if (elems.size() != 1 || std::string(n.name()) != "scene") {
+                if (top) input_error(loc, "the root element must be a single <scene>, found <{}>", n.name());
+                input_error(loc, "the root element of an included file must be a single <scene>, found <{}> (included at {})",
+                            n.name(), from.str());
+            }
+            check_version(n, loc);
+            Record scene = convert(ctx, n);
+            if (top) {
+                out.push_back(std::move(scene));
             } else {
-                process_child(ctx, n, out);
+                for (auto& c : scene.children) out.push_back(std::move(c));
             }
         }
         m_stack.pop_back();
@@ -208,6 +210,15 @@ private:
             }
         }
         return r;
+    }
+
+    /// The `version` of a <scene> must read X.Y.Z (Mitsuba refuses a scene without one, or "3.0").
+    void check_version(const pugi::xml_node& scene, const Location& loc) {
+        pugi::xml_attribute a = scene.attribute("version");
+        if (!a) input_error(loc, "<scene> needs a 'version' attribute, e.g. version=\"3.0.0\"");
+        const std::string v = substitute(a.value(), loc);
+        static const std::regex form(R"(\d{1,9}\.\d{1,9}\.\d{1,9})");
+        if (!std::regex_match(v, form)) input_error(loc, "invalid scene version '{}' (expected X.Y.Z, e.g. \"3.0.0\")", v);
     }
 
     const char* required(const pugi::xml_node& n, const char* key, const Location& loc) {

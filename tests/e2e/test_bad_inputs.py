@@ -10,7 +10,8 @@ from pathlib import Path
 
 BAD_DIR = Path(__file__).resolve().parent.parent / "data" / "bad"
 # Mistakes inside an included file are reported in that file.
-REPORTED_FILE = {"include_error.xml": BAD_DIR / "fragments" / "bad_fragment.xml"}
+REPORTED_FILE = {"include_error.xml": BAD_DIR / "fragments" / "bad_fragment.xml",
+                 "include_not_scene.xml": BAD_DIR / "fragments" / "shape_root.xml"}
 LINE_RE = re.compile(r"^(?P<file>.+?):(?P<line>\d+):(?P<col>\d+): \S")
 
 

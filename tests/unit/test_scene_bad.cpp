@@ -86,6 +86,14 @@ TEST(SceneBad, include_error) {
     expect_error("include_error.xml", "fragments/bad_fragment.xml", 4, 9, "sphere radius must be positive");
 }
 
+// Both loaded silently (Mitsuba refuses them); an included bare object was merged as if in a <scene>.
+BAD_CASE(bad_version, 1, 1, "invalid scene version '3.0' (expected X.Y.Z")
+BAD_CASE(missing_version, 2, 1, "<scene> needs a 'version' attribute")
+TEST(SceneBad, include_not_scene) {
+    expect_error("include_not_scene.xml", "fragments/shape_root.xml", 2, 1,
+                 "root element of an included file must be a single <scene>, found <shape> (included at ");
+}
+
 BAD_CASE(nested_in_value, 5, 17, "<translate> cannot contain <scale>")
 BAD_CASE(ref_wrong_type, 6, 9, "unexpected <texture> inside shape 'rectangle'")
 

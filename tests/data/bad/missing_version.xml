@@ -1,0 +1,4 @@
+<?xml version="1.0"?>
+<scene>
+    <shape type="rectangle"/>
+</scene>
