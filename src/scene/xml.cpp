@@ -83,6 +83,11 @@ public:
         m_doc = &doc;
         std::vector<Record> roots = parse_one(path, Location{}, true);
         doc.root = std::move(roots.front());
+        // A -D the scene never reads is a typo or the wrong scene; Mitsuba refuses it too.
+        for (const auto& [key, value] : m_defines)
+            if (!m_used.count(key))
+                throw Error(ErrorKind::Usage, Location{path},
+                            fmt::format("-D {}={}: the scene (and its includes) never uses '${}'", key, value, key));
         register_ids(doc.root, doc);
         check_refs(doc.root, doc);
         return doc;
@@ -170,6 +175,7 @@ private:
                 input_error(loc, "undefined parameter '${}' (declare it with <default name=\"{}\" value=\"...\"/> or pass -D {}=...)",
                             key, key, key);
             out += it->second;
+            m_used.insert(key);
             i = j - 1;
         }
         return out;
@@ -294,6 +300,8 @@ private:
     }
 
     std::map<std::string, std::string> m_params;
+    std::map<std::string, std::string> m_defines;  ///< the caller's -D, each of which must be used
+    mutable std::set<std::string> m_used;           ///< parameters some `$name` has read
     std::vector<std::string> m_stack;
     int m_depth = 0;  ///< elements open in convert (all files)
     Document* m_doc = nullptr;

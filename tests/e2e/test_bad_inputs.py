@@ -33,6 +33,23 @@ class BadInputs(unittest.TestCase):
                 self.assertGreater(int(m["line"]), 0, lines[0])
                 self.assertGreater(int(m["col"]), 0, lines[0])
 
+    def test_unused_define(self):
+        # A -D the scene never reads (a typo of a <default>'s name) was ignored silently; Mitsuba
+        # refuses it too. One line naming it, exit 1, nothing written.
+        root = Path(__file__).resolve().parent.parent.parent
+        scene = root / "datasets" / "cbox" / "scene.xml"
+        out = Path(os.environ.get("TMPDIR", "/tmp")) / f"delight-unused-define-{os.getpid()}"
+        for cmd in (["info", str(scene)], ["recover", str(scene), "--images", str(scene.parent / "views"), "-o", str(out)]):
+            with self.subTest(command=cmd[0]):
+                proc = subprocess.run([os.environ["DELIGHT_BIN"], *cmd, "-D", "no_such_param=3"],
+                                      capture_output=True, text=True, timeout=120)
+                self.assertEqual(proc.returncode, 1, proc.stderr)
+                lines = proc.stderr.splitlines()
+                self.assertEqual(len(lines), 1, f"expected one line on stderr, got {lines!r}")
+                self.assertIn("-D no_such_param=3", lines[0])
+                self.assertIn(str(scene), lines[0])
+                self.assertFalse(out.exists(), f"{out} was created")
+
     def test_bad_solver_options(self):
         # Out-of-range recover options: one line naming the option, a non-zero exit code, and
         # nothing written (the check comes before the inputs are read or the output made).

@@ -89,6 +89,24 @@ TEST(SceneXml, DefineReachesIncludedFile) {
     EXPECT_NEAR(mesh_by_id(s, "included").area(), 36.0, 1e-4);
 }
 
+TEST(SceneXml, UnusedDefineIsAnError) {
+    // A -D that no `$name` reads (here a typo of "res") was ignored silently; Mitsuba refuses it too.
+    LoadOptions opt;
+    opt.defines = {{"res", "16"}, {"rez", "8"}};
+    try {
+        (void)load_scene(data("defaults.xml"), opt);
+        FAIL() << "loaded without an error";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.kind(), ErrorKind::Usage) << e.what();
+        EXPECT_EQ(e.location().file, data("defaults.xml")) << e.what();
+        EXPECT_NE(std::string(e.what()).find("-D rez=8: the scene (and its includes) never uses '$rez'"), std::string::npos)
+            << e.what();
+    }
+    // Read only by an included file: used.
+    opt.defines = {{"scale", "3"}};
+    EXPECT_NO_THROW((void)load_scene(data("include_main.xml"), opt));
+}
+
 TEST(SceneXml, LocationOfIncludedShapeNamesItsFile) {
     Scene s = load_scene(data("include_main.xml"));
     const Mesh& inc = mesh_by_id(s, "included");
