@@ -116,6 +116,17 @@ Transform checked(const Transform& t, const Location& loc, const std::string& wh
     return t;
 }
 
+/// Whether the linear part is not a rotation (or reflection), as Mitsuba's Transform::has_scale.
+bool has_scale(const Transform& t) {
+    for (int i = 0; i < 3; ++i)
+        for (int j = i; j < 3; ++j) {
+            double dot = 0;
+            for (int k = 0; k < 3; ++k) dot += t.matrix(i, k) * t.matrix(j, k);
+            if (std::abs(dot - (i == j ? 1.0 : 0.0)) > 1e-3) return true;
+        }
+    return false;
+}
+
 Transform parse_transform(const Record& rec, const std::string& what) {
     Transform acc;
     for (const Record& op : rec.children) {
@@ -674,6 +685,10 @@ private:
         }
 
         Transform to_world = p.get_transform("to_world");
+        if (has_scale(to_world))  // Mitsuba's test: the rows of the 3x3 part orthonormal within 1e-3
+            input_error(p.find("to_world")->site->loc,
+                        "property 'to_world' of {}: a camera transform may not scale (Mitsuba refuses it); "
+                        "use lookat, rotate and translate", describe(r));
         if (p.has("fov") && p.has("focal_length"))
             input_error(r.loc, "{}: give either 'fov' or 'focal_length', not both", describe(r));
         double fov = 0;

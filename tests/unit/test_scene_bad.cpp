@@ -94,6 +94,8 @@ TEST(SceneBad, include_not_scene) {
                  "root element of an included file must be a single <scene>, found <shape> (included at ");
 }
 
+// Loaded, and written to recover's scene.xml, which Mitsuba then refused to load.
+BAD_CASE(sensor_scale, 4, 9, "property 'to_world' of sensor 'perspective': a camera transform may not scale")
 BAD_CASE(nested_in_value, 5, 17, "<translate> cannot contain <scale>")
 BAD_CASE(ref_wrong_type, 6, 9, "unexpected <texture> inside shape 'rectangle'")
 
