@@ -163,6 +163,7 @@ int cmd_render(const RenderArgs& a, const Common& c) {
     if (!a.sensor.empty()) which.push_back(s.find_sensor(a.sensor));
     else if (single_file) which.push_back(0);
     else for (std::size_t i = 0; i < s.sensors.size(); ++i) which.push_back(i);
+    for (std::size_t idx : which) render::check_film_size(s.sensors[idx]);  // before any output
     if (!single_file) {
         std::error_code ec;
         fs::create_directories(a.out, ec);

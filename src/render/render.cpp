@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <new>
 #include <vector>
 
 #include "delight/core/error.h"
@@ -200,6 +201,16 @@ Color trace_path(const Context& cx, trace::TRay ray, Pcg32& rng, uint64_t& rays)
 
 }  // namespace
 
+void check_film_size(const scene::Sensor& sensor) {
+    // The film can claim up to 2^20 pixels a side: refuse what no image of delight's can hold
+    // (2^31 floats, as when reading one) before allocating for it.
+    const double floats = double(sensor.width()) * double(sensor.height()) * 3.0;
+    if (floats > 2147483648.0)
+        throw Error(ErrorKind::Input, sensor.loc,
+                    fmt::format("sensor film of {}×{} pixels ({:.0f} GiB per image as float): too large to render",
+                                sensor.width(), sensor.height(), floats * 4.0 / 1073741824.0));
+}
+
 RenderResult render_view(const scene::Scene& scene, const trace::Tracer& tracer, std::size_t sensor_index,
                          const RenderOptions& options) {
     auto start = std::chrono::steady_clock::now();
@@ -218,9 +229,17 @@ RenderResult render_view(const scene::Scene& scene, const trace::Tracer& tracer,
     if (max_depth < -1) throw Error(ErrorKind::Usage, fmt::format("max_depth must be ≥ −1 (got {})", max_depth));
     bool hide = options.hide_emitters || scene.integrator.hide_emitters;
 
+    check_film_size(sensor);
+    const double floats = double(width) * double(height) * 3.0;
     RenderResult out;
-    out.mean = image::Image(width, height, 3, 0.0f);
-    out.variance = image::Image(width, height, 3, 0.0f);
+    try {
+        out.mean = image::Image(width, height, 3, 0.0f);
+        out.variance = image::Image(width, height, 3, 0.0f);
+    } catch (const std::bad_alloc&) {
+        throw Error(ErrorKind::IO, sensor.loc,
+                    fmt::format("not enough memory to render the sensor's {}×{} pixels ({:.1f} GiB as float, twice)", width, height,
+                                floats * 4.0 / 1073741824.0));
+    }
     if (max_depth == 0) {  // Mitsuba: no path is short enough
         out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         return out;

@@ -86,6 +86,34 @@ class BadInputs(unittest.TestCase):
                 self.assertIn("--spp", lines[0])
                 self.assertFalse(out.exists(), f"{out} was created")
 
+    def test_render_huge_film(self):
+        # A 100000x100000 film (valid XML, up to 2^20 a side) asked render for 2 x 112 GiB: it
+        # failed with 'out of memory (try a smaller --texture-size ...)', exit 4, after creating
+        # the output folder. Now one line at the sensor, exit 2, before anything is written.
+        tmp = Path(os.environ.get("TMPDIR", "/tmp"))
+        scene = tmp / f"delight-huge-film-{os.getpid()}.xml"
+        scene.write_text('<scene version="3.0.0">\n'
+                         '  <sensor type="perspective" id="small"><film type="hdrfilm"><integer name="width" value="8"/>'
+                         '<integer name="height" value="8"/></film></sensor>\n'
+                         '  <sensor type="perspective" id="huge"><film type="hdrfilm"><integer name="width" value="100000"/>'
+                         '<integer name="height" value="100000"/></film></sensor>\n'
+                         '  <shape type="sphere"/>\n'
+                         '</scene>\n')
+        try:
+            for out in (tmp / f"delight-huge-film-{os.getpid()}", tmp / f"delight-huge-film-{os.getpid()}.exr"):
+                with self.subTest(out=out.name):
+                    args = ["--sensor", "huge"] if out.suffix else []
+                    proc = subprocess.run([os.environ["DELIGHT_BIN"], "render", str(scene), "-o", str(out), "--spp", "1",
+                                           *args], capture_output=True, text=True, timeout=120)
+                    self.assertEqual(proc.returncode, 2, proc.stderr)
+                    lines = proc.stderr.splitlines()
+                    self.assertEqual(len(lines), 1, f"expected one line on stderr, got {lines!r}")
+                    self.assertTrue(lines[0].startswith(f"{scene}:3:3: "), lines[0])
+                    self.assertIn("100000×100000", lines[0])
+                    self.assertFalse(out.exists(), f"{out} was created")
+        finally:
+            scene.unlink()
+
 
 if __name__ == "__main__":
     if not os.environ.get("DELIGHT_BIN") or not os.path.exists(os.environ["DELIGHT_BIN"]):

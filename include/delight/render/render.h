@@ -27,6 +27,9 @@ struct RenderResult {
     double seconds = 0.0;
 };
 
+/// Throws Input (at the sensor) when its film is too large for an image of delight's (2^31 floats).
+void check_film_size(const scene::Sensor& sensor);
+
 /// Renders sensor `sensor` of `scene`. The scene's BSDFs must be diffuse (throws Input otherwise).
 RenderResult render_view(const scene::Scene& scene, const trace::Tracer& tracer, std::size_t sensor,
                          const RenderOptions& options = {});
