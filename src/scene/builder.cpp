@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <set>
 
@@ -78,11 +79,17 @@ Vec3d vec3_of(const Record& r, const std::string& what, double fill) {
 
 Color parse_color(const Record& r, const std::string& what) {
     const std::string& value = *r.attr("value");
+    // Colours are floats: 1e39 would become inf (a light of infinite power, NaN pixels), silently.
+    auto as_float = [&](double v) {
+        if (!(std::abs(v) <= double(std::numeric_limits<float>::max())))
+            input_error(r.loc, "{}: {} is beyond the range of a float", what, v);
+        return float(v);
+    };
     if (r.tag == "rgb") {
         auto v = parse_list(value, r.loc, what);
-        if (v.size() == 1) return Color(float(v[0]));
+        if (v.size() == 1) return Color(as_float(v[0]));
         if (v.size() != 3) input_error(r.loc, "{}: <rgb> needs 1 or 3 values, got {}", what, v.size());
-        return Color(float(v[0]), float(v[1]), float(v[2]));
+        return Color(as_float(v[0]), as_float(v[1]), as_float(v[2]));
     }
     if (r.tag == "spectrum") {
         if (r.attr("filename") || !r.type.empty())
@@ -91,7 +98,7 @@ Color parse_color(const Record& r, const std::string& what) {
         if (value.find(':') == std::string::npos) {
             auto v = parse_list(value, r.loc, what);
             if (v.size() != 1) input_error(r.loc, "{}: <spectrum> takes one value (or wavelength:value pairs)", what);
-            return Color(float(v[0]));
+            return Color(as_float(v[0]));
         }
         // wavelength:value pairs: only a flat spectrum has an unambiguous RGB equivalent.
         std::string s = value;
@@ -102,9 +109,9 @@ Color parse_color(const Record& r, const std::string& what) {
         for (std::size_t i = 3; i < v.size(); i += 2)
             if (v[i] != v[1])
                 input_error(r.loc, "{}: spectral data (wavelength:value pairs) is not supported; use <rgb>", what);
-        return Color(float(v[1]));
+        return Color(as_float(v[1]));
     }
-    if (r.tag == "float" || r.tag == "integer") return Color(float(parse_double(value, r.loc, what)));
+    if (r.tag == "float" || r.tag == "integer") return Color(as_float(parse_double(value, r.loc, what)));
     input_error(r.loc, "{}: expected a colour (<rgb>, <spectrum> or <float>), got <{}>", what, r.tag);
 }
 

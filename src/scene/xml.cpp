@@ -90,6 +90,7 @@ public:
                             fmt::format("-D {}={}: the scene (and its includes) never uses '${}'", key, value, key));
         register_ids(doc.root, doc);
         check_refs(doc.root, doc);
+        check_ref_chains(doc);
         return doc;
     }
 
@@ -297,6 +298,61 @@ private:
     static void check_refs(const Record& r, const Document& doc) {
         if (r.tag == "ref" && !doc.ids.count(r.id)) input_error(r.loc, "reference to undefined id '{}'", r.id);
         for (const auto& c : r.children) check_refs(c, doc);
+    }
+
+    /// The builder follows a <ref> into what it names: a cycle of refs made it recurse until the
+    /// stack overflowed (a segfault), and so did a long chain of them. Both are errors at the <ref>
+    /// (Mitsuba: "circular reference detected"); no plugin nests anywhere near kMaxChain deep.
+    static void check_ref_chains(const Document& doc) {
+        constexpr std::size_t kMaxChain = 32;
+        std::map<const Record*, std::vector<const Record*>> refs_in;  // element with an id → the <ref>s inside it
+        for (const auto& [id, rec] : doc.ids) {
+            auto& refs = refs_in[rec];
+            std::vector<const Record*> todo{rec};
+            while (!todo.empty()) {
+                const Record* r = todo.back();
+                todo.pop_back();
+                for (const Record& c : r->children) {
+                    if (c.tag == "ref") refs.push_back(&c);
+                    else todo.push_back(&c);
+                }
+            }
+        }
+        // Depth-first along the refs, without recursion; `chain`: the longest run of refs from a finished element.
+        std::map<const Record*, std::size_t> chain;
+        struct Step {
+            const Record* rec;
+            std::size_t next = 0, longest = 0;
+        };
+        for (const auto& [id, root] : doc.ids) {
+            if (chain.count(root)) continue;
+            std::vector<Step> path{{root}};
+            while (!path.empty()) {
+                Step& step = path.back();
+                const auto& refs = refs_in[step.rec];
+                if (step.next == refs.size()) {
+                    const std::size_t longest = step.longest;
+                    chain[step.rec] = longest;
+                    path.pop_back();
+                    if (!path.empty()) path.back().longest = std::max(path.back().longest, longest + 1);
+                    continue;
+                }
+                const Record* ref = refs[step.next++];
+                const Record* target = doc.ids.at(ref->id);
+                auto on_path = std::find_if(path.begin(), path.end(), [&](const Step& s) { return s.rec == target; });
+                if (on_path != path.end()) {
+                    std::string cycle;
+                    for (auto it = on_path; it != path.end(); ++it) cycle += "'" + it->rec->id + "' -> ";
+                    input_error(ref->loc, "circular reference: {}'{}'", cycle, target->id);
+                }
+                auto done = chain.find(target);
+                if (path.size() + (done == chain.end() ? 0 : done->second) > kMaxChain)
+                    input_error(ref->loc, "references chained more than {} deep, from '{}' (an object referring to one that refers on...)",
+                                kMaxChain, path.front().rec->id);
+                if (done != chain.end()) step.longest = std::max(step.longest, done->second + 1);
+                else path.push_back({target});
+            }
+        }
     }
 
     std::map<std::string, std::string> m_params;

@@ -96,8 +96,33 @@ TEST(SceneBad, include_not_scene) {
 
 // Loaded, and written to recover's scene.xml, which Mitsuba then refused to load.
 BAD_CASE(sensor_scale, 4, 9, "property 'to_world' of sensor 'perspective': a camera transform may not scale")
+// Read as a float: inf, a light of infinite power, silently.
+BAD_CASE(radiance_overflow, 3, 9, "property 'radiance' of emitter 'constant': 1e+39 is beyond the range of a float")
 BAD_CASE(nested_in_value, 5, 17, "<translate> cannot contain <scale>")
 BAD_CASE(ref_wrong_type, 6, 9, "unexpected <texture> inside shape 'rectangle'")
+
+// Both recursed in the builder until the stack overflowed (segfault).
+BAD_CASE(ref_cycle, 3, 9, "circular reference: 'back' -> 'front' -> 'back'")
+
+TEST(SceneBad, LongChainOfRefsIsAnErrorNotAStackOverflow) {
+    const std::string path = ::testing::TempDir() + "delight_ref_chain.xml";
+    {
+        std::ofstream f(path);
+        f << "<scene version=\"3.0.0\">\n";
+        for (int i = 0; i < 100000; ++i) f << "<bsdf type=\"twosided\" id=\"b" << i << "\"><ref id=\"b" << i + 1 << "\"/></bsdf>\n";
+        f << "<bsdf type=\"diffuse\" id=\"b100000\"/>\n</scene>\n";
+    }
+    try {
+        (void)load_scene(path);
+        FAIL() << "loaded without an error";
+    } catch (const Error& e) {
+        const std::string what = e.what();
+        EXPECT_EQ(e.kind(), ErrorKind::Input) << what;
+        EXPECT_EQ(e.location().line, 2 + 32) << what;  // the 33rd <ref> from b0, the first id in order
+        EXPECT_NE(what.find("references chained more than 32 deep, from 'b0'"), std::string::npos) << what;
+    }
+    std::remove(path.c_str());
+}
 
 TEST(SceneBad, RunawayNestingIsAnErrorNotAStackOverflow) {
     // 100 000 nested elements: the converter recursed once per level and overflowed the stack.
