@@ -64,7 +64,7 @@ Vec3d parse_vec3(const std::string& text, const Location& loc, const std::string
     return {v[0], v[1], v[2]};
 }
 
-/// A vector from `value="x, y, z"` or x/y/z attributes (missing components take `fill`).
+/// A vector from `value="x, y, z"` or x/y/z attributes (missing components of a transform step take `fill`).
 Vec3d vec3_of(const Record& r, const std::string& what, double fill) {
     const std::string* value = r.attr("value");
     bool xyz = r.attr("x") || r.attr("y") || r.attr("z");
@@ -72,8 +72,12 @@ Vec3d vec3_of(const Record& r, const std::string& what, double fill) {
     if (value) return parse_vec3(*value, r.loc, what);
     Vec3d out{fill};
     const char* keys[3] = {"x", "y", "z"};
-    for (int i = 0; i < 3; ++i)
+    for (int i = 0; i < 3; ++i) {
         if (const std::string* s = r.attr(keys[i])) out[i] = parse_double(*s, r.loc, what + "." + keys[i]);
+        // A <point> or <vector> is all there or an error (Mitsuba's too); transform steps take `fill`.
+        else if (r.tag == "point" || r.tag == "vector")
+            input_error(r.loc, "{}: <{}> needs a 'value' or all of x, y, z (no '{}')", what, r.tag, keys[i]);
+    }
     return out;
 }
 

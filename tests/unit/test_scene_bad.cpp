@@ -98,6 +98,8 @@ TEST(SceneBad, include_not_scene) {
 BAD_CASE(sensor_scale, 4, 9, "property 'to_world' of sensor 'perspective': a camera transform may not scale")
 // Read as a float: inf, a light of infinite power, silently.
 BAD_CASE(radiance_overflow, 3, 9, "property 'radiance' of emitter 'constant': 1e+39 is beyond the range of a float")
+// Loaded with z = 0, silently.
+BAD_CASE(point_missing_z, 3, 9, "property 'center' of shape 'sphere': <point> needs a 'value' or all of x, y, z (no 'z')")
 BAD_CASE(nested_in_value, 5, 17, "<translate> cannot contain <scale>")
 BAD_CASE(ref_wrong_type, 6, 9, "unexpected <texture> inside shape 'rectangle'")
 
