@@ -80,12 +80,18 @@ std::vector<Capture> load_captures(const scene::Scene& scene, const CaptureOptio
         if (!fs::is_directory(o.dir))
             throw Error(ErrorKind::Input, Location{o.dir}, fs::exists(o.dir) ? "--images: not a folder" : "image folder not found");
         std::vector<fs::path> entries;
-        for (const auto& e : fs::directory_iterator(o.dir))
-            if (e.is_regular_file()) entries.push_back(e.path());
+        std::error_code ec;
+        for (fs::directory_iterator it(o.dir, ec), end; !ec && it != end; it.increment(ec)) entries.push_back(it->path());
+        if (ec) throw Error(ErrorKind::IO, Location{o.dir}, "cannot list the image folder: " + ec.message());
         std::sort(entries.begin(), entries.end());
         for (const fs::path& p : entries) {
             std::string ext = lower_ext(p), stem = p.stem().string();
             if (!is_linear_ext(ext) && !is_ldr_ext(ext)) continue;  // not an image: notes, scripts…
+            // Named like an image but a folder, a pipe or a broken link: it was skipped, so its
+            // sensor went unused with only a warning.
+            if (!fs::is_regular_file(p, ec))
+                throw Error(ErrorKind::Input, Location{p.string()}, "named like an image but not a readable file (a folder, a "
+                                                                     "pipe or a broken link)");
             if (stem.size() > 9 && stem.ends_with("_variance")) continue;  // `delight render --variance` side files
             auto it = by_name.find(stem);
             const auto its = by_stem.find(stem);

@@ -14,7 +14,10 @@ namespace delight::image {
 namespace fs = std::filesystem;
 
 Image read(const std::string& path, ImageInfo* info) {
-    if (!fs::exists(path)) throw Error(ErrorKind::IO, Location{path}, "file not found");
+    std::error_code ec;
+    if (!fs::exists(path, ec)) throw Error(ErrorKind::IO, Location{path}, "file not found");
+    // Opening a named pipe blocks until someone writes to it (TERM cannot end that): read files only.
+    if (!fs::is_regular_file(path, ec)) throw Error(ErrorKind::IO, Location{path}, "not a file (a folder, a pipe or a device)");
     // Mitsuba reads colour and alpha as stored: ask OIIO not to premultiply (PNG, TIFF…).
     OIIO::ImageSpec config;
     config.attribute("oiio:UnassociatedAlpha", 1);

@@ -144,6 +144,37 @@ class Captures(unittest.TestCase):
         self.assertIn("sensor 'cam_a' already has --image", proc.stderr)
         self.assertFalse(out.exists())
 
+    def test_entries_named_like_images_but_not_files(self):
+        # A folder, a named pipe or a broken link called cam_a.exr was skipped: cam_a went unused
+        # with a warning. Now an error naming it, nothing written.
+        for kind in ("folder", "pipe", "broken link"):
+            with self.subTest(kind=kind):
+                d = self.folder({"cam_b.exr": self.image})
+                entry = d / "cam_a.exr"
+                if kind == "folder":
+                    entry.mkdir()
+                elif kind == "pipe":
+                    os.mkfifo(entry)
+                else:
+                    entry.symlink_to(d / "gone.exr")
+                proc, out = self.bake(d)
+                self.assert_input_error(proc, str(entry), "not a readable file")
+                self.assertFalse(out.exists(), f"{out} was created")
+
+    def test_override_naming_a_pipe_does_not_hang(self):
+        # --image cam_a=PIPE blocked in open() for ever; TERM could not end it (timeout: 20 s).
+        d = Path(tempfile.mkdtemp(dir=self.root))
+        os.mkfifo(d / "pipe.exr")
+        out = d / "out"
+        proc = subprocess.run([bin_path(), "bake", str(self.scene), "--images", str(self.views), "--image",
+                               f"cam_a={d / 'pipe.exr'}", "-o", str(out), "--texture-size", "32"],
+                              capture_output=True, text=True, timeout=20)
+        self.assertEqual(proc.returncode, 3, proc.stderr)
+        lines = proc.stderr.strip().splitlines()
+        self.assertEqual(len(lines), 1, lines)
+        self.assertIn("pipe.exr: not a file", lines[0])
+        self.assertFalse(out.exists(), f"{out} was created")
+
     def test_header_claiming_a_huge_image_is_refused(self):
         # A Radiance HDR header claiming 100000 x 100000 pixels: refused from the header (it was an
         # "internal error: std::bad_alloc", exit 4), naming the file.
