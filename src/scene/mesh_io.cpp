@@ -91,11 +91,24 @@ void check_ply_file(const std::string& path, const Location& loc) {
     const std::string data = read_mesh_file(path, loc);
     auto bad = [&](const std::string& what) { input_error(loc, "mesh '{}': {}", path, what); };
     if (data.compare(0, 3, "ply") != 0 || (data.size() > 3 && data[3] != '\n' && data[3] != '\r')) bad("not a PLY file (no 'ply' first line)");
-    const std::size_t hend = data.find("end_header");
-    if (hend == std::string::npos || hend > 65536) bad("the PLY header has no end_header (truncated?)");
-    std::size_t body = data.find('\n', hend);
-    if (body == std::string::npos) bad("the PLY file ends after its header");
-    ++body;
+    // The header ends at a line that reads end_header: not at the word inside a comment (the
+    // checks then saw no elements), nor at "end_header/" (assimp crashed on the rest).
+    std::size_t hend = std::string::npos, body = 0;
+    for (std::size_t p = 0; p < data.size() && p <= 65536;) {
+        std::size_t eol = data.find('\n', p);
+        if (eol == std::string::npos) eol = data.size();
+        std::string_view l(data.data() + p, eol - p);
+        while (!l.empty() && (l.front() == ' ' || l.front() == '\t')) l.remove_prefix(1);
+        while (!l.empty() && (l.back() == ' ' || l.back() == '\t' || l.back() == '\r')) l.remove_suffix(1);
+        if (l == "end_header") {
+            hend = p;
+            body = eol + 1;
+            break;
+        }
+        p = eol + 1;
+    }
+    if (hend == std::string::npos) bad("the PLY header has no end_header line (truncated?)");
+    if (body > data.size()) bad("the PLY file ends after its header");
     struct Prop {
         bool list = false;
         int count_size = 0, size = 0;  // bytes (binary)

@@ -62,6 +62,10 @@ BAD_CASE(obj_zero_area, 2, 5, "all its 2 triangles have zero area")
 // assimp alone looped forever on the first and allocated the claimed 2·10^9 indices for the second.
 BAD_CASE(ply_no_end_header, 2, 5, "the PLY header has no end_header")
 BAD_CASE(ply_huge_list, 2, 5, "element 'face' record 1: a list of 2000000000 items, more than the file holds")
+// "end_header" inside a comment hid the checks (assimp then allocated the 2·10^9 indices); a line
+// "end_header/" passed them (assimp looped forever on the ASCII file, crashed on a binary one).
+BAD_CASE(ply_comment_end_header, 2, 5, "element 'face' record 1: a list of '2000000000' items, more than the file holds")
+BAD_CASE(ply_end_header_suffix, 2, 5, "the PLY header has no end_header line")
 BAD_CASE(obj_far_vertex, 2, 5, "beyond ±1e9")
 BAD_CASE(ply_bad_index, 2, 5, "refers to vertex 7")
 BAD_CASE(undefined_parameter, 5, 13, "undefined parameter '$sppp'")

@@ -1,0 +1,5 @@
+<scene version="3.0.0">
+    <shape type="ply">
+        <string name="filename" value="comment_end_header.ply"/>
+    </shape>
+</scene>
