@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <set>
 
@@ -63,7 +64,7 @@ Vec3d parse_vec3(const std::string& text, const Location& loc, const std::string
     return {v[0], v[1], v[2]};
 }
 
-/// A vector from `value="x, y, z"` or x/y/z attributes (missing components take `fill`).
+/// A vector from `value="x, y, z"` or x/y/z attributes (missing components of a transform step take `fill`).
 Vec3d vec3_of(const Record& r, const std::string& what, double fill) {
     const std::string* value = r.attr("value");
     bool xyz = r.attr("x") || r.attr("y") || r.attr("z");
@@ -71,18 +72,28 @@ Vec3d vec3_of(const Record& r, const std::string& what, double fill) {
     if (value) return parse_vec3(*value, r.loc, what);
     Vec3d out{fill};
     const char* keys[3] = {"x", "y", "z"};
-    for (int i = 0; i < 3; ++i)
+    for (int i = 0; i < 3; ++i) {
         if (const std::string* s = r.attr(keys[i])) out[i] = parse_double(*s, r.loc, what + "." + keys[i]);
+        // A <point> or <vector> is all there or an error (Mitsuba's too); transform steps take `fill`.
+        else if (r.tag == "point" || r.tag == "vector")
+            input_error(r.loc, "{}: <{}> needs a 'value' or all of x, y, z (no '{}')", what, r.tag, keys[i]);
+    }
     return out;
 }
 
 Color parse_color(const Record& r, const std::string& what) {
     const std::string& value = *r.attr("value");
+    // Colours are floats: 1e39 would become inf (a light of infinite power, NaN pixels), silently.
+    auto as_float = [&](double v) {
+        if (!(std::abs(v) <= double(std::numeric_limits<float>::max())))
+            input_error(r.loc, "{}: {} is beyond the range of a float", what, v);
+        return float(v);
+    };
     if (r.tag == "rgb") {
         auto v = parse_list(value, r.loc, what);
-        if (v.size() == 1) return Color(float(v[0]));
+        if (v.size() == 1) return Color(as_float(v[0]));
         if (v.size() != 3) input_error(r.loc, "{}: <rgb> needs 1 or 3 values, got {}", what, v.size());
-        return Color(float(v[0]), float(v[1]), float(v[2]));
+        return Color(as_float(v[0]), as_float(v[1]), as_float(v[2]));
     }
     if (r.tag == "spectrum") {
         if (r.attr("filename") || !r.type.empty())
@@ -91,7 +102,7 @@ Color parse_color(const Record& r, const std::string& what) {
         if (value.find(':') == std::string::npos) {
             auto v = parse_list(value, r.loc, what);
             if (v.size() != 1) input_error(r.loc, "{}: <spectrum> takes one value (or wavelength:value pairs)", what);
-            return Color(float(v[0]));
+            return Color(as_float(v[0]));
         }
         // wavelength:value pairs: only a flat spectrum has an unambiguous RGB equivalent.
         std::string s = value;
@@ -102,9 +113,9 @@ Color parse_color(const Record& r, const std::string& what) {
         for (std::size_t i = 3; i < v.size(); i += 2)
             if (v[i] != v[1])
                 input_error(r.loc, "{}: spectral data (wavelength:value pairs) is not supported; use <rgb>", what);
-        return Color(float(v[1]));
+        return Color(as_float(v[1]));
     }
-    if (r.tag == "float" || r.tag == "integer") return Color(float(parse_double(value, r.loc, what)));
+    if (r.tag == "float" || r.tag == "integer") return Color(as_float(parse_double(value, r.loc, what)));
     input_error(r.loc, "{}: expected a colour (<rgb>, <spectrum> or <float>), got <{}>", what, r.tag);
 }
 
@@ -114,6 +125,17 @@ Transform checked(const Transform& t, const Location& loc, const std::string& wh
     t.matrix.inverse(&ok);
     if (!ok) input_error(loc, "{}: degenerate (singular) transform", what);
     return t;
+}
+
+/// Whether the linear part is not a rotation (or reflection), as Mitsuba's Transform::has_scale.
+bool has_scale(const Transform& t) {
+    for (int i = 0; i < 3; ++i)
+        for (int j = i; j < 3; ++j) {
+            double dot = 0;
+            for (int k = 0; k < 3; ++k) dot += t.matrix(i, k) * t.matrix(j, k);
+            if (std::abs(dot - (i == j ? 1.0 : 0.0)) > 1e-3) return true;
+        }
+    return false;
 }
 
 Transform parse_transform(const Record& rec, const std::string& what) {
@@ -701,6 +723,10 @@ private:
         }
 
         Transform to_world = p.get_transform("to_world");
+        if (has_scale(to_world))  // Mitsuba's test: the rows of the 3x3 part orthonormal within 1e-3
+            input_error(p.find("to_world")->site->loc,
+                        "property 'to_world' of {}: a camera transform may not scale (Mitsuba refuses it); "
+                        "use lookat, rotate and translate", describe(r));
         if (p.has("fov") && p.has("focal_length"))
             input_error(r.loc, "{}: give either 'fov' or 'focal_length', not both", describe(r));
         double fov = 0;

@@ -4,6 +4,7 @@
 #include <cctype>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <set>
 #include <sstream>
 
@@ -73,7 +74,7 @@ bool is_ident_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) 
 
 class Parser {
 public:
-    explicit Parser(const std::map<std::string, std::string>& defines) : m_params(defines) {}
+    explicit Parser(const std::map<std::string, std::string>& defines) : m_params(defines), m_defines(defines) {}
 
     Document parse(const std::string& path) {
         Document doc;
@@ -82,8 +83,14 @@ public:
         m_doc = &doc;
         std::vector<Record> roots = parse_one(path, Location{}, true);
         doc.root = std::move(roots.front());
+        // A -D the scene never reads is a typo or the wrong scene; Mitsuba refuses it too.
+        for (const auto& [key, value] : m_defines)
+            if (!m_used.count(key))
+                throw Error(ErrorKind::Usage, Location{path},
+                            fmt::format("-D {}={}: the scene (and its includes) never uses '${}'", key, value, key));
         register_ids(doc.root, doc);
         check_refs(doc.root, doc);
+        check_ref_chains(doc);
         return doc;
     }
 
@@ -121,19 +128,20 @@ private:
         m_stack.push_back(canon);
         FileCtx ctx{path, &lines};
         std::vector<Record> out;
+        // An included file is a scene of its own, as in Mitsuba: one <scene> root with a version.
         for (pugi::xml_node n : elems) {
             Location loc = location(ctx, n);
-            if (top && (elems.size() != 1 || std::string(n.name()) != "scene"))
-                input_error(loc, "the root element must be a single <scene>, found <{}>", n.name());
-            if (std::string(n.name()) == "scene") {
-                Record scene = convert(ctx, n);
-                if (top) {
-                    out.push_back(std::move(scene));
-                } else {
-                    for (auto& c : scene.children) out.push_back(std::move(c));
-                }
+            if (elems.size() != 1 || std::string(n.name()) != "scene") {
+                if (top) input_error(loc, "the root element must be a single <scene>, found <{}>", n.name());
+                input_error(loc, "the root element of an included file must be a single <scene>, found <{}> (included at {})",
+                            n.name(), from.str());
+            }
+            check_version(n, loc);
+            Record scene = convert(ctx, n);
+            if (top) {
+                out.push_back(std::move(scene));
             } else {
-                process_child(ctx, n, out);
+                for (auto& c : scene.children) out.push_back(std::move(c));
             }
         }
         m_stack.pop_back();
@@ -168,6 +176,7 @@ private:
                 input_error(loc, "undefined parameter '${}' (declare it with <default name=\"{}\" value=\"...\"/> or pass -D {}=...)",
                             key, key, key);
             out += it->second;
+            m_used.insert(key);
             i = j - 1;
         }
         return out;
@@ -208,6 +217,15 @@ private:
             }
         }
         return r;
+    }
+
+    /// The `version` of a <scene> must read X.Y.Z (Mitsuba refuses a scene without one, or "3.0").
+    void check_version(const pugi::xml_node& scene, const Location& loc) {
+        pugi::xml_attribute a = scene.attribute("version");
+        if (!a) input_error(loc, "<scene> needs a 'version' attribute, e.g. version=\"3.0.0\"");
+        const std::string v = substitute(a.value(), loc);
+        static const std::regex form(R"(\d{1,9}\.\d{1,9}\.\d{1,9})");
+        if (!std::regex_match(v, form)) input_error(loc, "invalid scene version '{}' (expected X.Y.Z, e.g. \"3.0.0\")", v);
     }
 
     const char* required(const pugi::xml_node& n, const char* key, const Location& loc) {
@@ -282,7 +300,64 @@ private:
         for (const auto& c : r.children) check_refs(c, doc);
     }
 
+    /// The builder follows a <ref> into what it names: a cycle of refs made it recurse until the
+    /// stack overflowed (a segfault), and so did a long chain of them. Both are errors at the <ref>
+    /// (Mitsuba: "circular reference detected"); no plugin nests anywhere near kMaxChain deep.
+    static void check_ref_chains(const Document& doc) {
+        constexpr std::size_t kMaxChain = 32;
+        std::map<const Record*, std::vector<const Record*>> refs_in;  // element with an id → the <ref>s inside it
+        for (const auto& [id, rec] : doc.ids) {
+            auto& refs = refs_in[rec];
+            std::vector<const Record*> todo{rec};
+            while (!todo.empty()) {
+                const Record* r = todo.back();
+                todo.pop_back();
+                for (const Record& c : r->children) {
+                    if (c.tag == "ref") refs.push_back(&c);
+                    else todo.push_back(&c);
+                }
+            }
+        }
+        // Depth-first along the refs, without recursion; `chain`: the longest run of refs from a finished element.
+        std::map<const Record*, std::size_t> chain;
+        struct Step {
+            const Record* rec;
+            std::size_t next = 0, longest = 0;
+        };
+        for (const auto& [id, root] : doc.ids) {
+            if (chain.count(root)) continue;
+            std::vector<Step> path{{root}};
+            while (!path.empty()) {
+                Step& step = path.back();
+                const auto& refs = refs_in[step.rec];
+                if (step.next == refs.size()) {
+                    const std::size_t longest = step.longest;
+                    chain[step.rec] = longest;
+                    path.pop_back();
+                    if (!path.empty()) path.back().longest = std::max(path.back().longest, longest + 1);
+                    continue;
+                }
+                const Record* ref = refs[step.next++];
+                const Record* target = doc.ids.at(ref->id);
+                auto on_path = std::find_if(path.begin(), path.end(), [&](const Step& s) { return s.rec == target; });
+                if (on_path != path.end()) {
+                    std::string cycle;
+                    for (auto it = on_path; it != path.end(); ++it) cycle += "'" + it->rec->id + "' -> ";
+                    input_error(ref->loc, "circular reference: {}'{}'", cycle, target->id);
+                }
+                auto done = chain.find(target);
+                if (path.size() + (done == chain.end() ? 0 : done->second) > kMaxChain)
+                    input_error(ref->loc, "references chained more than {} deep, from '{}' (an object referring to one that refers on...)",
+                                kMaxChain, path.front().rec->id);
+                if (done != chain.end()) step.longest = std::max(step.longest, done->second + 1);
+                else path.push_back({target});
+            }
+        }
+    }
+
     std::map<std::string, std::string> m_params;
+    std::map<std::string, std::string> m_defines;  ///< the caller's -D, each of which must be used
+    mutable std::set<std::string> m_used;           ///< parameters some `$name` has read
     std::vector<std::string> m_stack;
     int m_depth = 0;  ///< elements open in convert (all files)
     Document* m_doc = nullptr;

@@ -10,7 +10,8 @@ from pathlib import Path
 
 BAD_DIR = Path(__file__).resolve().parent.parent / "data" / "bad"
 # Mistakes inside an included file are reported in that file.
-REPORTED_FILE = {"include_error.xml": BAD_DIR / "fragments" / "bad_fragment.xml"}
+REPORTED_FILE = {"include_error.xml": BAD_DIR / "fragments" / "bad_fragment.xml",
+                 "include_not_scene.xml": BAD_DIR / "fragments" / "shape_root.xml"}
 LINE_RE = re.compile(r"^(?P<file>.+?):(?P<line>\d+):(?P<col>\d+): \S")
 
 
@@ -31,6 +32,23 @@ class BadInputs(unittest.TestCase):
                 self.assertEqual(Path(m["file"]).resolve(), expected.resolve(), lines[0])
                 self.assertGreater(int(m["line"]), 0, lines[0])
                 self.assertGreater(int(m["col"]), 0, lines[0])
+
+    def test_unused_define(self):
+        # A -D the scene never reads (a typo of a <default>'s name) was ignored silently; Mitsuba
+        # refuses it too. One line naming it, exit 1, nothing written.
+        root = Path(__file__).resolve().parent.parent.parent
+        scene = root / "datasets" / "cbox" / "scene.xml"
+        out = Path(os.environ.get("TMPDIR", "/tmp")) / f"delight-unused-define-{os.getpid()}"
+        for cmd in (["info", str(scene)], ["recover", str(scene), "--images", str(scene.parent / "views"), "-o", str(out)]):
+            with self.subTest(command=cmd[0]):
+                proc = subprocess.run([os.environ["DELIGHT_BIN"], *cmd, "-D", "no_such_param=3"],
+                                      capture_output=True, text=True, timeout=120)
+                self.assertEqual(proc.returncode, 1, proc.stderr)
+                lines = proc.stderr.splitlines()
+                self.assertEqual(len(lines), 1, f"expected one line on stderr, got {lines!r}")
+                self.assertIn("-D no_such_param=3", lines[0])
+                self.assertIn(str(scene), lines[0])
+                self.assertFalse(out.exists(), f"{out} was created")
 
     def test_bad_solver_options(self):
         # Out-of-range recover options: one line naming the option, a non-zero exit code, and
@@ -67,6 +85,34 @@ class BadInputs(unittest.TestCase):
                 self.assertEqual(len(lines), 1, f"expected one line on stderr, got {lines!r}")
                 self.assertIn("--spp", lines[0])
                 self.assertFalse(out.exists(), f"{out} was created")
+
+    def test_render_huge_film(self):
+        # A 100000x100000 film (valid XML, up to 2^20 a side) asked render for 2 x 112 GiB: it
+        # failed with 'out of memory (try a smaller --texture-size ...)', exit 4, after creating
+        # the output folder. Now one line at the sensor, exit 2, before anything is written.
+        tmp = Path(os.environ.get("TMPDIR", "/tmp"))
+        scene = tmp / f"delight-huge-film-{os.getpid()}.xml"
+        scene.write_text('<scene version="3.0.0">\n'
+                         '  <sensor type="perspective" id="small"><film type="hdrfilm"><integer name="width" value="8"/>'
+                         '<integer name="height" value="8"/></film></sensor>\n'
+                         '  <sensor type="perspective" id="huge"><film type="hdrfilm"><integer name="width" value="100000"/>'
+                         '<integer name="height" value="100000"/></film></sensor>\n'
+                         '  <shape type="sphere"/>\n'
+                         '</scene>\n')
+        try:
+            for out in (tmp / f"delight-huge-film-{os.getpid()}", tmp / f"delight-huge-film-{os.getpid()}.exr"):
+                with self.subTest(out=out.name):
+                    args = ["--sensor", "huge"] if out.suffix else []
+                    proc = subprocess.run([os.environ["DELIGHT_BIN"], "render", str(scene), "-o", str(out), "--spp", "1",
+                                           *args], capture_output=True, text=True, timeout=120)
+                    self.assertEqual(proc.returncode, 2, proc.stderr)
+                    lines = proc.stderr.splitlines()
+                    self.assertEqual(len(lines), 1, f"expected one line on stderr, got {lines!r}")
+                    self.assertTrue(lines[0].startswith(f"{scene}:3:3: "), lines[0])
+                    self.assertIn("100000×100000", lines[0])
+                    self.assertFalse(out.exists(), f"{out} was created")
+        finally:
+            scene.unlink()
 
 
 if __name__ == "__main__":

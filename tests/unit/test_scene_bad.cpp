@@ -69,6 +69,10 @@ BAD_CASE(obj_zero_area, 2, 5, "all its 2 triangles have zero area")
 // assimp alone looped forever on the first and allocated the claimed 2·10^9 indices for the second.
 BAD_CASE(ply_no_end_header, 2, 5, "the PLY header has no end_header")
 BAD_CASE(ply_huge_list, 2, 5, "element 'face' record 1: a list of 2000000000 items, more than the file holds")
+// "end_header" inside a comment hid the checks (assimp then allocated the 2·10^9 indices); a line
+// "end_header/" passed them (assimp looped forever on the ASCII file, crashed on a binary one).
+BAD_CASE(ply_comment_end_header, 2, 5, "element 'face' record 1: a list of '2000000000' items, more than the file holds")
+BAD_CASE(ply_end_header_suffix, 2, 5, "the PLY header has no end_header line")
 BAD_CASE(obj_far_vertex, 2, 5, "beyond ±1e9")
 BAD_CASE(ply_bad_index, 2, 5, "refers to vertex 7")
 BAD_CASE(undefined_parameter, 5, 13, "undefined parameter '$sppp'")
@@ -93,8 +97,45 @@ TEST(SceneBad, include_error) {
     expect_error("include_error.xml", "fragments/bad_fragment.xml", 4, 9, "sphere radius must be positive");
 }
 
+// Both loaded silently (Mitsuba refuses them); an included bare object was merged as if in a <scene>.
+BAD_CASE(bad_version, 1, 1, "invalid scene version '3.0' (expected X.Y.Z")
+BAD_CASE(missing_version, 2, 1, "<scene> needs a 'version' attribute")
+TEST(SceneBad, include_not_scene) {
+    expect_error("include_not_scene.xml", "fragments/shape_root.xml", 2, 1,
+                 "root element of an included file must be a single <scene>, found <shape> (included at ");
+}
+
+// Loaded, and written to recover's scene.xml, which Mitsuba then refused to load.
+BAD_CASE(sensor_scale, 4, 9, "property 'to_world' of sensor 'perspective': a camera transform may not scale")
+// Read as a float: inf, a light of infinite power, silently.
+BAD_CASE(radiance_overflow, 3, 9, "property 'radiance' of emitter 'constant': 1e+39 is beyond the range of a float")
+// Loaded with z = 0, silently.
+BAD_CASE(point_missing_z, 3, 9, "property 'center' of shape 'sphere': <point> needs a 'value' or all of x, y, z (no 'z')")
 BAD_CASE(nested_in_value, 5, 17, "<translate> cannot contain <scale>")
 BAD_CASE(ref_wrong_type, 6, 9, "unexpected <texture> inside shape 'rectangle'")
+
+// Both recursed in the builder until the stack overflowed (segfault).
+BAD_CASE(ref_cycle, 3, 9, "circular reference: 'back' -> 'front' -> 'back'")
+
+TEST(SceneBad, LongChainOfRefsIsAnErrorNotAStackOverflow) {
+    const std::string path = ::testing::TempDir() + "delight_ref_chain.xml";
+    {
+        std::ofstream f(path);
+        f << "<scene version=\"3.0.0\">\n";
+        for (int i = 0; i < 100000; ++i) f << "<bsdf type=\"twosided\" id=\"b" << i << "\"><ref id=\"b" << i + 1 << "\"/></bsdf>\n";
+        f << "<bsdf type=\"diffuse\" id=\"b100000\"/>\n</scene>\n";
+    }
+    try {
+        (void)load_scene(path);
+        FAIL() << "loaded without an error";
+    } catch (const Error& e) {
+        const std::string what = e.what();
+        EXPECT_EQ(e.kind(), ErrorKind::Input) << what;
+        EXPECT_EQ(e.location().line, 2 + 32) << what;  // the 33rd <ref> from b0, the first id in order
+        EXPECT_NE(what.find("references chained more than 32 deep, from 'b0'"), std::string::npos) << what;
+    }
+    std::remove(path.c_str());
+}
 
 TEST(SceneBad, RunawayNestingIsAnErrorNotAStackOverflow) {
     // 100 000 nested elements: the converter recursed once per level and overflowed the stack.
