@@ -19,6 +19,11 @@ option(DELIGHT_BUILD_TESTS "Build the tests" ON)
 option(DELIGHT_NATIVE "Compile for the build machine's CPU (-march=native)" ON)
 
 add_compile_options(-Wall -Wextra)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # Eight-lane vectors passed by value without AVX: GCC notes that the ABI would differ from an
+  # AVX build; every translation unit here is compiled with the same flags.
+  add_compile_options(-Wno-psabi)
+endif()
 if(DELIGHT_NATIVE)
   include(CheckCXXCompilerFlag)
   check_cxx_compiler_flag(-march=native DELIGHT_HAS_MARCH_NATIVE)
