@@ -102,20 +102,23 @@ Transform Transform::scale(const Vec3d& s) {
     return Transform(m);
 }
 
-Transform Transform::rotate(const Vec3d& axis_in, double angle_deg) {
-    Vec3d a = normalize(axis_in);
+Transform Transform::rotate(const Vec3d& a, double angle_deg) {
+    // As Mitsuba 3 (Dr.Jit's rotate): c·I + (1 − c)·a·aᵀ + s·[a]×, the axis taken as given: a
+    // non-unit axis scales as well (MITSUBA.md; `<rotate z="2" angle="90"/>` doubles x and y).
     double s = std::sin(deg_to_rad(angle_deg)), c = std::cos(deg_to_rad(angle_deg)), k = 1.0 - c;
     Mat4 m = Mat4::identity();
-    m.m[0][0] = a.x * a.x + (1 - a.x * a.x) * c;
+    m.m[0][0] = a.x * a.x * k + c;
     m.m[0][1] = a.x * a.y * k - a.z * s;
     m.m[0][2] = a.x * a.z * k + a.y * s;
     m.m[1][0] = a.x * a.y * k + a.z * s;
-    m.m[1][1] = a.y * a.y + (1 - a.y * a.y) * c;
+    m.m[1][1] = a.y * a.y * k + c;
     m.m[1][2] = a.y * a.z * k - a.x * s;
     m.m[2][0] = a.x * a.z * k - a.y * s;
     m.m[2][1] = a.y * a.z * k + a.x * s;
-    m.m[2][2] = a.z * a.z + (1 - a.z * a.z) * c;
-    return {m, m.transpose()};
+    m.m[2][2] = a.z * a.z * k + c;
+    const double n2 = dot(a, a);
+    if (std::abs(n2 - 1.0) < 1e-12) return {m, m.transpose()};  // a rotation: its inverse is its transpose
+    return Transform(m);
 }
 
 Transform Transform::look_at(const Vec3d& origin, const Vec3d& target, const Vec3d& up) {

@@ -534,6 +534,45 @@ private:
     }
 
     // --- shapes -------------------------------------------------------------------------------
+    /// Mitsuba's sphere keeps a centre and a radius: the radius is the length to_world gives the
+    /// x axis (checked against Mitsuba 3's bounding boxes under rotations and non-uniform
+    /// scales), shear and non-uniform scale are dropped with a warning, and the orientation is
+    /// kept (the rotation of the polar decomposition, by Newton's iteration Q ← (Q + Q⁻ᵀ) / 2).
+    static Transform sphere_transform(const Transform& m, const Location& loc) {
+        Vec3d col[3];
+        for (int j = 0; j < 3; ++j) col[j] = {m.matrix.m[0][j], m.matrix.m[1][j], m.matrix.m[2][j]};
+        const double radius = length(col[0]), tol = 1e-6 * radius;
+        if (!(radius > 0) || !std::isfinite(radius)) return m;  // finish_mesh reports it
+        if (std::abs(length(col[1]) - radius) <= tol && std::abs(length(col[2]) - radius) <= tol &&
+            std::abs(dot(col[0], col[1])) <= tol * radius && std::abs(dot(col[0], col[2])) <= tol * radius &&
+            std::abs(dot(col[1], col[2])) <= tol * radius)
+            return m;  // a rotation times a uniform scale
+        log::warn("{}: sphere: 'to_world' has shear or non-uniform scale; as Mitsuba, it stays a sphere of radius {:g}",
+                  loc.str(), radius);
+        Mat4 q = Mat4::identity();
+        for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j) q.m[i][j] = m.matrix.m[i][j];
+        for (int it = 0; it < 64; ++it) {
+            bool ok = true;
+            const Mat4 inv_t = q.inverse(&ok).transpose();
+            if (!ok) return m;  // singular: finish_mesh reports it
+            double change = 0.0;
+            for (int i = 0; i < 3; ++i)
+                for (int j = 0; j < 3; ++j) {
+                    const double v = 0.5 * (q.m[i][j] + inv_t.m[i][j]);
+                    change = std::max(change, std::abs(v - q.m[i][j]));
+                    q.m[i][j] = v;
+                }
+            if (change < 1e-13) break;
+        }
+        Mat4 out = Mat4::identity();
+        for (int i = 0; i < 3; ++i) {
+            for (int j = 0; j < 3; ++j) out.m[i][j] = q.m[i][j] * radius;
+            out.m[i][3] = m.matrix.m[i][3];  // the centre
+        }
+        return Transform(out);
+    }
+
     void build_shape(const Record& r) {
         std::size_t index = m_scene.meshes.size();
         Props p(r, m_doc, describe(r));
@@ -572,6 +611,7 @@ private:
             double radius = p.get_float("radius", 1.0);
             if (!(radius > 0)) input_error(p.find("radius")->site->loc, "sphere radius must be positive");
             to_world = to_world * Transform::translate(center) * Transform::scale(Vec3d{radius});
+            to_world = sphere_transform(to_world, r.loc);
             mesh = shapes::make_sphere(m_opt.sphere_segments);
         } else if (r.type == "cylinder") {
             // As Mitsuba: to_world · translate(p0) · frame(p1 − p0) · scale(radius, radius, |p1 − p0|).
@@ -705,7 +745,9 @@ private:
             film.crop_w = fp.get_int_range("crop_width", film.width - film.crop_x, 1, film.width - film.crop_x);
             film.crop_h = fp.get_int_range("crop_height", film.height - film.crop_y, 1, film.height - film.crop_y);
             s.sample_border = fp.get_bool("sample_border", false);
-            fp.accept({"pixel_format", "component_format", "file_format", "banner", "high_quality_edges", "compensate"});
+            if (const auto pf = fp.opt_string("pixel_format"); pf && *pf != "rgb" && *pf != "rgba")
+                log::warn("{}: film pixel_format '{}': delight renders and reads RGB", fp.find("pixel_format")->site->loc.str(), *pf);
+            fp.accept({"component_format", "file_format", "banner", "high_quality_edges", "compensate"});
             if (const Props::Entry* rf = fp.one_object("rfilter")) s.rfilter = build_rfilter(*rf->target);
             fp.check();
         } else {

@@ -102,7 +102,7 @@ TEST(Camera, RayIsTheInverseOfProject) {
 }
 
 TEST(Transform, RotateIsRightHanded) {
-    Transform r = Transform::rotate({0, 0, 2}, 90);  // axis need not be unit
+    Transform r = Transform::rotate({0, 0, 1}, 90);
     Vec3d p = r.point(Vec3d{1, 0, 0});
     EXPECT_NEAR(p.x, 0, 1e-12);
     EXPECT_NEAR(p.y, 1, 1e-12);
@@ -110,6 +110,21 @@ TEST(Transform, RotateIsRightHanded) {
     Vec3d q = ry.point(Vec3d{0, 0, 1});
     EXPECT_NEAR(q.x, 1, 1e-12);
     EXPECT_NEAR(q.z, 0, 1e-12);
+}
+
+TEST(Transform, RotateAxisIsNotNormalisedAsInMitsuba) {
+    // Mitsuba 3.9's ScalarTransform4f().rotate([1, 1, 0], 50) and <rotate z="2" angle="90"/>
+    // (which maps the rectangle's (1, 1, 0) to (−2, 2, 0)): the axis scales too.
+    const Transform r = Transform::rotate({1, 1, 0}, 50);
+    const double want[3][3] = {{1.0, 0.35721242, 0.76604444}, {0.35721242, 1.0, -0.76604444}, {-0.76604444, 0.76604444, 0.6427876}};
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) EXPECT_NEAR(r.matrix(i, j), want[i][j], 1e-7) << i << " " << j;
+    const Vec3d q = Transform::rotate({0, 0, 2}, 90).point(Vec3d{1, 1, 0});
+    EXPECT_NEAR(q.x, -2, 1e-12);
+    EXPECT_NEAR(q.y, 2, 1e-12);
+    const Vec3d back = r.inverse().point(r.point(Vec3d{0.3, -0.2, 0.9}));
+    EXPECT_NEAR(back.x, 0.3, 1e-12);
+    EXPECT_NEAR(back.z, 0.9, 1e-12);
 }
 
 TEST(Transform, InverseAndNormals) {

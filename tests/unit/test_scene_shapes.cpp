@@ -121,6 +121,16 @@ TEST(SceneShapes, SphereCentreRadiusNormalsUv) {
         EXPECT_GT(dot(m.face_normal(t), centroid(m, t) - c), 0.0f) << "triangle " << t;
 }
 
+TEST(SceneShapes, SphereUnderNonUniformScaleStaysASphereAsInMitsuba) {
+    // Mitsuba 3's bounding box of this sphere is 2 × 3.38746 wide on every axis about (1, 2, 3):
+    // a sphere of the radius to_world gives the x axis, not an ellipsoid.
+    const Mesh& m = mesh_by_id("squashed_sphere");
+    const Vec3f c{1, 2, 3};
+    for (std::size_t i = 0; i < m.positions.size(); ++i) EXPECT_NEAR(length(m.positions[i] - c), 3.3874617f, 2e-5f) << i;
+    for (std::size_t t = 0; t < m.triangles.size(); ++t)
+        EXPECT_GT(dot(m.face_normal(t), centroid(m, t) - c), 0.0f) << "triangle " << t;
+}
+
 TEST(SceneShapes, CylinderAxisRadiusNormalsOutwards) {
     // Mitsuba's cylinder from p0 = (1, 0, 0) to p1 = (1, 0, 2), radius 0.5, then translated by
     // (0, 3, 0): an open tube about x = 1, y = 3, z in [0, 2]; area 2π r h less the polygon's loss.

@@ -126,7 +126,8 @@ struct Transform {
 
     static Transform translate(const Vec3d& t);
     static Transform scale(const Vec3d& s);
-    /// Rotation by `angle_deg` degrees about `axis` (normalised here), right-handed.
+    /// Rotation by `angle_deg` degrees about `axis`, right-handed; as in Mitsuba the axis is not
+    /// normalised (a non-unit axis also scales).
     static Transform rotate(const Vec3d& axis, double angle_deg);
     /// Mitsuba's look_at: columns [left, up, dir, origin] of the camera-to-world matrix.
     static Transform look_at(const Vec3d& origin, const Vec3d& target, const Vec3d& up);

@@ -26,6 +26,15 @@
     <shape type="ply" id="ply">
         <string name="filename" value="assets/tetra.ply"/>
     </shape>
+    <shape type="sphere" id="squashed_sphere">
+        <!-- Non-uniform scale: Mitsuba warns and keeps a sphere, of radius |to_world · x| = 3.3874617. -->
+        <transform name="to_world">
+            <scale x="1" y="1.5" z="0.7"/>
+            <rotate x="1" y="1" z="0" angle="50"/>
+            <scale x="3" y="1" z="2"/>
+            <translate x="1" y="2" z="3"/>
+        </transform>
+    </shape>
     <shape type="cylinder" id="cylinder">
         <point name="p0" value="1, 0, 0"/>
         <point name="p1" value="1, 0, 2"/>
