@@ -136,7 +136,7 @@ private:
                 input_error(loc, "the root element of an included file must be a single <scene>, found <{}> (included at {})",
                             n.name(), from.str());
             }
-            check_version(n, loc);
+            if (check_version(n, loc) < 2) upgrade_names(n);
             Record scene = convert(ctx, n);
             if (top) {
                 out.push_back(std::move(scene));
@@ -219,13 +219,45 @@ private:
         return r;
     }
 
-    /// The `version` of a <scene> must read X.Y.Z (Mitsuba refuses a scene without one, or "3.0").
-    void check_version(const pugi::xml_node& scene, const Location& loc) {
+    /// The `version` of a <scene> must read X.Y.Z (Mitsuba refuses a scene without one, or "3.0");
+    /// returns its major number.
+    int check_version(const pugi::xml_node& scene, const Location& loc) {
         pugi::xml_attribute a = scene.attribute("version");
         if (!a) input_error(loc, "<scene> needs a 'version' attribute, e.g. version=\"3.0.0\"");
         const std::string v = substitute(a.value(), loc);
         static const std::regex form(R"(\d{1,9}\.\d{1,9}\.\d{1,9})");
         if (!std::regex_match(v, form)) input_error(loc, "invalid scene version '{}' (expected X.Y.Z, e.g. \"3.0.0\")", v);
+        return std::stoi(v.substr(0, v.find('.')));
+    }
+
+    /// Scenes older than 2.0.0 (Mitsuba 0.x) name properties in camelCase; Mitsuba 3 reads them
+    /// after renaming to snake_case (toWorld → to_world, sampleCount → sample_count, fovAxis →
+    /// fov_axis). Its rule, checked against Mitsuba 3.9: an upper-case letter after a lower-case
+    /// one becomes '_' and its lower case, one after an upper-case letter its lower case
+    /// (myABCValue → my_abcvalue), any other stays (value2X). <default> names are left alone.
+    static void upgrade_names(pugi::xml_node node) {
+        for (pugi::xml_node c : node.children()) {
+            if (c.type() != pugi::node_element) continue;
+            if (std::string(c.name()) != "default")
+                if (pugi::xml_attribute a = c.attribute("name")) {
+                    const std::string in = a.value();
+                    std::string out;
+                    for (std::size_t i = 0; i < in.size(); ++i) {
+                        const unsigned char ch = static_cast<unsigned char>(in[i]);
+                        const unsigned char prev = i ? static_cast<unsigned char>(in[i - 1]) : 0;
+                        if (i && std::isupper(ch) && std::islower(prev)) {
+                            out += '_';
+                            out += char(std::tolower(ch));
+                        } else if (i && std::isupper(ch) && std::isupper(prev)) {
+                            out += char(std::tolower(ch));
+                        } else {
+                            out += char(ch);
+                        }
+                    }
+                    a.set_value(out.c_str());
+                }
+            upgrade_names(c);
+        }
     }
 
     const char* required(const pugi::xml_node& n, const char* key, const Location& loc) {

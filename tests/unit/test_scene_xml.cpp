@@ -124,3 +124,19 @@ TEST(SceneXml, MissingSceneFile) {
         EXPECT_NE(std::string(e.what()).find("no_such_scene.xml"), std::string::npos);
     }
 }
+
+TEST(SceneXml, VersionBelowTwoRenamesCamelCaseAsMitsuba) {
+    // Mitsuba 3.9 loads this 0.6 scene with toWorld, fovAxis, sampleCount and flipNormals read as
+    // to_world, fov_axis, sample_count, flip_normals; <default> names keep their case.
+    LoadOptions o;
+    o.defines["filmWidth"] = "48";
+    const Scene s = load_scene(data("version_0_6.xml"), o);
+    ASSERT_EQ(s.sensors.size(), 1u);
+    EXPECT_EQ(s.sensors[0].sample_count, 7);
+    EXPECT_EQ(s.sensors[0].width(), 48);
+    // fov 40° along y on 48 × 24: x_fov = 2 atan(tan 20° · 2).
+    EXPECT_NEAR(s.sensors[0].camera.x_fov_deg(), 2.0 * rad_to_deg(std::atan(std::tan(deg_to_rad(20.0)) * 2.0)), 1e-9);
+    const Mesh& m = mesh_by_id(s, "floor");
+    EXPECT_NEAR(m.area(), 16.0, 1e-9);
+    expect_near3(m.face_normal(0), {0, 0, -1});  // flipNormals
+}
