@@ -240,6 +240,8 @@ void add_job_options(CLI::App* cmd, JobArgs& a, bool solving) {
                     "Irradiance noise as a share of the observed radiance's own noise (default 0.25; 0: fixed --irradiance-noise)");
     cmd->add_option("--indirect-smoothing", o.solve.indirect_smoothing,
                     "Smooth gathered E_i over the surface, Gaussian sigma in texels (default 3; 0: off)");
+    cmd->add_flag("--as-diffuse", o.as_diffuse,
+                  "Recover shapes with opaque non-diffuse BSDFs (conductor, plastic, principled, …) as diffuse");
     cmd->add_option("--albedo-max", o.solve.albedo_max,
                     "Largest albedo written (default 1; larger keeps bright surfaces unbiased, e.g. 2)");
 }

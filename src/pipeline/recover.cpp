@@ -6,6 +6,7 @@
 #include <set>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 #include "delight/bake/captures.h"
@@ -51,7 +52,15 @@ Inputs load_inputs(const RecoverOptions& o) {
     scene::LoadOptions lo;
     lo.defines = o.defines;
     in.scene = scene::load_scene(o.scene, lo);
-    in.scene.require_diffuse();
+    if (o.as_diffuse) {
+        const std::vector<std::string> changed = in.scene.make_opaque_diffuse();
+        if (!changed.empty())
+            log::warn("--as-diffuse: {} shape(s) with a non-diffuse BSDF recovered as diffuse: {}{}", changed.size(),
+                      fmt::join(changed.begin(), changed.begin() + std::ptrdiff_t(std::min<std::size_t>(changed.size(), 8)), ", "),
+                      changed.size() > 8 ? ", …" : "");
+    }
+    in.scene.require_diffuse(o.as_diffuse ? " (transmitting BSDFs cannot be read as diffuse)"
+                                          : " (--as-diffuse reads opaque ones as diffuse: conductors, plastics, principled…)");
     in.captures = bake::load_captures(in.scene, bake::CaptureOptions{o.images, o.image_overrides});
     for (const auto& m : in.scene.meshes)
         if (!m.has_id && m.emitter < 0) log::info("shape without id ({} from {}) is named '{}'", m.type, m.loc.str(), m.id);

@@ -1,5 +1,7 @@
 #include "delight/scene/scene.h"
 
+#include <set>
+
 #include <charconv>
 
 namespace delight::scene {
@@ -49,13 +51,38 @@ std::size_t Scene::find_sensor(const std::string& id_or_index) const {
     throw Error(ErrorKind::Usage, fmt::format("no sensor '{}' in {} (sensors: {})", id_or_index, path, ids));
 }
 
-void Scene::require_diffuse() const {
+void Scene::require_diffuse(const char* hint) const {
     for (const auto& m : meshes) {
         if (m.bsdf < 0 || std::size_t(m.bsdf) >= bsdfs.size()) continue;
         const Bsdf& b = bsdfs[std::size_t(m.bsdf)];
         if (!b.is_diffuse())
-            input_error(m.loc, "shape '{}' has a '{}' BSDF; delight recovers diffuse surfaces only", m.id, b.type);
+            input_error(m.loc, "shape '{}' has a '{}' BSDF; delight recovers diffuse surfaces only{}", m.id, b.type,
+                        hint ? hint : "");
     }
+}
+
+std::vector<std::string> Scene::make_opaque_diffuse() {
+    static const std::set<std::string> opaque = {"conductor", "roughconductor", "plastic", "roughplastic", "pplastic",
+                                                 "principled", "measured", "measured_polarized", "bumpmap", "normalmap",
+                                                 "blendbsdf", "twosided"};
+    std::vector<std::string> changed;
+    std::vector<int> diffuse_of(bsdfs.size(), -1);  // one diffuse copy per BSDF changed
+    for (auto& m : meshes) {
+        if (m.bsdf < 0 || std::size_t(m.bsdf) >= bsdfs.size()) continue;
+        const std::size_t k = std::size_t(m.bsdf);
+        if (bsdfs[k].is_diffuse() || !opaque.count(bsdfs[k].type)) continue;
+        if (diffuse_of[k] < 0) {
+            Bsdf d;
+            d.id = bsdfs[k].id;
+            d.loc = bsdfs[k].loc;
+            d.twosided = bsdfs[k].twosided || bsdfs[k].type == "twosided";
+            bsdfs.push_back(d);
+            diffuse_of[k] = int(bsdfs.size()) - 1;
+        }
+        m.bsdf = diffuse_of[k];
+        changed.push_back(m.id);
+    }
+    return changed;
 }
 
 std::size_t Scene::triangle_count() const {

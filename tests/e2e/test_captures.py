@@ -97,6 +97,30 @@ class Captures(unittest.TestCase):
         self.assertIn("1 file(s) of an earlier run left as they were (textures/gone.exr)", again.stderr)
         self.assertEqual((rec / "textures" / "gone.exr").read_bytes(), b"old")
 
+    def test_opaque_non_diffuse_bsdfs_with_as_diffuse(self):
+        # A roughplastic plane: refused, with the option named; recovered as diffuse with
+        # --as-diffuse (warned, the output scene diffuse); glass is refused either way.
+        d = Path(tempfile.mkdtemp(dir=self.root))
+        plastic = d / "plastic.xml"
+        plastic.write_text(SCENE.replace('<bsdf type="diffuse"><rgb name="reflectance" value="0.5"/></bsdf>',
+                                         '<bsdf type="roughplastic"><float name="alpha" value="0.3"/></bsdf>'))
+        proc = run("recover", plastic, "--images", self.views, "-o", d / "a", "--texture-size", 32, "-q")
+        self.assertEqual(proc.returncode, 2, proc.stderr)
+        self.assertIn("'roughplastic' BSDF", proc.stderr)
+        self.assertIn("--as-diffuse", proc.stderr)
+        self.assertFalse((d / "a").exists())
+        proc = run("recover", plastic, "--images", self.views, "-o", d / "b", "--texture-size", 32, "--as-diffuse")
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertIn("recovered as diffuse: plane", proc.stderr)
+        self.assertTrue((d / "b" / "textures" / "plane.exr").exists())
+        self.assertIn('type="diffuse"', (d / "b" / "scene.xml").read_text())
+        glass = d / "glass.xml"
+        glass.write_text(SCENE.replace('<bsdf type="diffuse"><rgb name="reflectance" value="0.5"/></bsdf>',
+                                       '<bsdf type="dielectric"/>'))
+        proc = run("recover", glass, "--images", self.views, "-o", d / "c", "--texture-size", 32, "--as-diffuse", "-q")
+        self.assertEqual(proc.returncode, 2, proc.stderr)
+        self.assertIn("transmitting BSDFs cannot be read as diffuse", proc.stderr)
+
     def test_file_matching_no_sensor(self):
         d = self.folder({"cam_a.exr": self.image, "cam_c.exr": self.image})
         proc, _ = self.bake(d)

@@ -20,6 +20,7 @@ struct RecoverOptions {
     std::vector<std::pair<std::string, std::string>> image_overrides;  ///< --image ID=FILE
     std::string out;                                             ///< output folder
     bool force = false;                                          ///< write into an existing, non-empty folder
+    bool as_diffuse = false;                                     ///< opaque non-diffuse BSDFs read as diffuse (warned)
     atlas::AtlasOptions atlas;
     bake::BakeOptions bake;
     solve::SolveOptions solve;

@@ -112,7 +112,12 @@ struct Scene {
     /// Index of the sensor with that id, or that 0-based index written as a number; throws Usage.
     std::size_t find_sensor(const std::string& id_or_index) const;
     /// Throws Input naming the first shape whose BSDF is not diffuse (the method's assumption).
-    void require_diffuse() const;
+    void require_diffuse(const char* hint = nullptr) const;
+    /// Makes every shape whose BSDF reflects without transmitting (conductors, plastics,
+    /// principled, measured, bump and normal maps, blends, two different sides) diffuse (ρ 0.5,
+    /// its sides kept) and returns the ids of the shapes changed; glass, null and masks stay
+    /// (require_diffuse still refuses them).
+    std::vector<std::string> make_opaque_diffuse();
     std::size_t triangle_count() const;
 };
 
