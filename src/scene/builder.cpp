@@ -438,12 +438,19 @@ private:
         if (img.empty() || img.channels() < 1) input_error(r.loc, "texture '{}' is empty", t.filename);
         // Keep RGB only: grey is replicated, alpha dropped (Mitsuba's reflectance ignores alpha).
         image::Image rgb(img.width(), img.height(), 3);
+        std::size_t bad = 0;  // NaN, ±inf or negative texels: 0 here, with a warning
         for (int y = 0; y < img.height(); ++y)
             for (int x = 0; x < img.width(); ++x) {
                 int c = img.channels();
                 Color v = c >= 3 ? Color{img.at(x, y, 0), img.at(x, y, 1), img.at(x, y, 2)} : Color{img.at(x, y, 0)};
+                if (!(std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z) && v.x >= 0 && v.y >= 0 && v.z >= 0)) {
+                    ++bad;
+                    v = Color{0.0f};
+                }
                 rgb.set_rgb(x, y, v);
             }
+        if (bad)
+            log::warn("{}: texture '{}': {} texel(s) NaN, infinite or negative, read as 0", r.loc.str(), t.filename, bad);
         if (!t.raw && info.srgb_encoded) image::srgb_to_linear(rgb);
         t.bitmap = std::make_shared<const image::Image>(std::move(rgb));
         return t;

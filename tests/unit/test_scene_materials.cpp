@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 
 #include "delight/image/image.h"
 #include "delight/scene/scene.h"
@@ -172,4 +174,25 @@ TEST(SceneSensors, FindSensor) {
     }
     EXPECT_THROW(s.find_sensor("2"), Error);
     EXPECT_THROW(s.find_sensor("-1"), Error);
+}
+
+TEST(SceneMaterials, BitmapNaNAndNegativeTexelsReadAsZero) {
+    // A reflectance texture with a NaN texel and a negative one: both 0 (with a warning), so a
+    // truth scene cannot poison the albedo errors of `evaluate`; the other texels unchanged.
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::temp_directory_path() / "delight_test_nan_texture";
+    fs::create_directories(dir);
+    image::Image img(2, 2, 3, 0.25f);
+    img.at(0, 0, 1) = std::nanf("");
+    img.at(1, 1, 2) = -0.5f;
+    image::write(img, (dir / "t.exr").string());
+    std::ofstream(dir / "s.xml") << R"(<scene version="3.0.0"><shape type="rectangle" id="r"><bsdf type="diffuse">
+        <texture type="bitmap" name="reflectance"><string name="filename" value="t.exr"/></texture></bsdf></shape></scene>)";
+    const Scene s = load_scene((dir / "s.xml").string());
+    const Texture& t = s.bsdfs[std::size_t(mesh_by_id(s, "r").bsdf)].reflectance;
+    ASSERT_TRUE(t.bitmap);
+    EXPECT_EQ(t.bitmap->rgb(0, 0), Color{0.0f});
+    EXPECT_EQ(t.bitmap->rgb(1, 1), Color{0.0f});
+    EXPECT_EQ(t.bitmap->rgb(1, 0), Color{0.25f});
+    fs::remove_all(dir);
 }
