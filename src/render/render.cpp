@@ -140,16 +140,16 @@ Color trace_path(const Context& cx, trace::TRay ray, Pcg32& rng, uint64_t& rays)
         if (!unlimited && depth >= cx.max_depth) break;  // no longer path may be counted
         if (!mi.reflectance) break;
 
-        // Shading frame on the side the path arrives from (two-sided), or the front only.
+        // Shading frame on the side the path arrives from (two-sided), or the front only. As in
+        // Mitsuba 3, the sides of a BSDF are those of the shading normal alone (diffuse and
+        // twosided test cos θ in the shading frame); the geometric normal only offsets new rays.
         float cos_wo_s = dot(wo, ns);
         if (mi.twosided && cos_wo_s < 0.0f) {
             ns = -ns;
             ng = -ng;
             cos_wo_s = -cos_wo_s;
-            cos_wo_g = -cos_wo_g;
         }
-        // Both normals must agree that the viewer is in front, or light would leak through.
-        if (!(cos_wo_s > 0.0f) || !(cos_wo_g > 0.0f)) break;
+        if (!(cos_wo_s > 0.0f)) break;
         Color rho = mi.constant ? mi.rho : mi.reflectance->eval(hit.uv);
         if (max_component(rho) <= 0.0f) break;
 
@@ -159,7 +159,7 @@ Color trace_path(const Context& cx, trace::TRay ray, Pcg32& rng, uint64_t& rays)
             LightSample ls = lights.sample(hit.p, u0, u1, u2);
             if (ls.pdf > 0.0f) {
                 float cos_s = dot(ls.wi, ns);
-                if (cos_s > 0.0f && dot(ls.wi, ng) > 0.0f) {
+                if (cos_s > 0.0f) {  // Mitsuba: no test against the geometric normal
                     trace::TRay shadow;
                     shadow.o = trace::Tracer::offset_origin(hit.p, ng, ls.wi);
                     // Stop just short of the light: its own surface must not occlude it.
@@ -181,7 +181,7 @@ Color trace_path(const Context& cx, trace::TRay ray, Pcg32& rng, uint64_t& rays)
         float u1 = rng.next_float(), u2 = rng.next_float();
         Vec3f local = sample_cosine(u1, u2);
         Vec3f wi = normalize(Frame(ns).to_world(local));
-        if (!(local.z > 0.0f) || !(dot(wi, ng) > 0.0f)) break;
+        if (!(local.z > 0.0f)) break;  // below the geometric surface is allowed, as in Mitsuba
         beta *= rho;
         prev_bsdf_pdf = local.z * kInvPiF;
         prev_p = hit.p;

@@ -1,6 +1,7 @@
 // Renderer: determinism, depth conventions, emitter visibility, options, errors.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 
 #include "delight/core/parallel.h"
@@ -154,4 +155,33 @@ TEST(RenderBasic, EmptySceneWithEnvironment) {
         }
     render::RenderResult hidden = render::render_view(sc, tr, 0, {.hide_emitters = true});
     for (float v : hidden.mean.data()) EXPECT_EQ(v, 0.0f);
+}
+
+// Mitsuba 3 decides the sides of a diffuse BSDF by the shading normal alone: a point light below
+// a mesh's geometric plane but above its (interpolated) shading normal's horizon lights it, and
+// the shadow ray leaves from the back. delight required both normals to agree and rendered this
+// quad black. Scene (as XML, rendered with Mitsuba 3.9.1, path, max_depth 2, 4096 spp): an obj
+// quad [-1,1]² at z = 0 with the vertex normal (0.6, 0, 0.8) everywhere, reflectance 0.5, a point
+// light of intensity 400 at (20, 0, -2), an 8 × 8 camera (fov 10°) at (0, 0, 5) looking at the
+// origin, box filter: mean 0.081547, pixels 0.078726 … 0.084444.
+TEST(RenderBasic, ShadingNormalAloneDecidesTheSideAsInMitsuba) {
+    scene::Scene sc;
+    sc.meshes.push_back(make_square_z({0, 0, 0}, 1, true, "quad"));
+    sc.meshes.back().normals.assign(4, Vec3f{0.6f, 0.0f, 0.8f});
+    sc.meshes.back().bsdf = add_diffuse(sc, Color{0.5f});
+    add_point_light(sc, {20, 0, -2}, Color{400.0f});
+    sc.sensors.push_back(make_sensor({0, 0, 5}, {0, 0, 0}, {0, 1, 0}, 10, 8, 8, 256));
+    trace::Tracer tr(sc);
+    render::RenderResult r = render::render_view(sc, tr, 0, {.max_depth = 2, .seed = 1});
+    double sum = 0, lo = 1e9, hi = -1e9;
+    for (int y = 0; y < 8; ++y)
+        for (int x = 0; x < 8; ++x) {
+            const double v = r.mean.at(x, y, 0);
+            sum += v;
+            lo = std::min(lo, v);
+            hi = std::max(hi, v);
+        }
+    EXPECT_NEAR(sum / 64, 0.081547, 0.081547 * 0.005);
+    EXPECT_NEAR(lo, 0.078726, 0.078726 * 0.01);
+    EXPECT_NEAR(hi, 0.084444, 0.084444 * 0.01);
 }
