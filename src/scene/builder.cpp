@@ -653,6 +653,21 @@ private:
             emitter = int(m_scene.emitters.size()) - 1;
         }
         p.check();
+        if (r.type == "rectangle" || r.type == "disk" || r.type == "sphere" || r.type == "cylinder") {
+            // Mitsuba's analytic shapes take their normal from to_world (as a normal), so a
+            // reflection keeps it where it was; delight's tessellation would have its winding
+            // turned over by the reflection: turn it back, so the geometric normal agrees.
+            const Mat4& m = to_world.matrix;
+            const double det = m.m[0][0] * (m.m[1][1] * m.m[2][2] - m.m[1][2] * m.m[2][1]) -
+                               m.m[0][1] * (m.m[1][0] * m.m[2][2] - m.m[1][2] * m.m[2][0]) +
+                               m.m[0][2] * (m.m[1][0] * m.m[2][1] - m.m[1][1] * m.m[2][0]);
+            if (det < 0) {
+                for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
+                // Mitsuba 3's sphere splits to_world into a rotation and a negative radius when it
+                // reflects, and a negative radius turns its normals inwards.
+                if (r.type == "sphere") flip_normals = !flip_normals;
+            }
+        }
         shapes::finish_mesh(mesh, to_world, flip_normals, face_normals, what, r.loc);
         mesh.bsdf = bsdf ? bsdf_index(*bsdf->target) : default_bsdf(emitter >= 0);
         mesh.emitter = emitter;

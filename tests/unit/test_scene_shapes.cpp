@@ -131,6 +131,22 @@ TEST(SceneShapes, SphereUnderNonUniformScaleStaysASphereAsInMitsuba) {
         EXPECT_GT(dot(m.face_normal(t), centroid(m, t) - c), 0.0f) << "triangle " << t;
 }
 
+TEST(SceneShapes, ReflectedAnalyticShapesFaceAsInMitsuba) {
+    // Mitsuba 3.9.1, camera at (5, 0.3, 0.6) beside the sphere under scale(-1, 1, 1), a point light
+    // beside it, one-sided diffuse: black (mean 0; with flip_normals 0.012364, as delight's lit
+    // sphere): a reflecting to_world turns Mitsuba's sphere inside out. delight rendered 0.012373.
+    const Mesh& s = mesh_by_id("mirrored_sphere");
+    const Vec3f c{5, 0, 0};
+    for (std::size_t t = 0; t < s.triangles.size(); t += 97)
+        EXPECT_LT(dot(s.face_normal(t), centroid(s, t) - c), 0.0f) << "triangle " << t;
+    for (std::size_t i = 0; i < s.normals.size(); i += 97) EXPECT_LT(dot(s.normals[i], s.positions[i] - c), 0.0f) << i;
+    // Mitsuba's rectangle under scale(-1, 1, 1) faces +z (emits and reflects towards +z); the
+    // tessellation's winding, turned over by the reflection, must be turned back.
+    const Mesh& r = mesh_by_id("mirrored_rectangle");
+    for (std::size_t t = 0; t < r.triangles.size(); ++t) expect_near3(r.face_normal(t), {0, 0, 1});
+    for (const auto& n : r.normals) expect_near3(n, {0, 0, 1});
+}
+
 TEST(SceneShapes, CylinderAxisRadiusNormalsOutwards) {
     // Mitsuba's cylinder from p0 = (1, 0, 0) to p1 = (1, 0, 2), radius 0.5, then translated by
     // (0, 3, 0): an open tube about x = 1, y = 3, z in [0, 2]; area 2π r h less the polygon's loss.

@@ -35,6 +35,14 @@
             <translate x="1" y="2" z="3"/>
         </transform>
     </shape>
+    <shape type="sphere" id="mirrored_sphere">
+        <!-- A reflection: Mitsuba 3.9.1 renders this sphere's normals inwards (black from outside). -->
+        <transform name="to_world"><scale x="-1" y="1" z="1"/><translate x="5"/></transform>
+    </shape>
+    <shape type="rectangle" id="mirrored_rectangle">
+        <!-- A reflection: Mitsuba's rectangle still faces +z (its normal is to_world's normal of +z). -->
+        <transform name="to_world"><scale x="-1" y="1" z="1"/><translate x="-5"/></transform>
+    </shape>
     <shape type="cylinder" id="cylinder">
         <point name="p0" value="1, 0, 0"/>
         <point name="p1" value="1, 0, 2"/>
