@@ -378,8 +378,16 @@ public:
             } else if (c.tag == "shape") {
                 build_shape(c);
             } else if (c.tag == "emitter") {
-                if (c.type == "area") top_area.push_back(&c);
-                else m_scene.emitters.push_back(build_emitter(c));
+                if (c.type == "area") {
+                    top_area.push_back(&c);
+                } else {
+                    Emitter e = build_emitter(c);
+                    if (e.type == Emitter::Type::Constant)
+                        for (const Emitter& o : m_scene.emitters)
+                            if (o.type == Emitter::Type::Constant)
+                                input_error(c.loc, "only one environment emitter per scene (as Mitsuba); another is at {}", o.loc.str());
+                    m_scene.emitters.push_back(std::move(e));
+                }
             } else if (c.tag == "sensor") {
                 m_scene.sensors.push_back(build_sensor(c));
             } else if (c.tag == "integrator") {

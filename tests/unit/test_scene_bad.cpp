@@ -57,6 +57,8 @@ BAD_CASE(obj_bad_index, 2, 5, "refers to vertex 9, but the file has 3 vertices")
 BAD_CASE(obj_inf_vertex, 2, 5, "line 2: '1e999' is not a finite number")
 // tinyobjloader alone read these as 0 and as the last vertex, silently.
 BAD_CASE(obj_nan_vertex, 2, 5, "nan_vertex.obj': line 3: 'nan' is not a finite number")
+// Mitsuba: "Only one environment emitter can be specified per scene".
+BAD_CASE(two_constant_emitters, 3, 5, "only one environment emitter per scene (as Mitsuba); another is at")
 // Mitsuba serialized meshes (tests/data/make_serialized.py writes the files).
 BAD_CASE(ser_bad_index, 2, 5, "triangle 0 of mesh 0 refers to vertex 9, but it has 4")
 BAD_CASE(ser_truncated, 2, 5, "the file ends inside the triangles (truncated?)")
