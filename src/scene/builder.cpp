@@ -683,7 +683,7 @@ private:
                 if (r.type == "sphere") flip_normals = !flip_normals;
             }
         }
-        shapes::finish_mesh(mesh, to_world, flip_normals, face_normals, what, r.loc);
+        shapes::finish_mesh(mesh, to_world, flip_normals, face_normals, what, r.loc, r.type == "cube");
         mesh.bsdf = bsdf ? bsdf_index(*bsdf->target) : default_bsdf(emitter >= 0);
         mesh.emitter = emitter;
         m_scene.meshes.push_back(std::move(mesh));

@@ -147,6 +147,16 @@ TEST(SceneShapes, ReflectedAnalyticShapesFaceAsInMitsuba) {
     for (const auto& n : r.normals) expect_near3(n, {0, 0, 1});
 }
 
+TEST(SceneShapes, ShearedCubeShadingNormalsAsMitsuba) {
+    // Mitsuba 3.9.1's cube transforms its vertex normals as vectors (its obj, ply, rectangle and
+    // disk as normals): under this non-orthogonal to_world the first face's shading normal is
+    // (0.689, −0.477, −0.546) while its geometric normal is (0.991, 0.134, 0.001).
+    const Mesh& m = mesh_by_id("sheared_cube");
+    const auto& t = m.triangles[0];
+    expect_near3(m.normals[t[0]], {0.689f, -0.477f, -0.546f}, 2e-3f);
+    expect_near3(m.face_normal(0), {0.991f, 0.134f, 0.001f}, 2e-3f);
+}
+
 TEST(SceneShapes, CylinderAxisRadiusNormalsOutwards) {
     // Mitsuba's cylinder from p0 = (1, 0, 0) to p1 = (1, 0, 2), radius 0.5, then translated by
     // (0, 3, 0): an open tube about x = 1, y = 3, z in [0, 2]; area 2π r h less the polygon's loss.

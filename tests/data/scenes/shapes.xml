@@ -43,6 +43,11 @@
         <!-- A reflection: Mitsuba's rectangle still faces +z (its normal is to_world's normal of +z). -->
         <transform name="to_world"><scale x="-1" y="1" z="1"/><translate x="-5"/></transform>
     </shape>
+    <shape type="cube" id="sheared_cube">
+        <!-- A rotation about a non-unit axis: not orthogonal. Mitsuba 3.9.1's cube moves its
+             normals as vectors; its first face's shading normal is (0.689, -0.477, -0.546). -->
+        <transform name="to_world"><rotate x="0.643996747" y="-1.12780936" z="-1.16277701" angle="-129.675853"/></transform>
+    </shape>
     <shape type="cylinder" id="cylinder">
         <point name="p0" value="1, 0, 0"/>
         <point name="p1" value="1, 0, 2"/>
