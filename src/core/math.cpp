@@ -105,6 +105,7 @@ Transform Transform::scale(const Vec3d& s) {
 Transform Transform::rotate(const Vec3d& a, double angle_deg) {
     // As Mitsuba 3 (Dr.Jit's rotate): c·I + (1 − c)·a·aᵀ + s·[a]×, the axis taken as given: a
     // non-unit axis scales as well (MITSUBA.md; `<rotate z="2" angle="90"/>` doubles x and y).
+    // That matrix is not orthogonal then, yet:
     double s = std::sin(deg_to_rad(angle_deg)), c = std::cos(deg_to_rad(angle_deg)), k = 1.0 - c;
     Mat4 m = Mat4::identity();
     m.m[0][0] = a.x * a.x * k + c;
@@ -116,9 +117,11 @@ Transform Transform::rotate(const Vec3d& a, double angle_deg) {
     m.m[2][0] = a.x * a.z * k - a.y * s;
     m.m[2][1] = a.y * a.z * k + a.x * s;
     m.m[2][2] = a.z * a.z * k + c;
-    const double n2 = dot(a, a);
-    if (std::abs(n2 - 1.0) < 1e-12) return {m, m.transpose()};  // a rotation: its inverse is its transpose
-    return Transform(m);
+    // Mitsuba stores the transpose as the inverse whatever the axis, which is the inverse only for
+    // a unit axis; kept so, because Mitsuba moves normals (inverse transpose) and intersects its
+    // analytic shapes (inverse) with that stored inverse (checked on Mitsuba 3.9.1: a cube rotated
+    // about a non-unit axis has shading normals M·n, not M⁻ᵀ·n).
+    return {m, m.transpose()};
 }
 
 Transform Transform::look_at(const Vec3d& origin, const Vec3d& target, const Vec3d& up) {

@@ -669,6 +669,20 @@ private:
         }
         p.check();
         if (r.type == "rectangle" || r.type == "disk" || r.type == "sphere" || r.type == "cylinder") {
+            // Mitsuba intersects its analytic shapes through the stored inverse of to_world. Where
+            // that is not the inverse (a <rotate> about a non-unit axis keeps the transpose), the
+            // shape it draws is the stored inverse's own inverse applied to the unit shape: built
+            // so here. (Measured on Mitsuba 3.9.1: a disk under rotate x=1.6, 177° is hit only
+            // within 0.6 of its centre, while to_world stretches it to 2.46.)
+            const Mat4 prod = to_world.matrix * to_world.inverse_matrix;
+            double off = 0.0;
+            for (int i = 0; i < 4; ++i)
+                for (int j = 0; j < 4; ++j) off = std::max(off, std::abs(prod.m[i][j] - (i == j ? 1.0 : 0.0)));
+            if (off > 1e-6) {
+                bool ok = true;
+                const Mat4 drawn = to_world.inverse_matrix.inverse(&ok);
+                if (ok) to_world = Transform(drawn, to_world.inverse_matrix);
+            }
             // Mitsuba's analytic shapes take their normal from to_world (as a normal), so a
             // reflection keeps it where it was; delight's tessellation would have its winding
             // turned over by the reflection: turn it back, so the geometric normal agrees.
@@ -683,7 +697,7 @@ private:
                 if (r.type == "sphere") flip_normals = !flip_normals;
             }
         }
-        shapes::finish_mesh(mesh, to_world, flip_normals, face_normals, what, r.loc, r.type == "cube");
+        shapes::finish_mesh(mesh, to_world, flip_normals, face_normals, what, r.loc);
         mesh.bsdf = bsdf ? bsdf_index(*bsdf->target) : default_bsdf(emitter >= 0);
         mesh.emitter = emitter;
         m_scene.meshes.push_back(std::move(mesh));

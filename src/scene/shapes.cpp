@@ -145,7 +145,7 @@ void recompute_vertex_normals(Mesh& mesh) {
 }
 
 void finish_mesh(Mesh& mesh, const Transform& to_world, bool flip_normals, bool face_normals,
-                 const std::string& what, const Location& loc, bool normals_as_vectors) {
+                 const std::string& what, const Location& loc) {
     std::size_t nv = mesh.positions.size();
     for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
         for (uint32_t idx : mesh.triangles[t])
@@ -181,7 +181,7 @@ void finish_mesh(Mesh& mesh, const Transform& to_world, bool flip_normals, bool 
         recompute_vertex_normals(mesh);
     } else {
         for (auto& n : mesh.normals) {
-            Vec3f w = normals_as_vectors ? to_world.vector(n) : to_world.normal(n);
+            Vec3f w = to_world.normal(n);
             float len = length(w);
             n = (len > 0 && std::isfinite(len)) ? w / len : Vec3f{1, 0, 0};
         }

@@ -31,12 +31,8 @@ Mesh load_serialized(const std::string& path, int shape_index, bool face_normals
 /// Moves a local-space mesh to world space (points by point(), normals by normal(), renormalised),
 /// applies flip_normals (winding and normals), and computes smooth normals when the mesh has none
 /// and `face_normals` is false. Checks finiteness and index ranges; throws Error(Input) at `loc`.
-/// `normals_as_vectors`: the mesh's normals are moved as directions (M·n), not as normals
-/// (M⁻ᵀ·n): what Mitsuba 3.9's cube does (under shear or a scale after a rotation its shading
-/// normals tilt off its faces; measured: face normal (0.991, 0.134, 0.001), Mitsuba's shading
-/// normal (0.689, −0.477, −0.546)).
 void finish_mesh(Mesh& mesh, const Transform& to_world, bool flip_normals, bool face_normals,
-                 const std::string& what, const Location& loc, bool normals_as_vectors = false);
+                 const std::string& what, const Location& loc);
 
 /// Angle-weighted vertex normals as Mitsuba 3's Mesh::recompute_vertex_normals.
 void recompute_vertex_normals(Mesh& mesh);

@@ -122,13 +122,14 @@ TEST(Transform, RotateAxisIsNotNormalisedAsInMitsuba) {
     const Vec3d q = Transform::rotate({0, 0, 2}, 90).point(Vec3d{1, 1, 0});
     EXPECT_NEAR(q.x, -2, 1e-12);
     EXPECT_NEAR(q.y, 2, 1e-12);
-    const Vec3d back = r.inverse().point(r.point(Vec3d{0.3, -0.2, 0.9}));
-    EXPECT_NEAR(back.x, 0.3, 1e-12);
-    EXPECT_NEAR(back.z, 0.9, 1e-12);
+    // Its inverse as Mitsuba stores it: the transpose (Mitsuba's ScalarTransform4f.rotate([1, 1,
+    // 0], 50).inverse() times the matrix is not the identity either).
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) EXPECT_DOUBLE_EQ(r.inverse_matrix(i, j), r.matrix(j, i));
 }
 
 TEST(Transform, InverseAndNormals) {
-    Transform t = Transform::translate({1, 2, 3}) * Transform::scale({2, 1, 1}) * Transform::rotate({1, 1, 0}, 30);
+    Transform t = Transform::translate({1, 2, 3}) * Transform::scale({2, 1, 1}) * Transform::rotate(normalize(Vec3d{1, 1, 0}), 30);
     Vec3d p{0.3, -0.7, 2.0};
     Vec3d back = t.inverse().point(t.point(p));
     EXPECT_NEAR(back.x, p.x, 1e-12);

@@ -147,10 +147,10 @@ TEST(SceneShapes, ReflectedAnalyticShapesFaceAsInMitsuba) {
     for (const auto& n : r.normals) expect_near3(n, {0, 0, 1});
 }
 
-TEST(SceneShapes, ShearedCubeShadingNormalsAsMitsuba) {
-    // Mitsuba 3.9.1's cube transforms its vertex normals as vectors (its obj, ply, rectangle and
-    // disk as normals): under this non-orthogonal to_world the first face's shading normal is
-    // (0.689, −0.477, −0.546) while its geometric normal is (0.991, 0.134, 0.001).
+TEST(SceneShapes, NonUnitRotateMovesNormalsAsMitsuba) {
+    // A rotation about a non-unit axis keeps Mitsuba's stored inverse (the transpose), through
+    // which Mitsuba 3.9.1 moves normals: the first face's shading normal is (0.689, −0.477,
+    // −0.546) while its geometric normal is (0.991, 0.134, 0.001).
     const Mesh& m = mesh_by_id("sheared_cube");
     const auto& t = m.triangles[0];
     expect_near3(m.normals[t[0]], {0.689f, -0.477f, -0.546f}, 2e-3f);

@@ -127,7 +127,8 @@ struct Transform {
     static Transform translate(const Vec3d& t);
     static Transform scale(const Vec3d& s);
     /// Rotation by `angle_deg` degrees about `axis`, right-handed; as in Mitsuba the axis is not
-    /// normalised (a non-unit axis also scales).
+    /// normalised (a non-unit axis also scales) and the stored inverse is the transpose (the
+    /// true inverse only for a unit axis, as Mitsuba stores it).
     static Transform rotate(const Vec3d& axis, double angle_deg);
     /// Mitsuba's look_at: columns [left, up, dir, origin] of the camera-to-world matrix.
     static Transform look_at(const Vec3d& origin, const Vec3d& target, const Vec3d& up);

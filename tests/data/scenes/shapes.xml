@@ -44,8 +44,8 @@
         <transform name="to_world"><scale x="-1" y="1" z="1"/><translate x="-5"/></transform>
     </shape>
     <shape type="cube" id="sheared_cube">
-        <!-- A rotation about a non-unit axis: not orthogonal. Mitsuba 3.9.1's cube moves its
-             normals as vectors; its first face's shading normal is (0.689, -0.477, -0.546). -->
+        <!-- A rotation about a non-unit axis: not orthogonal, and Mitsuba keeps its transpose as its
+             inverse; Mitsuba 3.9.1's shading normal of the first face is (0.689, -0.477, -0.546). -->
         <transform name="to_world"><rotate x="0.643996747" y="-1.12780936" z="-1.16277701" angle="-129.675853"/></transform>
     </shape>
     <shape type="cylinder" id="cylinder">
