@@ -669,16 +669,17 @@ private:
         }
         p.check();
         if (r.type == "rectangle" || r.type == "disk" || r.type == "sphere" || r.type == "cylinder") {
-            // Mitsuba intersects its analytic shapes through the stored inverse of to_world. Where
-            // that is not the inverse (a <rotate> about a non-unit axis keeps the transpose), the
-            // shape it draws is the stored inverse's own inverse applied to the unit shape: built
-            // so here. (Measured on Mitsuba 3.9.1: a disk under rotate x=1.6, 177° is hit only
-            // within 0.6 of its centre, while to_world stretches it to 2.46.)
+            // Mitsuba intersects its disk and cylinder through the stored inverse of to_world (its
+            // rectangle and sphere through the matrix). Where that is not the inverse (a <rotate>
+            // about a non-unit axis keeps the transpose), the disk or cylinder it draws is the
+            // stored inverse's own inverse applied to the unit shape: built so here. (Measured on
+            // Mitsuba 3.9.1 with rays at points of either geometry: a disk under rotate x=1.6,
+            // 177° is hit only within 0.6 of its centre, while to_world stretches it to 2.46.)
             const Mat4 prod = to_world.matrix * to_world.inverse_matrix;
             double off = 0.0;
             for (int i = 0; i < 4; ++i)
                 for (int j = 0; j < 4; ++j) off = std::max(off, std::abs(prod.m[i][j] - (i == j ? 1.0 : 0.0)));
-            if (off > 1e-6) {
+            if (off > 1e-6 && (r.type == "disk" || r.type == "cylinder")) {
                 bool ok = true;
                 const Mat4 drawn = to_world.inverse_matrix.inverse(&ok);
                 if (ok) to_world = Transform(drawn, to_world.inverse_matrix);
