@@ -157,6 +157,16 @@ TEST(SceneShapes, NonUnitRotateMovesNormalsAsMitsuba) {
     expect_near3(m.face_normal(0), {0.991f, 0.134f, 0.001f}, 2e-3f);
 }
 
+TEST(SceneShapes, DiskUnderNonUnitRotateIsWhereMitsubaHitsIt) {
+    // Mitsuba intersects a disk through to_world's stored inverse; under a rotate about a
+    // non-unit axis that is the transpose, and rays hit it for |x| ≤ 0.2428 only (probed on
+    // Mitsuba 3.9.1: hit at x = 0.23, miss at 0.26), not out to to_world's 4.118.
+    const Mesh& m = mesh_by_id("skewed_disk");
+    float xmax = 0.0f;
+    for (const Vec3f& p : m.positions) xmax = std::max(xmax, std::abs(p.x));
+    EXPECT_NEAR(xmax, 0.242827f, 1e-5f);
+}
+
 TEST(SceneShapes, CylinderAxisRadiusNormalsOutwards) {
     // Mitsuba's cylinder from p0 = (1, 0, 0) to p1 = (1, 0, 2), radius 0.5, then translated by
     // (0, 3, 0): an open tube about x = 1, y = 3, z in [0, 2]; area 2π r h less the polygon's loss.

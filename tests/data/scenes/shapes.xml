@@ -48,6 +48,11 @@
              inverse; Mitsuba 3.9.1's shading normal of the first face is (0.689, -0.477, -0.546). -->
         <transform name="to_world"><rotate x="0.643996747" y="-1.12780936" z="-1.16277701" angle="-129.675853"/></transform>
     </shape>
+    <shape type="disk" id="skewed_disk">
+        <!-- Mitsuba 3.9.1 hits this disk along x only within 0.2428 of its centre (its stored
+             inverse is the transpose), though to_world maps x to 4.118. -->
+        <transform name="to_world"><rotate x="1.6" angle="177.219684"/></transform>
+    </shape>
     <shape type="cylinder" id="cylinder">
         <point name="p0" value="1, 0, 0"/>
         <point name="p1" value="1, 0, 2"/>
