@@ -12,6 +12,10 @@ geometry: scenes of random shapes (rectangle, cube, disk, sphere, cylinder, obj,
   axes given as value= or x/y/z, matrix, lookat), flip_normals; per shape, the surface area from
   `delight info` against Mitsuba's shape.surface_area(). Tolerance: 2e-5 relative for exact
   shapes (info prints 6 significant digits), 1e-3 for the tessellated sphere/disk/cylinder.
+  Expected differences: a disk or cylinder under a rotate about a non-unit axis (Mitsuba's
+  surface_area() uses to_world's matrix, its intersection the stored inverse, which delight
+  follows: the `images` mode agrees there), and a cylinder under non-uniform scale (Mitsuba's
+  area formula 2π·|M·x|·|M·z| is not the drawn shape's).
 images: 2-4 shapes with diffuse / twosided BSDFs, area / point / spot / constant emitters, a
   perspective sensor with random fov / fov_axis / focal_length, lookat or matrix to_world,
   non-square film, crop, principal point offsets, near_clip and a box filter. Mitsuba (path,
