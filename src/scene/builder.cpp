@@ -549,45 +549,6 @@ private:
     }
 
     // --- shapes -------------------------------------------------------------------------------
-    /// Mitsuba's sphere keeps a centre and a radius: the radius is the length to_world gives the
-    /// x axis (checked against Mitsuba 3's bounding boxes under rotations and non-uniform
-    /// scales), shear and non-uniform scale are dropped with a warning, and the orientation is
-    /// kept (the rotation of the polar decomposition, by Newton's iteration Q ← (Q + Q⁻ᵀ) / 2).
-    static Transform sphere_transform(const Transform& m, const Location& loc) {
-        Vec3d col[3];
-        for (int j = 0; j < 3; ++j) col[j] = {m.matrix.m[0][j], m.matrix.m[1][j], m.matrix.m[2][j]};
-        const double radius = length(col[0]), tol = 1e-6 * radius;
-        if (!(radius > 0) || !std::isfinite(radius)) return m;  // finish_mesh reports it
-        if (std::abs(length(col[1]) - radius) <= tol && std::abs(length(col[2]) - radius) <= tol &&
-            std::abs(dot(col[0], col[1])) <= tol * radius && std::abs(dot(col[0], col[2])) <= tol * radius &&
-            std::abs(dot(col[1], col[2])) <= tol * radius)
-            return m;  // a rotation times a uniform scale
-        log::warn("{}: sphere: 'to_world' has shear or non-uniform scale; as Mitsuba, it stays a sphere of radius {:g}",
-                  loc.str(), radius);
-        Mat4 q = Mat4::identity();
-        for (int i = 0; i < 3; ++i)
-            for (int j = 0; j < 3; ++j) q.m[i][j] = m.matrix.m[i][j];
-        for (int it = 0; it < 64; ++it) {
-            bool ok = true;
-            const Mat4 inv_t = q.inverse(&ok).transpose();
-            if (!ok) return m;  // singular: finish_mesh reports it
-            double change = 0.0;
-            for (int i = 0; i < 3; ++i)
-                for (int j = 0; j < 3; ++j) {
-                    const double v = 0.5 * (q.m[i][j] + inv_t.m[i][j]);
-                    change = std::max(change, std::abs(v - q.m[i][j]));
-                    q.m[i][j] = v;
-                }
-            if (change < 1e-13) break;
-        }
-        Mat4 out = Mat4::identity();
-        for (int i = 0; i < 3; ++i) {
-            for (int j = 0; j < 3; ++j) out.m[i][j] = q.m[i][j] * radius;
-            out.m[i][3] = m.matrix.m[i][3];  // the centre
-        }
-        return Transform(out);
-    }
-
     void build_shape(const Record& r) {
         std::size_t index = m_scene.meshes.size();
         Props p(r, m_doc, describe(r));
@@ -626,7 +587,6 @@ private:
             double radius = p.get_float("radius", 1.0);
             if (!(radius > 0)) input_error(p.find("radius")->site->loc, "sphere radius must be positive");
             to_world = to_world * Transform::translate(center) * Transform::scale(Vec3d{radius});
-            to_world = sphere_transform(to_world, r.loc);
             mesh = shapes::make_sphere(m_opt.sphere_segments);
         } else if (r.type == "cylinder") {
             // As Mitsuba: to_world · translate(p0) · frame(p1 − p0) · scale(radius, radius, |p1 − p0|).
@@ -668,36 +628,8 @@ private:
             emitter = int(m_scene.emitters.size()) - 1;
         }
         p.check();
-        if (r.type == "rectangle" || r.type == "disk" || r.type == "sphere" || r.type == "cylinder") {
-            // Mitsuba intersects its disk and cylinder through the stored inverse of to_world (its
-            // rectangle and sphere through the matrix). Where that is not the inverse (a <rotate>
-            // about a non-unit axis keeps the transpose), the disk or cylinder it draws is the
-            // stored inverse's own inverse applied to the unit shape: built so here. (Measured on
-            // Mitsuba 3.9.1 with rays at points of either geometry: a disk under rotate x=1.6,
-            // 177° is hit only within 0.6 of its centre, while to_world stretches it to 2.46.)
-            const Mat4 prod = to_world.matrix * to_world.inverse_matrix;
-            double off = 0.0;
-            for (int i = 0; i < 4; ++i)
-                for (int j = 0; j < 4; ++j) off = std::max(off, std::abs(prod.m[i][j] - (i == j ? 1.0 : 0.0)));
-            if (off > 1e-6 && (r.type == "disk" || r.type == "cylinder")) {
-                bool ok = true;
-                const Mat4 drawn = to_world.inverse_matrix.inverse(&ok);
-                if (ok) to_world = Transform(drawn, to_world.inverse_matrix);
-            }
-            // Mitsuba's analytic shapes take their normal from to_world (as a normal), so a
-            // reflection keeps it where it was; delight's tessellation would have its winding
-            // turned over by the reflection: turn it back, so the geometric normal agrees.
-            const Mat4& m = to_world.matrix;
-            const double det = m.m[0][0] * (m.m[1][1] * m.m[2][2] - m.m[1][2] * m.m[2][1]) -
-                               m.m[0][1] * (m.m[1][0] * m.m[2][2] - m.m[1][2] * m.m[2][0]) +
-                               m.m[0][2] * (m.m[1][0] * m.m[2][1] - m.m[1][1] * m.m[2][0]);
-            if (det < 0) {
-                for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
-                // Mitsuba 3's sphere splits to_world into a rotation and a negative radius when it
-                // reflects, and a negative radius turns its normals inwards.
-                if (r.type == "sphere") flip_normals = !flip_normals;
-            }
-        }
+        if (r.type == "rectangle" || r.type == "disk" || r.type == "sphere" || r.type == "cylinder")
+            shapes::place_analytic(r.type, to_world, mesh, flip_normals, r.loc);
         shapes::finish_mesh(mesh, to_world, flip_normals, face_normals, what, r.loc);
         mesh.bsdf = bsdf ? bsdf_index(*bsdf->target) : default_bsdf(emitter >= 0);
         mesh.emitter = emitter;

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "delight/core/log.h"
+
 namespace delight::scene::shapes {
 
 namespace {
@@ -141,6 +143,77 @@ void recompute_vertex_normals(Mesh& mesh) {
     for (std::size_t i = 0; i < acc.size(); ++i) {
         double len = length(acc[i]);
         mesh.normals[i] = len > 0 ? Vec3f(acc[i] / len) : Vec3f{1, 0, 0};
+    }
+}
+
+namespace {
+
+/// Mitsuba's sphere keeps a centre and a radius: the radius is the length to_world gives the
+/// x axis (checked against Mitsuba 3's bounding boxes under rotations and non-uniform
+/// scales), shear and non-uniform scale are dropped with a warning, and the orientation is
+/// kept (the rotation of the polar decomposition, by Newton's iteration Q ← (Q + Q⁻ᵀ) / 2).
+Transform sphere_transform(const Transform& m, const Location& loc) {
+    Vec3d col[3];
+    for (int j = 0; j < 3; ++j) col[j] = {m.matrix.m[0][j], m.matrix.m[1][j], m.matrix.m[2][j]};
+    const double radius = length(col[0]), tol = 1e-6 * radius;
+    if (!(radius > 0) || !std::isfinite(radius)) return m;  // finish_mesh reports it
+    if (std::abs(length(col[1]) - radius) <= tol && std::abs(length(col[2]) - radius) <= tol &&
+        std::abs(dot(col[0], col[1])) <= tol * radius && std::abs(dot(col[0], col[2])) <= tol * radius &&
+        std::abs(dot(col[1], col[2])) <= tol * radius)
+        return m;  // a rotation times a uniform scale
+    log::warn("{}: sphere: 'to_world' has shear or non-uniform scale; as Mitsuba, it stays a sphere of radius {:g}",
+              loc.str(), radius);
+    Mat4 q = Mat4::identity();
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) q.m[i][j] = m.matrix.m[i][j];
+    for (int it = 0; it < 64; ++it) {
+        bool ok = true;
+        const Mat4 inv_t = q.inverse(&ok).transpose();
+        if (!ok) return m;  // singular: finish_mesh reports it
+        double change = 0.0;
+        for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j) {
+                const double v = 0.5 * (q.m[i][j] + inv_t.m[i][j]);
+                change = std::max(change, std::abs(v - q.m[i][j]));
+                q.m[i][j] = v;
+            }
+        if (change < 1e-13) break;
+    }
+    Mat4 out = Mat4::identity();
+    for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) out.m[i][j] = q.m[i][j] * radius;
+        out.m[i][3] = m.matrix.m[i][3];  // the centre
+    }
+    return Transform(out);
+}
+
+}  // namespace
+
+void place_analytic(const std::string& type, Transform& to_world, Mesh& mesh, bool& flip_normals, const Location& loc) {
+    if (type == "sphere") to_world = sphere_transform(to_world, loc);
+    // Mitsuba intersects its disk and cylinder through the stored inverse of to_world (its
+    // rectangle and sphere through the matrix). Where that is not the inverse (a <rotate> about a
+    // non-unit axis keeps the transpose), the disk or cylinder it draws is the stored inverse's
+    // own inverse applied to the unit shape: built so here. (Measured on Mitsuba 3.9.1 with rays
+    // at points of either geometry: a disk under rotate x=1.6, 177° is hit only within 0.6 of its
+    // centre, while to_world stretches it to 2.46.)
+    if (type == "disk" || type == "cylinder") {
+        const Mat4 prod = to_world.matrix * to_world.inverse_matrix;
+        double off = 0.0;
+        for (int i = 0; i < 4; ++i)
+            for (int j = 0; j < 4; ++j) off = std::max(off, std::abs(prod.m[i][j] - (i == j ? 1.0 : 0.0)));
+        bool ok = true;
+        const Mat4 drawn = off > 1e-6 ? to_world.inverse_matrix.inverse(&ok) : Mat4{};
+        if (off > 1e-6 && ok) to_world = Transform(drawn, to_world.inverse_matrix);
+    }
+    // Mitsuba's analytic shapes take their normal from to_world (as a normal), so a reflection
+    // keeps it where it was; the tessellation would have its winding turned over by the
+    // reflection: turn it back, so the geometric normal agrees.
+    if (to_world.matrix.det3() < 0) {
+        for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
+        // Mitsuba 3's sphere splits to_world into a rotation and a negative radius when it
+        // reflects, and a negative radius turns its normals inwards.
+        if (type == "sphere") flip_normals = !flip_normals;
     }
 }
 

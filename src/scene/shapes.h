@@ -28,6 +28,12 @@ Mesh load_ply(const std::string& path, bool flip_tex_coords, bool face_normals, 
 /// dropped when `face_normals` (the file's own face-normal flag is ignored, as Mitsuba 3 does).
 Mesh load_serialized(const std::string& path, int shape_index, bool face_normals, const Location& loc);
 
+/// Mitsuba's own reading of an analytic shape's to_world (rectangle, disk, sphere, cylinder),
+/// applied before finish_mesh: a sphere stays a sphere (radius |to_world·x|, warned under shear or
+/// non-uniform scale), a disk or cylinder is drawn through to_world's stored inverse, and a
+/// reflecting to_world keeps Mitsuba's normal (the winding turned back; a sphere's normals inwards).
+void place_analytic(const std::string& type, Transform& to_world, Mesh& mesh, bool& flip_normals, const Location& loc);
+
 /// Moves a local-space mesh to world space (points by point(), normals by normal(), renormalised),
 /// applies flip_normals (winding and normals), and computes smooth normals when the mesh has none
 /// and `face_normals` is false. Checks finiteness and index ranges; throws Error(Input) at `loc`.
