@@ -224,7 +224,9 @@ void add_job_options(CLI::App* cmd, JobArgs& a, bool solving) {
     cmd->add_option("--median-filter", o.bake.median_radius, "The paper's median filter radius on shapes next to emitters (0: off)");
     cmd->add_option("--hole-fill", a.hole_fill, "Texels no camera saw: inpaint or none (default inpaint)");
     if (!solving) return;
-    cmd->add_option("--solver", a.solver, "gather (one pass, default), fixed-point or paper");
+    cmd->add_option("--solver", a.solver, "gather (default), fixed-point or paper");
+    cmd->add_flag("!--one-pass", o.solve.model_unseen,
+                  "gather: one pass, the radiance of surfaces no camera saw inpainted (default: modelled, in a second pass)");
     cmd->add_option("--iterations", o.solve.iterations, "paper / fixed-point: most iterations (default 5)");
     cmd->add_option("--tolerance", o.solve.tolerance, "Stop below this (paper: max relative L error; fixed-point: albedo change)");
     a.photons_option = cmd->add_option("--photons", a.photons, "Light paths per light-tracing pass (default 1e8)");

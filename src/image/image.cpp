@@ -25,7 +25,7 @@ Image read(const std::string& path, ImageInfo* info) {
     if (!in) throw Error(ErrorKind::IO, Location{path}, "cannot read image: " + OIIO::geterror());
     const OIIO::ImageSpec& spec = in->spec();
     if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
-        throw Error(ErrorKind::IO, Location{path}, "image has no pixels");
+        throw Error(ErrorKind::Input, Location{path}, "image has no pixels");
     // Pixels stored for part of the picture only, or shifted (an EXR data window unlike its display
     // window): read as they are, they would sit at the wrong pixels.
     if (spec.x != 0 || spec.y != 0 || spec.full_x != 0 || spec.full_y != 0 || spec.full_width != spec.width ||
@@ -56,7 +56,8 @@ Image read(const std::string& path, ImageInfo* info) {
     }
     if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.data().data())) {
         const std::string why = in->geterror();
-        throw Error(ErrorKind::IO, Location{path}, "cannot decode image: " + (why.empty() ? std::string("truncated or corrupt pixel data") : why));
+        // The file opened and its header was read: what follows is bad input, not a failing disk.
+        throw Error(ErrorKind::Input, Location{path}, "cannot decode image: " + (why.empty() ? std::string("truncated or corrupt pixel data") : why));
     }
     if (info) {
         info->bits = int(spec.format.size() * 8);

@@ -48,12 +48,12 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
     const uint32_t max_per = uint32_t(std::max<int64_t>(1, (int64_t(o.max_samples) + R - 1) / R));
     const uint32_t min_per = uint32_t(std::clamp<int64_t>((int64_t(o.min_samples) + R - 1) / R, 1, max_per));
 
-    // A texel's point, normals, frame, the one ray origin its samples share, and its point sets
-    // (keyed by shape and texel) for the lights and the environment.
+    // A texel's point, normals, frame, the ray origins its samples share (on either side of the
+    // surface), and its point sets (keyed by shape and texel) for the lights and the environment.
     struct Texel {
         Vec3f p, ns, ng;
         Frame frame;
-        Vec3f origin;
+        Vec3f origin, origin_below;
         detail::ReplicatePoints seq_light, seq_env;
         Texel(const Sobol3& sobol, uint64_t seed, uint64_t key, bool lights, bool env)
             : seq_light(sobol, seed, key * 2 + 0, lights), seq_env(sobol, seed, key * 2 + 1, env) {}
@@ -65,6 +65,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
         t.ng = mesh.face_normal(std::size_t(texels.triangle[i]));
         t.frame = Frame(t.ns);
         t.origin = trace::Tracer::offset_origin(t.p, t.ng, t.ng);
+        t.origin_below = trace::Tracer::offset_origin(t.p, t.ng, -t.ng);
         return t;
     };
     // Sums over a texel's samples, per replicate (slot R: the pilot's own sequence): of f·V (the
@@ -74,8 +75,10 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
         std::array<Vec3d, R + 1> fv{}, g{}, gv{};
     };
     // Traces points [j0, j1) of every replicate of texel tx, and first (with_pilot) the pilot's
-    // kPilot points (replicate R), as one Embree stream written in place (every ray leaves p on
-    // the side of ng, so they share an origin; the stream without Embree's "coherent" flag:
+    // kPilot points (replicate R), as one Embree stream written in place (rays leave p on the
+    // side of ng their direction is on, so they share one of two origins; as in Mitsuba 3 the
+    // side of the surface a direction counts on is that of the shading normal alone, and a
+    // direction below the geometric plane leaves through the surface; the stream without Embree's "coherent" flag:
     // faster on cbox, 15.7 vs 14.6 Mrays/s, and on a 250k-triangle terrain, 10.6 vs 7.6,
     // `bench_irradiance`), and adds the samples into `sums`. Samples are made eight at a time
     // (the eight replicates of one point index, or the pilot's eight points) and stay in their
@@ -108,6 +111,13 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
             scr_env[0] = Sobol3::join(seq_env.pack(0, 1, 2, 3), seq_env.pack(4, 5, 6, 7));
             scr_env[1] = Sobol3::join(seq_env.pack(R, R, R, R), seq_env.pack(R, R, R, R));
         }
+        // Lanes of the group just pushed (at ray index base) whose direction is below the
+        // geometric plane leave from the other side.
+        auto below_from = [&](std::size_t base, v8i below) {
+            if (!any(below)) return;
+            for (int l = 0; l < 8; ++l)
+                if (below[l]) batch.set_origin(base + std::size_t(l), tx.origin_below);
+        };
         // One group: lane l is point idx[l] of the slot's lane l.
         auto group = [&](v8u idx, int slot) {
             if (has_lights) {
@@ -123,11 +133,13 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                 lights.sample8(local, u[0], u[1], u[2], ls);
                 const v8f cos_s = tx.ns.x * ls.wx + tx.ns.y * ls.wy + tx.ns.z * ls.wz;
                 const v8f cos_g = tx.ng.x * ls.wx + tx.ng.y * ls.wy + tx.ng.z * ls.wz;
-                const v8i ok = (ls.pdf > 0.0f) & (cos_s > 0.0f) & (cos_g > 0.0f);
+                const v8i ok = (ls.pdf > 0.0f) & (cos_s > 0.0f);
                 if (any(ok)) {
                     const v8f tmax = select(ls.delta, ls.dist * (1.0f - 1e-5f), ls.dist * (1.0f - 1e-4f));
                     const v8f w = cos_s / select(ok, ls.pdf, v8f{} + 1.0f);
+                    const std::size_t base = batch.size();
                     batch.push8(tx.origin, ls.wx, ls.wy, ls.wz, tmax, ok);
+                    below_from(base, ok & (cos_g <= 0.0f));
                     rays += std::size_t(count(ok));
                     // Unused lanes weigh exactly 0 (whatever their other fields hold).
                     groups.push_back({select(ok, ls.vr * w, v8f{}), select(ok, ls.vg * w, v8f{}), select(ok, ls.vb * w, v8f{}),
@@ -141,13 +153,14 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                 const Frame& fr = tx.frame;
                 const v8f dx = fr.s.x * lx + fr.t.x * ly + fr.n.x * lz, dy = fr.s.y * lx + fr.t.y * ly + fr.n.y * lz,
                           dz = fr.s.z * lx + fr.t.z * ly + fr.n.z * lz;
-                const v8i above = dx * tx.ng.x + dy * tx.ng.y + dz * tx.ng.z > 0.0f;
-                if (any(above)) {
-                    batch.push8(tx.origin, dx, dy, dz, v8f{} + INFINITY, above);
-                    rays += std::size_t(count(above));
-                    const v8f pi_env = select(above, v8f{} + 1.0f, v8f{}) * float(kPi);
-                    groups.push_back({pi_env * env.x, pi_env * env.y, pi_env * env.z, v8i{} - 1, slot});
-                }
+                // Every direction counts (above the shading plane by construction).
+                const v8i live = lz >= 0.0f;
+                const std::size_t base = batch.size();
+                batch.push8(tx.origin, dx, dy, dz, v8f{} + INFINITY, live);
+                below_from(base, live & (dx * tx.ng.x + dy * tx.ng.y + dz * tx.ng.z <= 0.0f));
+                rays += std::size_t(count(live));
+                const v8f pi_env = select(live, v8f{} + 1.0f, v8f{}) * float(kPi);
+                groups.push_back({pi_env * env.x, pi_env * env.y, pi_env * env.z, v8i{} - 1, slot});
             }
         };
         if (with_pilot) group(v8u{0, 1, 2, 3, 4, 5, 6, 7}, 1);
@@ -196,8 +209,8 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
         // of g. Fully lit: β = 1 and every sample is worth A exactly; in full shadow β = 0;
         // penumbrae keep their noise.
         Vec3d A{0, 0, 0};
-        if (has_lights) A += Vec3d(lights.unoccluded(local, tx.ns, tx.ng));
-        if (has_env) A += Vec3d(env) * (kPi * 0.5 * (1.0 + std::clamp(double(dot(tx.ns, tx.ng)), -1.0, 1.0)));
+        if (has_lights) A += Vec3d(lights.unoccluded(local, tx.ns));
+        if (has_env) A += Vec3d(env) * kPi;
         Pilot& pl = pilot[i];
         // Every light integrated in closed form and none of it above the texel's hemispheres
         // (facing away from the lights, or behind them): every sample would be worth 0.

@@ -78,25 +78,19 @@ struct SphericalSetup {
 };
 
 /// ∫ max(0, ns·ω) dω over the directions ω from the origin towards triangle v (relative
-/// positions) that also have ng·ω > 0: the triangle clipped by the two planes through the origin
-/// (Sutherland–Hodgman; at most 5 vertices), then Lambert's formula for the clipped polygon,
+/// positions): the triangle clipped by the plane through the origin normal to ns
+/// (Sutherland–Hodgman; at most 4 vertices), then Lambert's formula for the clipped polygon,
 /// ½ |Σ_edges θ_e ns·ĉ_e| with θ_e the angle an edge subtends and ĉ_e its edge-plane normal.
-double clipped_projected_solid_angle(const Vec3d (&v)[3], const Vec3d& ns, const Vec3d& ng) {
-    Vec3d poly[5], next[5];
-    int n = 3;
-    for (int i = 0; i < 3; ++i) poly[i] = v[i];
-    for (const Vec3d* plane : {&ns, &ng}) {
-        int m = 0;
-        for (int i = 0; i < n; ++i) {
-            const Vec3d &a = poly[i], &b = poly[(i + 1) % n];
-            double da = dot(a, *plane), db = dot(b, *plane);
-            if (da >= 0.0) next[m++] = a;
-            if ((da >= 0.0) != (db >= 0.0) && m < 5) next[m++] = a + (b - a) * (da / (da - db));
-        }
-        n = m;
-        if (n < 3) return 0.0;
-        for (int i = 0; i < n; ++i) poly[i] = next[i];
+double clipped_projected_solid_angle(const Vec3d (&v)[3], const Vec3d& ns) {
+    Vec3d poly[4];
+    int n = 0;
+    for (int i = 0; i < 3; ++i) {
+        const Vec3d &a = v[i], &b = v[(i + 1) % 3];
+        double da = dot(a, ns), db = dot(b, ns);
+        if (da >= 0.0) poly[n++] = a;
+        if ((da >= 0.0) != (db >= 0.0) && n < 4) poly[n++] = a + (b - a) * (da / (da - db));
     }
+    if (n < 3) return 0.0;
     double sum = 0.0;
     for (int i = 0; i < n; ++i) {
         const Vec3d &a = poly[i], &b = poly[(i + 1) % n];
@@ -168,6 +162,18 @@ EmitterSampler::EmitterSampler(const scene::Scene& scene) : m_mesh_light(scene.m
             m_has_environment = true;
         }
     }
+    m_lanes.resize(m_lights.size());
+    for (std::size_t k = 0; k < m_lights.size(); ++k) {
+        const Light& l = m_lights[k];
+        if (l.type != Type::Area || l.count > kSmallLight) continue;
+        auto& v = m_lanes[k];
+        v = {};
+        for (uint32_t t = 0; t < l.count; ++t) {
+            const Triangle& tr = m_triangles[l.first + t];
+            const Vec3f f[4] = {tr.p0, tr.e1, tr.e2, tr.n};
+            for (int j = 0; j < 4; ++j) v[std::size_t(3 * j)][t] = f[j].x, v[std::size_t(3 * j + 1)][t] = f[j].y, v[std::size_t(3 * j + 2)][t] = f[j].z;
+        }
+    }
     m_select_pdf = m_lights.empty() ? 0.0f : 1.0f / float(m_lights.size());
     for (const Light& l : m_lights)
         if (l.type == Type::Area && l.count > kAnalyticTriangles) m_all_analytic = false;
@@ -227,6 +233,14 @@ void EmitterSampler::prepare_light(std::size_t k, Local& local) const {
         if (local.omega[e] > 0.0) by_area = 0;
     }
     local.by_area[k] = by_area;
+    auto& lanes = local.lanes[k];
+    lanes = {};
+    for (uint32_t j = 0; j < light.count; ++j) {
+        const std::size_t e = light.local + j;
+        lanes[0][j] = j ? local.cum[e - 1] : 0.0f;
+        lanes[1][j] = local.inv_select[e];
+        lanes[2][j] = local.pdf[e];
+    }
 }
 
 void EmitterSampler::size_local(Local& local) const {
@@ -235,6 +249,7 @@ void EmitterSampler::size_local(Local& local) const {
     for (auto* v : {&local.weight, &local.omega}) v->resize(m_local_triangles);
     for (auto* v : {&local.cum, &local.inv_select, &local.pdf}) v->resize(m_local_triangles);
     local.sph.resize(m_local_triangles);
+    local.lanes.resize(m_lights.size());
 }
 
 void EmitterSampler::prepare(const Vec3f& p, Local& local) const {
@@ -412,6 +427,16 @@ void EmitterSampler::sample_lanes(const Local& local, typename simd::Lanes<N>::f
     vi tri = vi{} + 0;
     for (uint32_t t = 0; t + 1 < light.count; ++t) tri -= (vf{} + cum[t]) <= u1;  // the first cum > u1
     vf lo{}, isel{}, pe{}, p0x{}, p0y{}, p0z{}, e1x{}, e1y{}, e1z{}, e2x{}, e2y{}, e2z{}, nx{}, ny{}, nz{};
+    if constexpr (N == 8) {
+        // Each field picked lane by lane from the light's tables (triangle t in lane t).
+        const auto& tl = m_lanes[k];
+        const auto& ll = local.lanes[k];
+        lo = permute(ll[0], tri), isel = permute(ll[1], tri), pe = permute(ll[2], tri);
+        p0x = permute(tl[0], tri), p0y = permute(tl[1], tri), p0z = permute(tl[2], tri);
+        e1x = permute(tl[3], tri), e1y = permute(tl[4], tri), e1z = permute(tl[5], tri);
+        e2x = permute(tl[6], tri), e2y = permute(tl[7], tri), e2z = permute(tl[8], tri);
+        nx = permute(tl[9], tri), ny = permute(tl[10], tri), nz = permute(tl[11], tri);
+    } else
     for (uint32_t t = 0; t < light.count; ++t) {
         const vi m = tri == int(t);
         if (!any(m)) continue;
@@ -440,9 +465,9 @@ void EmitterSampler::sample_lanes(const Local& local, typename simd::Lanes<N>::f
     out.analytic = vi{} + (light.count <= kAnalyticTriangles ? -1 : 0);
 }
 
-Color EmitterSampler::unoccluded(const Local& local, const Vec3f& ns, const Vec3f& ng) const {
+Color EmitterSampler::unoccluded(const Local& local, const Vec3f& ns) const {
     Vec3d sum{0.0, 0.0, 0.0};
-    const Vec3d P(local.p), Ns(ns), Ng(ng);
+    const Vec3d P(local.p), Ns(ns);
     for (std::size_t k = 0; k < m_lights.size(); ++k) {
         const Light& light = m_lights[k];
         if (light.type == scene::Emitter::Type::Area) {
@@ -453,15 +478,15 @@ Color EmitterSampler::unoccluded(const Local& local, const Vec3f& ns, const Vec3
                 const Vec3d a = Vec3d(t.p0) - P;
                 if (!(dot(a, Vec3d(t.n)) < 0.0)) continue;  // p behind: the triangle emits away
                 const Vec3d v[3] = {a, a + Vec3d(t.e1), a + Vec3d(t.e2)};
-                total += clipped_projected_solid_angle(v, Ns, Ng);
+                total += clipped_projected_solid_angle(v, Ns);
             }
             sum += Vec3d(light.radiance) * total;
             continue;
         }
         // Point and spot: exactly what a sample of this light is worth (sample's own arithmetic).
         LightSample s = sample(local, (float(k) + 0.5f) / float(m_lights.size()), 0.5f, 0.5f);
-        float cos_s = dot(ns, s.wi), cos_g = dot(ng, s.wi);
-        if (s.pdf > 0.0f && cos_s > 0.0f && cos_g > 0.0f) sum += Vec3d(s.value) * double(cos_s);
+        const float cos_s = dot(ns, s.wi);
+        if (s.pdf > 0.0f && cos_s > 0.0f) sum += Vec3d(s.value) * double(cos_s);
     }
     return Color(sum);
 }

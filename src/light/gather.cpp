@@ -110,12 +110,13 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
         const Frame frame(ns);
         const uint64_t key = (uint64_t(shape) << 40) ^ uint64_t(i) ^ 0x9e3779b97f4a7c15ULL;
         const detail::ReplicatePoints seq(sobol, o.seed, key);
-        // Every ray leaves on the side of ng, so all share one offset origin.
-        const Vec3f origin = trace::Tracer::offset_origin(p, ng, ng);
+        // Rays leave on the side of ng their direction is on: one of two offset origins. As in
+        // Mitsuba 3, every direction above the shading plane counts, those below the geometric
+        // plane leaving through the surface.
+        const Vec3f origin = trace::Tracer::offset_origin(p, ng, ng), origin_below = trace::Tracer::offset_origin(p, ng, -ng);
         // All of the texel's rays first, written straight into Embree's records, then one
         // Embree stream for them (cheaper per ray than one call each), then their radiance.
-        // Ray k is replicate k mod R: the eight replicates of one point made together, every
-        // lane pushed (lanes below the surface as inactive rays: no light from there).
+        // Ray k is replicate k mod R: the eight replicates of one point made together.
         thread_local trace::RayBatch batch(true);
         batch.clear();
         static_assert(R == 8, "one group of eight lanes a point");
@@ -128,9 +129,14 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
             const v8f dx = frame.s.x * lx + frame.t.x * ly + frame.n.x * lz;
             const v8f dy = frame.s.y * lx + frame.t.y * ly + frame.n.y * lz;
             const v8f dz = frame.s.z * lx + frame.t.z * ly + frame.n.z * lz;
-            const v8i above = dx * ng.x + dy * ng.y + dz * ng.z > 0.0f;
-            batch.push8(origin, dx, dy, dz, v8f{} + INFINITY, above);
-            rays += uint64_t(count(above));
+            const v8i live = lz >= 0.0f;  // every lane (above the shading plane by construction)
+            const std::size_t base = batch.size();
+            batch.push8(origin, dx, dy, dz, v8f{} + INFINITY, live);
+            const v8i below = live & (dx * ng.x + dy * ng.y + dz * ng.z <= 0.0f);
+            if (any(below))
+                for (int l = 0; l < 8; ++l)
+                    if (below[l]) batch.set_origin(base + std::size_t(l), origin_below);
+            rays += uint64_t(count(live));
         }
         tracer.intersect(batch);
         // The hits' radiance lookups in two passes: where each reads (four hits at a time;

@@ -229,7 +229,7 @@ std::vector<float> smoothing_gain(const atlas::TexelMap& texels, float sigma_tex
 }
 
 image::Image smooth_on_surface(const image::Image& in, const atlas::TexelMap& texels, float sigma_texels,
-                               const std::vector<float>* max_sigma) {
+                               const std::vector<float>* max_sigma, bool signed_values) {
     const float h = texel_world_size(texels);
     if (!kernel(h, sigma_texels).valid) return in;
     image::Image out = in;
@@ -243,7 +243,8 @@ image::Image smooth_on_surface(const image::Image& in, const atlas::TexelMap& te
             Sums sums;
             neighbour_sums(texels, soa, i, k, true, sums);
             double r[3];
-            // A linear fit may extrapolate below zero next to a steep drop: irradiance is not negative.
+            // A linear fit may extrapolate below zero next to a steep drop: irradiance is not
+            // negative (a signed correction may be).
             if (local_fit(sums.m, r)) {
                 const float* v = sums.v;
                 // Σ l_j v_j = v_i Σ l_j + Σ l_j (v_j − v_i), Σ l_j = r · (m0, m1, m2) (1 but for rounding).
@@ -251,7 +252,7 @@ image::Image smooth_on_surface(const image::Image& in, const atlas::TexelMap& te
                 const int x = int(i % std::size_t(n)), y = int(i / std::size_t(n));
                 Vec3d sum = Vec3d(in.rgb(x, y)) * sum_l + Vec3d(v[0], v[1], v[2]) * r[0] + Vec3d(v[3], v[4], v[5]) * r[1] +
                             Vec3d(v[6], v[7], v[8]) * r[2];
-                out.set_rgb(x, y, vmax(Color(sum), Color{0.0f}));
+                out.set_rgb(x, y, signed_values ? Color(sum) : vmax(Color(sum), Color{0.0f}));
             }
         }
     });

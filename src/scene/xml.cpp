@@ -159,25 +159,33 @@ private:
         return Location{ctx.path, l, c};
     }
 
-    /// Replaces every `$name` by its parameter; an unknown name is an error.
+    /// Replaces every `$name` by its parameter, as Mitsuba 3 does: at each '$' the longest
+    /// parameter name that follows it ("$xy" with only x defined reads x, then "y"); a '$' that
+    /// no parameter follows is an error ("$", "${x}", "$1" included), as in Mitsuba.
     std::string substitute(const std::string& value, const Location& loc) const {
         if (value.find('$') == std::string::npos) return value;
         std::string out;
         for (std::size_t i = 0; i < value.size(); ++i) {
-            if (value[i] != '$' || i + 1 >= value.size() || !is_ident_start(value[i + 1])) {
+            if (value[i] != '$') {
                 out += value[i];
                 continue;
             }
-            std::size_t j = i + 1;
-            while (j < value.size() && is_ident_char(value[j])) ++j;
-            std::string key = value.substr(i + 1, j - i - 1);
-            auto it = m_params.find(key);
-            if (it == m_params.end())
+            const std::string* best = nullptr;
+            const std::string* best_value = nullptr;
+            for (const auto& [key, v] : m_params)
+                if ((!best || key.size() > best->size()) && value.compare(i + 1, key.size(), key) == 0) best = &key, best_value = &v;
+            if (!best) {
+                std::size_t j = i + 1;
+                while (j < value.size() && is_ident_char(value[j])) ++j;
+                const std::string key = value.substr(i + 1, j - i - 1);
+                if (key.empty())
+                    input_error(loc, "'$' not followed by a parameter name in \"{}\" (Mitsuba substitutes $name only)", value);
                 input_error(loc, "undefined parameter '${}' (declare it with <default name=\"{}\" value=\"...\"/> or pass -D {}=...)",
                             key, key, key);
-            out += it->second;
-            m_used.insert(key);
-            i = j - 1;
+            }
+            out += *best_value;
+            m_used.insert(*best);
+            i += best->size();
         }
         return out;
     }

@@ -186,7 +186,7 @@ light::RadianceField field_of(const std::vector<ShapeData>& shapes, const std::v
 }
 
 uint64_t gather_all(const scene::Scene& scene, const trace::Tracer& tracer, std::vector<ShapeData>& shapes,
-                    const light::RadianceField& field, const SolveOptions& o, int round) {
+                    const light::RadianceField& field, const SolveOptions& o, int round, bool add = false) {
     uint64_t rays = 0;
     for (auto& s : shapes) {
         if (!s.solved) continue;
@@ -210,7 +210,11 @@ uint64_t gather_all(const scene::Scene& scene, const trace::Tracer& tracer, std:
         // E_i bends where other surfaces are close: there the kernel narrows to a share κ of the
         // harmonic mean distance R to the gather's hits.
         for (float& r : reach) r *= float(o.smoothing_reach);
-        s.indirect = light::smooth_on_surface(raw, s.texels, sigma, &reach);
+        image::Image smooth = light::smooth_on_surface(raw, s.texels, sigma, &reach, add);
+        if (add && s.indirect.width() == smooth.width() && s.indirect.height() == smooth.height())
+            for (std::size_t i = 0; i < smooth.data().size(); ++i) s.indirect.data()[i] = std::max(0.0f, s.indirect.data()[i] + smooth.data()[i]);
+        else
+            s.indirect = std::move(smooth);
         rays += st.rays;
         log::debug("gather {}: {} texels, {:.0f} rays/texel, {} capped, {:.2f} s", scene.meshes[s.shape].id, st.texels,
                    st.texels ? double(st.rays) / double(st.texels) : 0.0, st.capped, st.seconds);
@@ -326,18 +330,63 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
         for (auto& s : shapes) maps.push_back(&s.observed.radiance);
         IterationStats it;
         it.rays = gather_all(scene, tracer, shapes, field_of(shapes, maps, scene.meshes.size()), o, 0);
-        ErrorFigures ef;
-        for (auto& s : shapes) {
-            if (!s.solved) continue;
-            albedo_from(s, o.albedo_max);
-            ErrorFigures e = error_map(s, nullptr);
-            ef.mean = std::max(ef.mean, e.mean);
-            ef.max = std::max(ef.max, e.max);
-        }
-        it.mean_rel_error = ef.mean;
-        it.max_rel_error = ef.max;
+        // E_i as gathered (albedo_from raises it where ρ would pass albedo_max): the second pass adds to it.
+        std::vector<image::Image> gathered;
+        for (auto& s : shapes) gathered.push_back(s.solved ? s.indirect : image::Image());
+        auto finish = [&](IterationStats& stats) {
+            ErrorFigures ef;
+            for (auto& s : shapes) {
+                if (!s.solved) continue;
+                albedo_from(s, o.albedo_max);
+                ErrorFigures e = error_map(s, nullptr);
+                ef.mean = std::max(ef.mean, e.mean);
+                ef.max = std::max(ef.max, e.max);
+            }
+            stats.mean_rel_error = ef.mean;
+            stats.max_rel_error = ef.max;
+        };
+        finish(it);
         it.seconds = since(t0);
         emit(it);
+        // Second pass: the unseen texels' modelled radiance minus the inpainted one (zero where
+        // a camera saw; emitters keep theirs: what they emit is known, not modelled).
+        if (o.model_unseen) {
+            auto t1 = Clock::now();
+            std::vector<image::Image> deltas(shapes.size());
+            std::vector<const image::Image*> dmaps(shapes.size(), nullptr);
+            double unseen = 0.0, seen = 0.0;  // Σ |ΔL| over unseen texels, Σ L over seen ones (luminance)
+            for (std::size_t j = 0; j < shapes.size(); ++j) {
+                ShapeData& s = shapes[j];
+                if (!s.solved || scene.meshes[s.shape].emitter >= 0) continue;
+                deltas[j] = model_radiance(s);
+                auto& d = deltas[j].data();
+                const auto& l = s.observed.radiance.data();
+                for (std::size_t i = 0; i < d.size(); ++i) d[i] -= l[i];
+                for (std::size_t i = 0; i < s.observed.state.size(); ++i) {
+                    if (!on_surface(s, i)) continue;
+                    const int x = int(i % std::size_t(s.texels.size)), y = int(i / std::size_t(s.texels.size));
+                    if (observed(s, i)) seen += double(image::luminance(s.observed.radiance.rgb(x, y)));
+                    else unseen += std::abs(double(image::luminance(deltas[j].rgb(x, y))));
+                }
+                dmaps[j] = &deltas[j];
+            }
+            if (unseen > 0.0) {
+                for (std::size_t j = 0; j < shapes.size(); ++j)
+                    if (shapes[j].solved) shapes[j].indirect = gathered[j];
+                IterationStats it2;
+                it2.iteration = 1;
+                it2.rays = gather_all(scene, tracer, shapes, field_of(shapes, dmaps, scene.meshes.size()), o, 1, true);
+                std::vector<image::Image> before;
+                for (auto& s : shapes) before.push_back(s.solved ? s.albedo : image::Image());
+                finish(it2);
+                it2.rho_change = albedo_change(before, shapes);
+                it2.seconds = since(t1);
+                log::info("unseen surfaces: modelled radiance differs from the inpainted by {:.2f} % of the seen radiance "
+                          "(per texel, summed); second gather {:.2f} s, albedo change {:.5f}",
+                          seen > 0.0 ? 100.0 * unseen / seen : 0.0, it2.seconds, it2.rho_change);
+                emit(it2);
+            }
+        }
     } else {
         // First guess (METHOD steps 6-7), then iterations.
         first_guess(shapes, o.first_guess_share);

@@ -62,3 +62,31 @@ TEST(ImageRead, XyzChannelsAreRefusedNotReadAsRgb) {
     }
     std::remove(path.c_str());
 }
+
+TEST(ImageRead, TruncatedPixelDataIsBadInput) {
+    // The header reads, the pixels stop short: an input error (exit 2) naming the file, not an
+    // I/O failure (exit 3). EXR, PNG and Radiance HDR cut to 60 % of their bytes.
+    for (const char* ext : {".exr", ".png", ".hdr"}) {
+        const std::string path = ::testing::TempDir() + std::string("cut") + ext;
+        OIIO::ImageSpec spec(64, 64, 3, std::string(ext) == ".png" ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
+        std::vector<float> px(64 * 64 * 3);
+        for (std::size_t i = 0; i < px.size(); ++i) px[i] = float((i * 7919) % 251) / 251.0f;  // not compressible to nothing
+        auto out = OIIO::ImageOutput::create(path);
+        ASSERT_TRUE(out && out->open(path, spec) && out->write_image(OIIO::TypeDesc::FLOAT, px.data()) && out->close());
+        std::FILE* f = std::fopen(path.c_str(), "rb");
+        std::vector<char> bytes(1 << 20);
+        bytes.resize(std::fread(bytes.data(), 1, bytes.size(), f));
+        std::fclose(f);
+        f = std::fopen(path.c_str(), "wb");
+        std::fwrite(bytes.data(), 1, bytes.size() * 6 / 10, f);
+        std::fclose(f);
+        try {
+            (void)image::read(path);
+            ADD_FAILURE() << ext << ": read without an error";
+        } catch (const Error& e) {
+            EXPECT_EQ(e.kind(), ErrorKind::Input) << e.what();
+            EXPECT_EQ(e.location().file, path);
+        }
+        std::remove(path.c_str());
+    }
+}

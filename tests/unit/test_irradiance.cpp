@@ -153,9 +153,8 @@ TEST(Irradiance, PointLightInsideAClosedBox) {
 namespace {
 
 /// Monte Carlo mean (and its standard error) of what direct.cpp adds per light sample without
-/// occlusion: value · cos_s / pdf where ns·wi > 0 and ng·wi > 0.
-std::pair<double, double> sampled_unoccluded(const light::EmitterSampler& lights, const Vec3f& p, const Vec3f& ns,
-                                             const Vec3f& ng, int n) {
+/// occlusion: value · cos_s / pdf where ns·wi > 0 (the geometric normal does not clip, as in Mitsuba).
+std::pair<double, double> sampled_unoccluded(const light::EmitterSampler& lights, const Vec3f& p, const Vec3f& ns, int n) {
     light::EmitterSampler::Local local;
     lights.prepare(p, local);
     Pcg32 rng(12345);
@@ -164,8 +163,8 @@ std::pair<double, double> sampled_unoccluded(const light::EmitterSampler& lights
         float u0 = rng.next_float(), u1 = rng.next_float(), u2 = rng.next_float();
         light::LightSample s = lights.sample(local, u0, u1, u2);
         double v = 0;
-        float cs = dot(ns, s.wi), cg = dot(ng, s.wi);
-        if (s.pdf > 0 && cs > 0 && cg > 0) v = double(s.value.x) * cs / s.pdf;
+        const float cs = dot(ns, s.wi);
+        if (s.pdf > 0 && cs > 0) v = double(s.value.x) * cs / s.pdf;
         sum += v;
         sum2 += v * v;
     }
@@ -200,8 +199,8 @@ TEST(Irradiance, UnoccludedIsTheIntegralTheSamplesEstimate) {
     for (const Case& c : cases) {
         light::EmitterSampler::Local local;
         lights.prepare(c.p, local);
-        double a = lights.unoccluded(local, c.ns, c.ng).x;
-        auto [m, se] = sampled_unoccluded(lights, c.p, c.ns, c.ng, 400000);
+        double a = lights.unoccluded(local, c.ns).x;
+        auto [m, se] = sampled_unoccluded(lights, c.p, c.ns, 400000);
         EXPECT_NEAR(a, m, 4.0 * se + 1e-6 * std::abs(a)) << c.p.x << " " << c.p.y << " " << c.p.z << " (se " << se << ")";
         EXPECT_GE(a, 0.0);
     }
@@ -453,4 +452,83 @@ TEST(Irradiance, DirectIsUnbiasedThroughAGrille) {
     const double ratio = sum / seeds;
     std::printf("grille E_d: mean ratio %.4f over %d texels × %d seeds\n", ratio, n, seeds);
     EXPECT_NEAR(ratio, 1.0, 0.02);
+}
+
+// As in Mitsuba 3 (and delight's renderer), a direction counts where the shading normal faces
+// it, whatever the geometric normal: on a plane whose shading normals lean 45° towards +x, light
+// from below the plane but above the shading plane reaches it (the ray leaves through the open
+// plane), and the gather sees what lies below. The old estimators clipped by both hemispheres:
+// the point light gave 0, the environment π(1 + cos 45°)/2 = 2.68 instead of π, the gather 0.
+TEST(Irradiance, ShadingNormalAloneDecidesTheSideAsInMitsuba) {
+    const Vec3f ns = normalize(Vec3f{1, 0, 1});
+    auto lean = [&](scene::Scene& sc) { sc.meshes[0].normals.assign(sc.meshes[0].positions.size(), ns); };
+    auto inside = [](const Plane& p, std::size_t i) { return p.tm.kind[i] == atlas::TexelKind::Inside; };
+    {
+        // A point light below the plane, off to +x: E = I·(ns·d)/r² where ns·d > 0.
+        const Vec3f lp{2.0f, 0.0f, -0.4f};
+        Plane p = plane_with([&](scene::Scene& sc) {
+            lean(sc);
+            add_point_light(sc, Vec3d(lp), Color{3.0f});
+        });
+        p.tm = atlas::build_texel_map(p.sc.meshes[0], p.at, 2);
+        trace::Tracer tr(p.sc);
+        light::EmitterSampler lights(p.sc);
+        const image::Image e = light::direct_irradiance(p.sc, tr, lights, 0, p.tm, light::SamplingOptions{});
+        int checked = 0;
+        for (std::size_t i = 0; i < p.tm.kind.size(); ++i) {
+            if (!inside(p, i)) continue;
+            const Vec3f d = lp - p.tm.position[i];
+            const float r2 = dot(d, d), c = dot(p.tm.normal[i], d) / std::sqrt(r2);
+            const float expected = c > 0.0f ? 3.0f * c / r2 : 0.0f;
+            ASSERT_NEAR(e.at(int(i % 32), int(i / 32), 0), expected, 1e-4f * expected + 1e-7f) << p.tm.position[i].x;
+            checked += expected > 0.0f;
+        }
+        EXPECT_GT(checked, 500);
+    }
+    {
+        // A uniform environment: the whole shading hemisphere, π.
+        Plane p = plane_with([&](scene::Scene& sc) {
+            lean(sc);
+            scene::Emitter env;
+            env.type = scene::Emitter::Type::Constant;
+            env.radiance = Color{1.0f};
+            sc.emitters.push_back(env);
+        });
+        p.tm = atlas::build_texel_map(p.sc.meshes[0], p.at, 2);
+        trace::Tracer tr(p.sc);
+        light::EmitterSampler lights(p.sc);
+        const image::Image e = light::direct_irradiance(p.sc, tr, lights, 0, p.tm, light::SamplingOptions{});
+        double sum = 0;
+        int n = 0;
+        for (std::size_t i = 0; i < p.tm.kind.size(); ++i)
+            if (inside(p, i)) sum += e.at(int(i % 32), int(i / 32), 0), ++n;
+        ASSERT_GT(n, 500);
+        EXPECT_NEAR(sum / n, kPi, 1e-3 * kPi);
+    }
+    {
+        // A wide patch below the plane, facing up, of radiance 1: the gather sees it over the
+        // directions below the plane and above the shading plane, π(1 − cos 45°)/2 = 0.460.
+        Plane p = plane_with([&](scene::Scene& sc) {
+            lean(sc);
+            sc.meshes.push_back(make_square_z({0, 0, -0.5f}, 200.0f, true, "below"));
+            sc.meshes.back().bsdf = add_diffuse(sc, Color{0.5f});
+        });
+        p.tm = atlas::build_texel_map(p.sc.meshes[0], p.at, 2);
+        trace::Tracer tr(p.sc);
+        atlas::Atlas below_atlas = atlas::build_atlas(p.sc.meshes[1], 8, atlas::AtlasOptions{});
+        image::Image below_radiance(8, 8, 3);
+        for (float& v : below_radiance.data()) v = 1.0f;
+        light::RadianceField field;
+        field.radiance = {nullptr, &below_radiance};
+        field.atlases = {&p.at, &below_atlas};
+        light::SamplingOptions so;
+        so.min_samples = so.max_samples = 256;
+        const image::Image e = light::gather_indirect(p.sc, tr, field, 0, p.tm, so);
+        double sum = 0;
+        int n = 0;
+        for (std::size_t i = 0; i < p.tm.kind.size(); ++i)
+            if (inside(p, i)) sum += e.at(int(i % 32), int(i / 32), 0), ++n;
+        ASSERT_GT(n, 500);
+        EXPECT_NEAR(sum / n, kPi * (1.0 - std::sqrt(0.5)) / 2.0, 0.01);
+    }
 }

@@ -77,7 +77,7 @@ BAD_CASE(ply_comment_end_header, 2, 5, "element 'face' record 1: a list of '2000
 BAD_CASE(ply_end_header_suffix, 2, 5, "the PLY header has no end_header line")
 BAD_CASE(obj_far_vertex, 2, 5, "beyond ±1e9")
 BAD_CASE(ply_bad_index, 2, 5, "refers to vertex 7")
-BAD_CASE(undefined_parameter, 5, 13, "undefined parameter '$sppp'")
+BAD_CASE(undefined_parameter, 5, 13, "undefined parameter '$count'")
 BAD_CASE(unsupported_emitter, 2, 5, "unsupported emitter type 'envmap'")
 BAD_CASE(missing_include, 3, 5, "included file not found")
 BAD_CASE(include_cycle, 2, 5, "includes itself")

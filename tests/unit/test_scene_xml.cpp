@@ -1,6 +1,9 @@
 // XML layer: transform order, <default> / -D, <include>, <path>, ids and refs.
 #include <gtest/gtest.h>
+#include <filesystem>
+#include <fstream>
 
+#include "delight/core/error.h"
 #include "delight/scene/scene.h"
 
 using namespace delight;
@@ -139,4 +142,30 @@ TEST(SceneXml, VersionBelowTwoRenamesCamelCaseAsMitsuba) {
     const Mesh& m = mesh_by_id(s, "floor");
     EXPECT_NEAR(m.area(), 16.0, 1e-9);
     expect_near3(m.face_normal(0), {0, 0, -1});  // flipNormals
+}
+
+// Mitsuba 3.9.1's substitution, probed with mitsuba.load_string: at each '$' the longest
+// parameter name that follows ("$xy" with only x is x then "y"; "$xyz" with x and xyz is xyz);
+// a '$' no parameter follows is an error ("$", "${x}", "$1", "a$").
+TEST(SceneXml, ParametersAreSubstitutedAsMitsuba) {
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / "delight_test_dollar";
+    std::filesystem::create_directories(dir);
+    auto load_id = [&](const std::string& id) {
+        const std::filesystem::path f = dir / "scene.xml";
+        std::ofstream(f) << "<scene version=\"3.0.0\"><default name=\"x\" value=\"1\"/><default name=\"xyz\" value=\"Q\"/>"
+                            "<shape type=\"sphere\" id=\"" << id << "\"/></scene>\n";
+        return load_scene(f.string()).meshes.at(0).id;
+    };
+    EXPECT_EQ(load_id("$xy"), "1y");
+    EXPECT_EQ(load_id("$xyz"), "Q");
+    EXPECT_EQ(load_id("$x$x.5"), "11.5");
+    for (const char* bad : {"$", "${x}", "$1", "a$", "$_a"}) {
+        try {
+            load_id(bad);
+            ADD_FAILURE() << bad << " loaded";
+        } catch (const Error& e) {
+            EXPECT_NE(std::string(e.what()).find("scene.xml:1:"), std::string::npos) << e.what();
+        }
+    }
+    std::filesystem::remove_all(dir);
 }

@@ -171,3 +171,37 @@ TEST(Sobol, CosineMapFourAtOnceEqualsOneByOne) {
         }
     }
 }
+
+// The byte-shuffle bit reversal and the sign-bit masks (where the build has them) equal the
+// generic lane-by-lane definitions.
+TEST(Simd, ReverseBitsAndMasksEqualTheGenericDefinitions) {
+    using namespace simd;
+    uint32_t x = 0x9e3779b9u;
+    auto next = [&] { x ^= x << 13; x ^= x >> 17; x ^= x << 5; return x; };
+    auto reverse1 = [](uint32_t v) {
+        uint32_t r = 0;
+        for (int b = 0; b < 32; ++b) r |= ((v >> b) & 1u) << (31 - b);
+        return r;
+    };
+    for (int k = 0; k < 1000; ++k) {
+        v8u a8;
+        v4u a4;
+        for (int l = 0; l < 8; ++l) a8[l] = k == 0 ? (l == 0 ? 0u : l == 1 ? ~0u : 1u << l) : next();
+        for (int l = 0; l < 4; ++l) a4[l] = a8[l];
+        const v8u r8 = reverse_bits(a8);
+        const v4u r4 = reverse_bits(a4);
+        for (int l = 0; l < 8; ++l) ASSERT_EQ(r8[l], reverse1(a8[l])) << std::hex << a8[l];
+        for (int l = 0; l < 4; ++l) ASSERT_EQ(r4[l], reverse1(a4[l])) << std::hex << a4[l];
+        // Masks from comparisons: −1 or 0 per lane.
+        const v8i m8 = reinterpret_cast<v8i>(a8 & 1u) != 0;
+        const v4i m4 = reinterpret_cast<v4i>(a4 & 1u) != 0;
+        int n8 = 0, n4 = 0;
+        for (int l = 0; l < 8; ++l) n8 += m8[l] ? 1 : 0;
+        for (int l = 0; l < 4; ++l) n4 += m4[l] ? 1 : 0;
+        ASSERT_EQ(count(m8), n8);
+        ASSERT_EQ(count(m4), n4);
+        ASSERT_EQ(any(m8), n8 > 0);
+        ASSERT_EQ(any(m4), n4 > 0);
+        ASSERT_EQ(all(m4), n4 == 4);
+    }
+}

@@ -74,9 +74,40 @@ struct Errors {
     double mean_abs = 0, bias = 0;  // relative, luminance-weighted per channel average
 };
 
-/// Recovers with `options` and measures the albedo of observed texels against the truth.
-Errors recover_and_measure(solve::SolveOptions options, solve::SolveReport* report = nullptr) {
-    const BoxCase& bc = box_case();
+/// A sphere resting on a floor, lit from above by a point light and seen by four cameras from
+/// above: no camera sees the sphere's underside, which lights the floor around its foot.
+const BoxCase& sphere_on_floor_case() {
+    static std::unique_ptr<BoxCase> c = [] {
+        auto bc = std::make_unique<BoxCase>();
+        scene::Scene& sc = bc->scene;
+        sc.meshes.push_back(make_square_z({0, 0, 0}, 1.5f, true, "floor"));
+        sc.meshes.push_back(make_sphere({0, 0, 0.5f}, 0.5f, 16, "sphere"));
+        sc.meshes[0].bsdf = add_diffuse(sc, Color{0.5f, 0.5f, 0.5f});
+        sc.meshes[1].bsdf = add_diffuse(sc, Color{0.7f, 0.6f, 0.5f});
+        add_point_light(sc, {0.9, 0.4, 2.2}, Color{8.0f});
+        for (int k = 0; k < 4; ++k) {
+            const double ph = 2.0 * kPi * (k + 0.5) / 4.0;
+            sc.sensors.push_back(make_sensor({2.6 * std::cos(ph), 2.6 * std::sin(ph), 1.8}, {0, 0, 0.3}, {0, 0, 1}, 50, 96, 96, 256));
+        }
+        trace::Tracer tr(sc);
+        for (std::size_t s = 0; s < sc.sensors.size(); ++s) {
+            render::RenderResult r = render::render_view(sc, tr, s, {.max_depth = -1, .seed = 5});
+            bake::Capture cap;
+            cap.sensor = s;
+            cap.name = std::to_string(s);
+            cap.image = r.mean;
+            cap.valid.assign(std::size_t(r.mean.width()) * r.mean.height(), 1);
+            bc->captures.push_back(std::move(cap));
+        }
+        return bc;
+    }();
+    return *c;
+}
+
+/// Recovers the case with `options` and measures the albedo of observed texels (of shape `only`,
+/// or all) against the truth.
+Errors recover_and_measure(solve::SolveOptions options, solve::SolveReport* report = nullptr, const BoxCase& bc = box_case(),
+                           int only = -1, int texture = 32) {
     const scene::Scene& sc = bc.scene;
     trace::Tracer tr(sc);
     std::vector<bake::PixelOwners> owners;
@@ -85,7 +116,7 @@ Errors recover_and_measure(solve::SolveOptions options, solve::SolveReport* repo
     for (std::size_t i = 0; i < sc.meshes.size(); ++i) {
         solve::ShapeData sd;
         sd.shape = i;
-        sd.atlas = atlas::build_atlas(sc.meshes[i], 32, atlas::AtlasOptions{});
+        sd.atlas = atlas::build_atlas(sc.meshes[i], texture, atlas::AtlasOptions{});
         sd.texels = atlas::build_texel_map(sc.meshes[i], sd.atlas, 2);
         sd.observed = bake::bake_radiance(sc, tr, i, sd.atlas, sd.texels, bc.captures, owners, bake::BakeOptions{});
         bake::fill_holes(sd.observed, sd.texels, bake::BakeOptions{}, false, 2);
@@ -101,6 +132,7 @@ Errors recover_and_measure(solve::SolveOptions options, solve::SolveReport* repo
     double sum_abs = 0, sum_signed = 0;
     std::size_t n = 0;
     for (const auto& sd : shapes) {
+        if (only >= 0 && sd.shape != std::size_t(only)) continue;
         const scene::Mesh& m = sc.meshes[sd.shape];
         const scene::Texture& truth = sc.bsdfs[std::size_t(m.bsdf)].reflectance;
         for (std::size_t i = 0; i < sd.observed.state.size(); ++i) {
@@ -111,7 +143,7 @@ Errors recover_and_measure(solve::SolveOptions options, solve::SolveReport* repo
             // Skip texels within a texel of a checker edge: the pixel there sees both squares.
             Vec2f fu{uv.x * 4 - std::floor(uv.x * 4), uv.y * 4 - std::floor(uv.y * 4)};
             if (truth.is_bitmap && (std::min(fu.x, 1 - fu.x) < 0.05f || std::min(fu.y, 1 - fu.y) < 0.05f)) continue;
-            Color rho = truth.eval(uv), got = sd.albedo.rgb(int(i % 32), int(i / 32));
+            Color rho = truth.eval(uv), got = sd.albedo.rgb(int(i % std::size_t(texture)), int(i / std::size_t(texture)));
             for (int c = 0; c < 3; ++c) {
                 sum_abs += std::abs(got[c] - rho[c]) / rho[c];
                 sum_signed += (got[c] - rho[c]) / rho[c];
@@ -125,14 +157,42 @@ Errors recover_and_measure(solve::SolveOptions options, solve::SolveReport* repo
 
 }  // namespace
 
-TEST(Solve, GatherRecoversKnownAlbedoInOnePass) {
+TEST(Solve, GatherRecoversKnownAlbedo) {
+    // One pass (--one-pass), and the default: a second pass for what no camera saw (here the
+    // walls' texels behind the corner views' blind spots).
+    for (bool model_unseen : {false, true}) {
+        solve::SolveOptions o;
+        o.solver = solve::Solver::Gather;
+        o.model_unseen = model_unseen;
+        solve::SolveReport rep;
+        Errors e = recover_and_measure(o, &rep);
+        EXPECT_EQ(rep.iterations.size(), model_unseen ? 2u : 1u);
+        EXPECT_LT(std::abs(e.bias), 0.005) << "mean abs " << e.mean_abs;
+        EXPECT_LT(e.mean_abs, 0.02);
+    }
+}
+
+TEST(Solve, GatherModelsTheRadianceOfWhatNoCameraSaw) {
+    // The sphere's underside, unseen, was read with the radiance inpainted from its lit sides:
+    // the floor around the sphere's foot, lit by it, came out too dark. The second pass models
+    // that radiance as ρ/π (E_d + E_i) instead.
+    const BoxCase& c = sphere_on_floor_case();
     solve::SolveOptions o;
     o.solver = solve::Solver::Gather;
-    solve::SolveReport rep;
-    Errors e = recover_and_measure(o, &rep);
-    EXPECT_EQ(rep.iterations.size(), 1u);
-    EXPECT_LT(std::abs(e.bias), 0.005) << "mean abs " << e.mean_abs;
-    EXPECT_LT(e.mean_abs, 0.02);
+    o.model_unseen = false;
+    const Errors one = recover_and_measure(o, nullptr, c, 0, 64);
+    o.model_unseen = true;
+    const Errors two = recover_and_measure(o, nullptr, c, 0, 64);
+    fprintf(stderr, "floor: one pass bias %+.4f mean %.4f; two passes bias %+.4f mean %.4f\n", one.bias, one.mean_abs, two.bias, two.mean_abs);
+    // Measured (64² textures, 96² views): one pass bias −6.6 %, mean |error| 12.2 % (−81 % on the
+    // texels at the foot, −46 % within 0.5 of it); two passes +3.5 %, 6.7 %. The residual is the
+    // model's, not the pass's: the fixed-point solver iterated to convergence gives +3.1 %, 5.9 %
+    // with the same profile (+4 % out to 1.25 from the foot), not understood yet; on Mitsuba's
+    // renders of a like scene (a coarse sphere on a floor, 128²–256² textures) both agree with
+    // the truth to 0.6 %.
+    EXPECT_LT(one.bias, -0.04);
+    EXPECT_LT(std::abs(two.bias), 0.6 * std::abs(one.bias));
+    EXPECT_LT(two.mean_abs, 0.7 * one.mean_abs);
 }
 
 TEST(Solve, FixedPointConverges) {

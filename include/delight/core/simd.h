@@ -12,6 +12,9 @@
 #include <immintrin.h>
 #elif defined(__SSE2__)
 #include <emmintrin.h>
+#if defined(__SSSE3__)
+#include <tmmintrin.h>
+#endif
 #elif defined(__ARM_NEON) && defined(__aarch64__)
 #include <arm_neon.h>
 #endif
@@ -40,8 +43,20 @@ inline v4f min(v4f a, v4f b) { return select(a < b, a, b); }
 inline v4f max(v4f a, v4f b) { return select(a > b, a, b); }
 inline v4f clamp(v4f x, float lo, float hi) { return min(max(x, v4f{} + lo), v4f{} + hi); }
 /// True when any lane of the mask is set.
-inline bool any(v4i m) { return (m[0] | m[1] | m[2] | m[3]) != 0; }
-inline bool all(v4i m) { return (m[0] & m[1] & m[2] & m[3]) != 0; }
+inline bool any(v4i m) {
+#if defined(__SSE2__)
+    return _mm_movemask_ps(reinterpret_cast<__m128>(m)) != 0;  // masks are −1 or 0: the sign bits tell
+#else
+    return (m[0] | m[1] | m[2] | m[3]) != 0;
+#endif
+}
+inline bool all(v4i m) {
+#if defined(__SSE2__)
+    return _mm_movemask_ps(reinterpret_cast<__m128>(m)) == 15;
+#else
+    return (m[0] & m[1] & m[2] & m[3]) != 0;
+#endif
+}
 
 /// Correctly rounded square root lane-wise (as std::sqrt per lane).
 inline v4f sqrt(v4f x) {
@@ -81,10 +96,48 @@ template <class U> inline U reverse_bits(U x) {
     return (x >> 16) | (x << 16);
 }
 
+#if defined(__SSSE3__)
+inline v4u reverse_bits(v4u x) {
+    const __m128i v = reinterpret_cast<__m128i>(x), low = _mm_set1_epi8(0x0f);
+    const __m128i table = _mm_setr_epi8(0, 8, 4, 12, 2, 10, 6, 14, 1, 9, 5, 13, 3, 11, 7, 15);
+    const __m128i swap = _mm_setr_epi8(3, 2, 1, 0, 7, 6, 5, 4, 11, 10, 9, 8, 15, 14, 13, 12);
+    const __m128i lo_rev = _mm_shuffle_epi8(table, _mm_and_si128(v, low));
+    const __m128i hi_rev = _mm_shuffle_epi8(table, _mm_and_si128(_mm_srli_epi32(v, 4), low));
+    return reinterpret_cast<v4u>(_mm_shuffle_epi8(_mm_or_si128(_mm_slli_epi32(lo_rev, 4), hi_rev), swap));
+}
+#endif
+
 // ---- Eight lanes.
 typedef float v8f __attribute__((vector_size(32)));
 typedef int32_t v8i __attribute__((vector_size(32)));
 typedef uint32_t v8u __attribute__((vector_size(32)));
+
+#if defined(__AVX2__)
+/// The same by byte shuffles: each nibble reversed through a 16-entry table, then the bytes of
+/// each lane swapped (7 instructions instead of 15). Equal to the generic one (test Simd.ReverseBits).
+inline v8u reverse_bits(v8u x) {
+    const __m256i v = reinterpret_cast<__m256i>(x), low = _mm256_set1_epi8(0x0f);
+    const __m256i table = _mm256_setr_epi8(0, 8, 4, 12, 2, 10, 6, 14, 1, 9, 5, 13, 3, 11, 7, 15,  //
+                                           0, 8, 4, 12, 2, 10, 6, 14, 1, 9, 5, 13, 3, 11, 7, 15);
+    const __m256i swap = _mm256_setr_epi8(3, 2, 1, 0, 7, 6, 5, 4, 11, 10, 9, 8, 15, 14, 13, 12,  //
+                                          3, 2, 1, 0, 7, 6, 5, 4, 11, 10, 9, 8, 15, 14, 13, 12);
+    const __m256i lo_rev = _mm256_shuffle_epi8(table, _mm256_and_si256(v, low));
+    const __m256i hi_rev = _mm256_shuffle_epi8(table, _mm256_and_si256(_mm256_srli_epi32(v, 4), low));
+    const __m256i bytes = _mm256_or_si256(_mm256_slli_epi32(lo_rev, 4), hi_rev);  // each byte reversed
+    return reinterpret_cast<v8u>(_mm256_shuffle_epi8(bytes, swap));
+}
+#endif
+
+/// table[idx[l]] lane-wise (idx in [0, 8)): one permute where AVX2 has it.
+inline v8f permute(v8f table, v8i idx) {
+#if defined(__AVX2__)
+    return reinterpret_cast<v8f>(_mm256_permutevar8x32_ps(reinterpret_cast<__m256>(table), reinterpret_cast<__m256i>(idx)));
+#else
+    v8f r;
+    for (int l = 0; l < 8; ++l) r[l] = table[idx[l] & 7];
+    return r;
+#endif
+}
 
 /// Lanes 0–3 and 4–7.
 inline v4f lo(v8f v) { return __builtin_shufflevector(v, v, 0, 1, 2, 3); }
@@ -104,10 +157,28 @@ inline v8i select(v8i m, v8i a, v8i b) { return (m & a) | (~m & b); }
 inline v8f min(v8f a, v8f b) { return select(a < b, a, b); }
 inline v8f max(v8f a, v8f b) { return select(a > b, a, b); }
 inline v8f clamp(v8f x, float lo, float hi) { return min(max(x, v8f{} + lo), v8f{} + hi); }
-inline bool any(v8i m) { return any(lo(m) | hi(m)); }
+inline bool any(v8i m) {
+#if defined(__AVX__)
+    return _mm256_movemask_ps(reinterpret_cast<__m256>(m)) != 0;
+#else
+    return any(lo(m) | hi(m));
+#endif
+}
 /// Lanes set in the mask.
-inline int count(v8i m) { return -(m[0] + m[1] + m[2] + m[3] + m[4] + m[5] + m[6] + m[7]); }
-inline int count(v4i m) { return -(m[0] + m[1] + m[2] + m[3]); }
+inline int count(v8i m) {
+#if defined(__AVX__)
+    return __builtin_popcount(unsigned(_mm256_movemask_ps(reinterpret_cast<__m256>(m))));
+#else
+    return -(m[0] + m[1] + m[2] + m[3] + m[4] + m[5] + m[6] + m[7]);
+#endif
+}
+inline int count(v4i m) {
+#if defined(__SSE2__)
+    return __builtin_popcount(unsigned(_mm_movemask_ps(reinterpret_cast<__m128>(m))));
+#else
+    return -(m[0] + m[1] + m[2] + m[3]);
+#endif
+}
 inline v8f sqrt(v8f x) {
 #if defined(__AVX__)
     return reinterpret_cast<v8f>(_mm256_sqrt_ps(reinterpret_cast<__m256>(x)));

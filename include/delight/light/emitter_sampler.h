@@ -43,6 +43,9 @@ public:
         /// Per light: 1 when it is a small area light whose triangles are all sampled by area
         /// from p (`sample4` then takes all four lanes at once).
         std::vector<uint8_t> by_area;
+        /// Per light: for a small area light, its triangles' cum[t − 1] (0 for the first),
+        /// inv_select and pdf, triangle t in lane t (what `sample8` picks lane by lane).
+        std::vector<std::array<simd::v8f, 3>> lanes;
     };
     /// Four light samples as structure of arrays: lane l is one LightSample (wi, dist, pdf,
     /// value, and the delta / analytic flags as masks: −1 set, 0 not); pdf = 0: useless (its
@@ -72,13 +75,14 @@ public:
     void sample4(const Local& local, simd::v4f u0, simd::v4f u1, simd::v4f u2, Sample4& out) const;
     /// The same, eight lanes at once (lane l equals sample4's, and sample's).
     void sample8(const Local& local, simd::v8f u0, simd::v8f u1, simd::v8f u2, Sample8& out) const;
-    /// The irradiance at local.p (receiver shading normal ns, geometric normal ng) from the lights
-    /// whose samples are marked `analytic`, without occlusion, in closed form: the integral that
-    /// value · max(0, ns·wi) · [ng·wi > 0] / pdf estimates over those samples. Area lights of at
+    /// The irradiance at local.p (receiver shading normal ns) from the lights whose samples are
+    /// marked `analytic`, without occlusion, in closed form: the integral that
+    /// value · max(0, ns·wi) / pdf estimates over those samples (as in Mitsuba 3, the shading
+    /// normal alone decides the side; the geometric normal does not clip). Area lights of at
     /// most kAnalyticTriangles triangles by Lambert's polygon formula (each front-facing triangle
-    /// clipped to both hemispheres), point and spot lights exactly. A control variate for E_d:
-    /// where nothing is in the way, E_d is this number.
-    Color unoccluded(const Local& local, const Vec3f& ns, const Vec3f& ng) const;
+    /// clipped to the shading hemisphere), point and spot lights exactly. A control variate for
+    /// E_d: where nothing is in the way, E_d is this number.
+    Color unoccluded(const Local& local, const Vec3f& ns) const;
     static constexpr uint32_t kAnalyticTriangles = 64;
     /// Light index of mesh `shape` when it is a sampled area light, else −1.
     int light_of_mesh(uint32_t shape) const {
@@ -136,6 +140,9 @@ private:
 
     std::vector<Light> m_lights;
     std::vector<Triangle> m_triangles;
+    /// Per light: for a small area light, its triangles' p0, e1, e2 and n (x, y, z each: 12
+    /// vectors), triangle t in lane t.
+    std::vector<std::array<simd::v8f, 12>> m_lanes;
     std::vector<float> m_cdf;        // per area light, normalised running sums (last = 1)
     std::vector<int> m_mesh_light;   // mesh index → light index or −1
     uint32_t m_local_triangles = 0;  // triangles of small area lights (Local's array sizes)

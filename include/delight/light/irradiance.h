@@ -76,9 +76,10 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
 /// differs by more than ~25° do not count (creases keep their sides apart). The value kept is
 /// that of a local linear fit (no first-order bias where the neighbourhood is one-sided).
 /// max_sigma (world units, per texel) narrows the kernel, e.g. to a share of `hit_distance`
-/// near other surfaces, where E_i bends. σ ≤ 0: unchanged.
+/// near other surfaces, where E_i bends. σ ≤ 0: unchanged. The fit is clamped at 0 (an
+/// irradiance) unless `signed_values` (a correction that may be negative).
 image::Image smooth_on_surface(const image::Image& values, const atlas::TexelMap& texels, float sigma_texels,
-                               const std::vector<float>* max_sigma = nullptr);
+                               const std::vector<float>* max_sigma = nullptr, bool signed_values = false);
 
 /// Per texel, by how much that smoothing divides the standard deviation of independent noise:
 /// sqrt(effective number of texels averaged) = Σw / sqrt(Σw²) (1 where nothing is averaged).

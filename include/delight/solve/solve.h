@@ -62,6 +62,13 @@ struct SolveOptions {
     /// 0.9) has 3–5 % of its texels at 1 and is biased −0.7 … −0.9 % by it, the channels far
     /// from 1 by −0.1 %. A larger value (e.g. 2) leaves the estimate unbiased and noisier.
     float albedo_max = 1.0f;
+    /// The gather solver's second pass: what no camera saw has no observed radiance, and the one
+    /// pass reads it inpainted from what the cameras saw (the lit tops of objects spread over their
+    /// unseen undersides). With this on, the radiance of the unseen texels is then modelled as
+    /// ρ/π (E_d + E_i) (ρ inpainted, E computed there) and the difference from the inpainted one
+    /// gathered in a second, cheap pass (it is zero wherever the cameras saw): E_i is linear in the
+    /// radiance. Off: one pass.
+    bool model_unseen = true;
     /// …with σ at most this share κ of the harmonic mean distance to the surfaces the gather hit
     /// (Ward's R: E_i bends near other surfaces).
     double smoothing_reach = 0.1;

@@ -86,6 +86,12 @@ public:
         if (m_stride == 5) r[4] = bits(v4u{0u, 0u, ~0u, ~0u});
         ++m_n;
     }
+    /// Moves ray k's origin to o (its direction and extent kept): for the few rays of a group
+    /// that leave on the other side of the surface.
+    void set_origin(std::size_t k, const Vec3f& o) {
+        simd::v4f& r = m_data[k * m_stride];
+        r[0] = o.x, r[1] = o.y, r[2] = o.z;
+    }
     /// Ray k's tfar: after Tracer::occluded, −∞ where something was in the way (inactive: −1);
     /// after Tracer::intersect, the hit distance.
     float t(std::size_t k) const { return field(k, 2)[0]; }

@@ -2,7 +2,7 @@
     <default name="spp" value="16"/>
     <sensor type="perspective">
         <sampler type="independent">
-            <integer name="sample_count" value="$sppp"/>
+            <integer name="sample_count" value="$count"/>
         </sampler>
     </sensor>
 </scene>
