@@ -197,7 +197,7 @@ uint64_t gather_all(const scene::Scene& scene, const trace::Tracer& tracer, std:
         // The noise scale: E_d, or π L_obs where more (a lower bound of E_d + E_i since ρ ≤ 1).
         image::Image ref = s.direct;
         for (std::size_t i = 0; i < ref.data().size(); ++i) ref.data()[i] = std::max(ref.data()[i], kPiF * s.observed.radiance.data()[i]);
-        // Smoothing (the one-pass gather only, see SolveOptions::indirect_smoothing): each texel
+        // Smoothing (the gather solver only, see SolveOptions::indirect_smoothing): each texel
         // needs `gain` times less precision before it.
         const float sigma = o.solver == Solver::Gather ? o.indirect_smoothing : 0.0f;
         std::vector<float> gain = light::smoothing_gain(s.texels, sigma), reach;

@@ -1,5 +1,5 @@
 #pragma once
-/// The albedo solvers (METHOD steps 6–8 and the project's one-pass gather): from the observed
+/// The albedo solvers (METHOD steps 6–8 and the project's gather): from the observed
 /// radiance maps and the known lights to albedo textures ρ ∈ [0,1]³.
 #include <cstdint>
 #include <functional>
@@ -18,7 +18,7 @@ namespace delight::solve {
 /// Which solver.
 enum class Solver {
     Paper,       ///< METHOD step 8 as written: light tracing with the current albedo, error-driven E_i correction
-    Gather,      ///< one pass: E_i gathered from the observed radiance maps
+    Gather,      ///< E_i gathered from the observed radiance maps (and a second pass for the unseen: model_unseen)
     FixedPoint,  ///< iterate ρ with E_i gathered (or light-traced) from the current model
 };
 Solver parse_solver(const std::string& name);  ///< "paper" | "gather" | "fixed-point"; throws Usage
