@@ -192,6 +192,9 @@ uint64_t gather_all(const scene::Scene& scene, const trace::Tracer& tracer, std:
         if (!s.solved) continue;
         light::SamplingOptions so = o.gather_sampling;
         so.seed = mix64(o.seed ^ (uint64_t(round) << 32) ^ 0x51ed2701u);
+        // The second pass's difference is zero in most directions: one point per replicate to
+        // start (the counts come from the neighbours' pilots), more only where it varies.
+        if (add) so.batch = so.min_samples = std::min(so.min_samples, o.unseen_min_samples);
         if (s.target_noise > 0.0) so.target_noise = float(s.target_noise);
         light::EstimatorStats st;
         // The noise scale: E_d, or π L_obs where more (a lower bound of E_d + E_i since ρ ≤ 1).

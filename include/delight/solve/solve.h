@@ -69,6 +69,10 @@ struct SolveOptions {
     /// gathered in a second, cheap pass (it is zero wherever the cameras saw): E_i is linear in the
     /// radiance. Off: one pass.
     bool model_unseen = true;
+    /// The second pass's least rays per texel (its pilot): its difference is zero in most
+    /// directions. On datasets/cbox 8 instead of the first pass's 32: 14.8 M → 4.1 M rays,
+    /// 2.2 → 1.2 s, the same albedo error (3.12 %).
+    int unseen_min_samples = 8;
     /// …with σ at most this share κ of the harmonic mean distance to the surfaces the gather hit
     /// (Ward's R: E_i bends near other surfaces).
     double smoothing_reach = 0.1;
