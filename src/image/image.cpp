@@ -1,5 +1,9 @@
 #include "delight/image/image.h"
 
+#include <cctype>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <new>
@@ -13,16 +17,63 @@ namespace delight::image {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+/// For a file that starts with PNG's signature: what is wrong with its chunk structure (a
+/// chunk running past the end of the file, no IEND), or "" (also for any other format).
+std::string png_structure_error(const std::string& path) {
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    if (!f) return "";
+    static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    unsigned char head[8];
+    std::string why;
+    if (std::fread(head, 1, 8, f) == 8 && std::memcmp(head, sig, 8) == 0) {
+        std::fseek(f, 0, SEEK_END);
+        const long size = std::ftell(f);
+        long pos = 8;
+        bool end = false;
+        while (!end) {
+            unsigned char c[8];
+            if (std::fseek(f, pos, SEEK_SET) != 0 || std::fread(c, 1, 8, f) != 8) {
+                why = fmt::format("PNG cut short: no IEND chunk (the file ends at byte {})", size);
+                break;
+            }
+            const unsigned long length = (unsigned long)c[0] << 24 | (unsigned long)c[1] << 16 | (unsigned long)c[2] << 8 | c[3];
+            const long next = pos + 12 + long(length);
+            if (length > 0x7fffffffUL || next > size) {
+                std::string type(reinterpret_cast<const char*>(c + 4), 4);
+                for (char& ch : type)
+                    if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '?';
+                why = fmt::format("PNG cut short or corrupt: chunk '{}' at byte {} needs {} bytes, the file ends at byte {}", type,
+                                  pos, length + 12, size);
+                break;
+            }
+            end = std::memcmp(c + 4, "IEND", 4) == 0;
+            pos = next;
+        }
+    }
+    std::fclose(f);
+    return why;
+}
+
+}  // namespace
+
 Image read(const std::string& path, ImageInfo* info) {
     std::error_code ec;
     if (!fs::exists(path, ec)) throw Error(ErrorKind::IO, Location{path}, "file not found");
     // Opening a named pipe blocks until someone writes to it (TERM cannot end that): read files only.
     if (!fs::is_regular_file(path, ec)) throw Error(ErrorKind::IO, Location{path}, "not a file (a folder, a pipe or a device)");
+    // A PNG cut short makes libpng print its own line on stderr before OIIO reports it: walk the
+    // chunks first (length, type, data, CRC … up to IEND) and say it in one line.
+    if (const std::string why = png_structure_error(path); !why.empty()) throw Error(ErrorKind::Input, Location{path}, why);
     // Mitsuba reads colour and alpha as stored: ask OIIO not to premultiply (PNG, TIFF…).
     OIIO::ImageSpec config;
     config.attribute("oiio:UnassociatedAlpha", 1);
+    if (std::FILE* f = std::fopen(path.c_str(), "rb")) std::fclose(f);
+    else throw Error(ErrorKind::IO, Location{path}, std::string("cannot open: ") + std::strerror(errno));
     auto in = OIIO::ImageInput::open(path, &config);
-    if (!in) throw Error(ErrorKind::IO, Location{path}, "cannot read image: " + OIIO::geterror());
+    // The file opens: what OIIO cannot read in it (an unknown format, a corrupt header) is bad input.
+    if (!in) throw Error(ErrorKind::Input, Location{path}, "cannot read image: " + OIIO::geterror());
     const OIIO::ImageSpec& spec = in->spec();
     if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
         throw Error(ErrorKind::Input, Location{path}, "image has no pixels");
@@ -54,11 +105,13 @@ Image read(const std::string& path, ImageInfo* info) {
                     fmt::format("not enough memory for its {}×{} pixels × {} channels ({:.1f} GiB as float)", spec.width, spec.height,
                                 spec.nchannels, floats * 4.0 / 1073741824.0));
     }
-    if (!in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.data().data())) {
-        const std::string why = in->geterror();
+    const bool read_ok = in->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, img.data().data());
+    // A decoder may finish and still have recorded trouble: libjpeg fills a truncated JPEG's
+    // missing rows with grey and only notes "Premature end of JPEG file".
+    const std::string why = in->geterror();
+    if (!read_ok || !why.empty())
         // The file opened and its header was read: what follows is bad input, not a failing disk.
         throw Error(ErrorKind::Input, Location{path}, "cannot decode image: " + (why.empty() ? std::string("truncated or corrupt pixel data") : why));
-    }
     if (info) {
         info->bits = int(spec.format.size() * 8);
         bool is_int = spec.format.basetype == OIIO::TypeDesc::UINT8 || spec.format.basetype == OIIO::TypeDesc::UINT16 ||

@@ -269,6 +269,24 @@ class Captures(unittest.TestCase):
         self.assertEqual(proc.returncode, 0, proc.stderr)
         self.assertIn("decoded from sRGB", proc.stderr)
 
+    def test_cut_short_images_are_one_line_input_errors(self):
+        # A cut PNG made libpng print a line of its own first; a cut JPEG was read, its missing
+        # rows grey, with no error at all (libjpeg only notes it).
+        import mitsuba as mi
+        ldr = np.ascontiguousarray(np.clip(self.image, 0, 1) ** (1 / 2.2), dtype=np.float32)
+        for ext in ("png", "jpg", "exr"):
+            d = Path(tempfile.mkdtemp(dir=self.root))
+            path = d / f"cam_a.{ext}"
+            bmp = mi.Bitmap(ldr if ext != "exr" else np.ascontiguousarray(self.image, dtype=np.float32))
+            if ext != "exr":
+                bmp = bmp.convert(mi.Bitmap.PixelFormat.RGB, mi.Struct.Type.UInt8, True)
+            bmp.write(str(path))
+            data = path.read_bytes()
+            path.write_bytes(data[: len(data) * 6 // 10])
+            proc, out = self.bake(d)
+            self.assert_input_error(proc, str(path))
+            self.assertFalse(out.exists(), f"{out} was created")
+
 
 if __name__ == "__main__":
     if not os.environ.get("DELIGHT_BIN") or not os.path.exists(os.environ["DELIGHT_BIN"]):

@@ -65,10 +65,12 @@ TEST(ImageRead, XyzChannelsAreRefusedNotReadAsRgb) {
 
 TEST(ImageRead, TruncatedPixelDataIsBadInput) {
     // The header reads, the pixels stop short: an input error (exit 2) naming the file, not an
-    // I/O failure (exit 3). EXR, PNG and Radiance HDR cut to 60 % of their bytes.
-    for (const char* ext : {".exr", ".png", ".hdr"}) {
+    // I/O failure (exit 3). EXR, PNG, Radiance HDR and JPEG cut to 60 % of their bytes (libjpeg
+    // decodes a cut JPEG "successfully", its missing rows grey, and only notes it).
+    for (const char* ext : {".exr", ".png", ".hdr", ".jpg"}) {
         const std::string path = ::testing::TempDir() + std::string("cut") + ext;
-        OIIO::ImageSpec spec(64, 64, 3, std::string(ext) == ".png" ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
+        const bool ldr = std::string(ext) == ".png" || std::string(ext) == ".jpg";
+        OIIO::ImageSpec spec(64, 64, 3, ldr ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
         std::vector<float> px(64 * 64 * 3);
         for (std::size_t i = 0; i < px.size(); ++i) px[i] = float((i * 7919) % 251) / 251.0f;  // not compressible to nothing
         auto out = OIIO::ImageOutput::create(path);
