@@ -210,6 +210,8 @@ void add_job_options(CLI::App* cmd, JobArgs& a, bool solving) {
     cmd->add_option("--images", o.images, "Folder with <sensor id>.<exr|hdr|pfm|png|jpg> (or <index>.<ext>)");
     cmd->add_option("--image", a.image_overrides, "Add or override one image: ID=FILE")->type_name("ID=FILE");
     cmd->add_option("-o,--output", o.out, "Output folder")->required();
+    cmd->add_option("--max-memory", o.max_memory_gb, "Refuse to start when the images need more than this many GB (default: what is available)")
+        ->check(CLI::PositiveNumber);
     cmd->add_flag("--force", o.force, "Write into an existing, non-empty output folder");
     cmd->add_option("--texture-size", o.atlas.texture_size, "Fix every texture's side length (default: adaptive, METHOD step 2)");
     cmd->add_option("--texture-range", a.texture_range, "Clamp of the adaptive size, MIN:MAX (default 256:4096)");

@@ -1,6 +1,7 @@
 #include "delight/bake/captures.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -68,6 +69,42 @@ Capture read_capture(const scene::Scene& scene, std::size_t sensor, const std::s
 
 }  // namespace
 
+double available_memory_bytes() {
+    double avail = 0.0;
+    if (std::FILE* f = std::fopen("/proc/meminfo", "r")) {
+        char line[256];
+        while (std::fgets(line, sizeof line, f)) {
+            unsigned long long kb = 0;
+            if (std::sscanf(line, "MemAvailable: %llu kB", &kb) == 1) {
+                avail = double(kb) * 1024.0;
+                break;
+            }
+        }
+        std::fclose(f);
+    }
+    // A cgroup's limit less what it already uses (v2, then v1); "max" or absurdly large: none.
+    auto read_number = [](const char* path, double* v) {
+        std::FILE* f = std::fopen(path, "r");
+        if (!f) return false;
+        unsigned long long x = 0;
+        const bool ok = std::fscanf(f, "%llu", &x) == 1;
+        std::fclose(f);
+        if (ok) *v = double(x);
+        return ok;
+    };
+    for (const auto& [limit_path, usage_path] : {std::pair{"/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"},
+                                                 std::pair{"/sys/fs/cgroup/memory/memory.limit_in_bytes",
+                                                           "/sys/fs/cgroup/memory/memory.usage_in_bytes"}}) {
+        double limit = 0.0, used = 0.0;
+        if (!read_number(limit_path, &limit) || !(limit > 0.0) || limit > 1e18) continue;
+        read_number(usage_path, &used);
+        const double left = std::max(0.0, limit - used);
+        avail = avail > 0.0 ? std::min(avail, left) : left;
+        break;
+    }
+    return avail;
+}
+
 std::vector<Capture> load_captures(const scene::Scene& scene, const CaptureOptions& o) {
     std::map<std::string, std::size_t> by_name;
     for (std::size_t i = 0; i < scene.sensors.size(); ++i) by_name[sensor_name(scene, i)] = i;
@@ -121,6 +158,22 @@ std::vector<Capture> load_captures(const scene::Scene& scene, const CaptureOptio
     }
     if (files.empty())
         throw Error(ErrorKind::Input, Location{o.dir.empty() ? scene.path : o.dir}, "no images for any sensor");
+
+    // What the images will hold, known from the films before any is read: colour (12 bytes a
+    // pixel), mask (1) and the pixel owners of mixed-pixel rejection (4).
+    double need = 0.0;
+    for (const auto& [i, file] : files) need += 17.0 * double(scene.sensors[i].width()) * double(scene.sensors[i].height());
+    double have = available_memory_bytes();
+    const bool budget = o.max_memory_gb > 0.0 && (have <= 0.0 || o.max_memory_gb * 1e9 < have);
+    if (budget) have = o.max_memory_gb * 1e9;
+    auto gb = [](double bytes) { return bytes >= 1e8 ? fmt::format("{:.2f} GB", bytes * 1e-9) : fmt::format("{:.3g} MB", bytes * 1e-6); };
+    if (have > 0.0 && need > have)
+        throw Error(ErrorKind::IO, Location{o.dir.empty() ? scene.path : o.dir},
+                    fmt::format("the {} images need {} held at once (17 bytes a pixel) but {} {}: use fewer or smaller views{}",
+                                files.size(), gb(need), gb(have), budget ? "are allowed (--max-memory)" : "are available",
+                                budget ? " or a larger --max-memory" : ""));
+    if (have > 0.0 && need > 0.5 * have)
+        log::warn("the images need {} of the {} {}: atlases and maps come on top", gb(need), gb(have), budget ? "allowed" : "available");
 
     std::vector<Capture> out;
     for (std::size_t i = 0; i < scene.sensors.size(); ++i) {

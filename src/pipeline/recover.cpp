@@ -61,7 +61,7 @@ Inputs load_inputs(const RecoverOptions& o) {
     }
     in.scene.require_diffuse(o.as_diffuse ? " (transmitting BSDFs cannot be read as diffuse)"
                                           : " (--as-diffuse reads opaque ones as diffuse: conductors, plastics, principled…)");
-    in.captures = bake::load_captures(in.scene, bake::CaptureOptions{o.images, o.image_overrides});
+    in.captures = bake::load_captures(in.scene, bake::CaptureOptions{o.images, o.image_overrides, o.max_memory_gb});
     for (const auto& m : in.scene.meshes)
         if (!m.has_id && m.emitter < 0) log::info("shape without id ({} from {}) is named '{}'", m.type, m.loc.str(), m.id);
     return in;

@@ -287,6 +287,18 @@ class Captures(unittest.TestCase):
             self.assert_input_error(proc, str(path))
             self.assertFalse(out.exists(), f"{out} was created")
 
+    def test_images_needing_more_memory_than_allowed_are_refused_up_front(self):
+        # Before any image is read: 17 bytes a pixel against what is available, or --max-memory.
+        proc, out = self.bake(self.views, "--max-memory", "0.000001")
+        self.assertEqual(proc.returncode, 3, proc.stderr)
+        lines = proc.stderr.strip().splitlines()
+        self.assertEqual(len(lines), 1, lines)
+        self.assertIn("held at once", lines[0])
+        self.assertIn("--max-memory", lines[0])
+        self.assertFalse(out.exists(), f"{out} was created")
+        proc, out = self.bake(self.views, "--max-memory", "4")
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+
 
 if __name__ == "__main__":
     if not os.environ.get("DELIGHT_BIN") or not os.path.exists(os.environ["DELIGHT_BIN"]):

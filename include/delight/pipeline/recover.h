@@ -21,6 +21,7 @@ struct RecoverOptions {
     std::string out;                                             ///< output folder
     bool force = false;                                          ///< write into an existing, non-empty folder
     bool as_diffuse = false;                                     ///< opaque non-diffuse BSDFs read as diffuse (warned)
+    double max_memory_gb = 0.0;                                  ///< --max-memory (0: what is available)
     atlas::AtlasOptions atlas;
     bake::BakeOptions bake;
     solve::SolveOptions solve;
