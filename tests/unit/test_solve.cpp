@@ -23,6 +23,20 @@ struct BoxCase {
     std::vector<bake::Capture> captures;
 };
 
+/// Every sensor of the case's scene rendered by delight (all bounces), as its captures.
+void render_captures(BoxCase& bc, uint64_t seed) {
+    trace::Tracer tr(bc.scene);
+    for (std::size_t s = 0; s < bc.scene.sensors.size(); ++s) {
+        render::RenderResult r = render::render_view(bc.scene, tr, s, {.max_depth = -1, .seed = seed});
+        bake::Capture cap;
+        cap.sensor = s;
+        cap.name = std::to_string(s);
+        cap.image = r.mean;
+        cap.valid.assign(std::size_t(r.mean.width()) * r.mean.height(), 1);
+        bc.captures.push_back(std::move(cap));
+    }
+}
+
 /// A 2×2×2 box of six inward quads; the floor carries a 4×4 checker of two albedos.
 const BoxCase& box_case() {
     static std::unique_ptr<BoxCase> c = [] {
@@ -55,16 +69,7 @@ const BoxCase& box_case() {
             Vec3d up = std::abs(e.z) > 0.5 && std::abs(e.x) < 0.5 ? Vec3d{0, 1, 0} : Vec3d{0, 0, 1};
             sc.sensors.push_back(make_sensor(e, target, up, 100, 48, 48, 512));
         }
-        trace::Tracer tr(sc);
-        for (std::size_t s = 0; s < sc.sensors.size(); ++s) {
-            render::RenderResult r = render::render_view(sc, tr, s, {.max_depth = -1, .seed = 11});
-            bake::Capture cap;
-            cap.sensor = s;
-            cap.name = std::to_string(s);
-            cap.image = r.mean;
-            cap.valid.assign(std::size_t(r.mean.width()) * r.mean.height(), 1);
-            bc->captures.push_back(std::move(cap));
-        }
+        render_captures(*bc, 11);
         return bc;
     }();
     return *c;
@@ -89,16 +94,7 @@ const BoxCase& sphere_on_floor_case() {
             const double ph = 2.0 * kPi * (k + 0.5) / 4.0;
             sc.sensors.push_back(make_sensor({2.6 * std::cos(ph), 2.6 * std::sin(ph), 1.8}, {0, 0, 0.3}, {0, 0, 1}, 50, 96, 96, 256));
         }
-        trace::Tracer tr(sc);
-        for (std::size_t s = 0; s < sc.sensors.size(); ++s) {
-            render::RenderResult r = render::render_view(sc, tr, s, {.max_depth = -1, .seed = 5});
-            bake::Capture cap;
-            cap.sensor = s;
-            cap.name = std::to_string(s);
-            cap.image = r.mean;
-            cap.valid.assign(std::size_t(r.mean.width()) * r.mean.height(), 1);
-            bc->captures.push_back(std::move(cap));
-        }
+        render_captures(*bc, 5);
         return bc;
     }();
     return *c;
