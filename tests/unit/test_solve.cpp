@@ -79,7 +79,7 @@ struct Errors {
     double mean_abs = 0, bias = 0;  // relative, luminance-weighted per channel average
 };
 
-/// A sphere resting on a floor, lit from above by a point light and seen by four cameras from
+/// A sphere resting on a floor, lit from above by a square light and seen by four cameras from
 /// above: no camera sees the sphere's underside, which lights the floor around its foot.
 const BoxCase& sphere_on_floor_case() {
     static std::unique_ptr<BoxCase> c = [] {
@@ -89,7 +89,8 @@ const BoxCase& sphere_on_floor_case() {
         sc.meshes.push_back(make_sphere({0, 0, 0.5f}, 0.5f, 16, "sphere"));
         sc.meshes[0].bsdf = add_diffuse(sc, Color{0.5f, 0.5f, 0.5f});
         sc.meshes[1].bsdf = add_diffuse(sc, Color{0.7f, 0.6f, 0.5f});
-        add_point_light(sc, {0.9, 0.4, 2.2}, Color{8.0f});
+        sc.meshes.push_back(make_square_z({0.9f, 0.4f, 2.2f}, 0.3f, false, "light"));
+        make_area_light(sc, sc.meshes.size() - 1, Color{22.0f});
         for (int k = 0; k < 4; ++k) {
             const double ph = 2.0 * kPi * (k + 0.5) / 4.0;
             sc.sensors.push_back(make_sensor({2.6 * std::cos(ph), 2.6 * std::sin(ph), 1.8}, {0, 0, 0.3}, {0, 0, 1}, 50, 96, 96, 256));
@@ -180,12 +181,14 @@ TEST(Solve, GatherModelsTheRadianceOfWhatNoCameraSaw) {
     o.model_unseen = true;
     const Errors two = recover_and_measure(o, nullptr, c, 0, 64);
     fprintf(stderr, "floor: one pass bias %+.4f mean %.4f; two passes bias %+.4f mean %.4f\n", one.bias, one.mean_abs, two.bias, two.mean_abs);
-    // Measured (64² textures, 96² views): one pass bias −6.6 %, mean |error| 12.2 % (−81 % on the
-    // texels at the foot, −46 % within 0.5 of it); two passes +3.5 %, 6.7 %. The residual is the
-    // model's, not the pass's: the fixed-point solver iterated to convergence gives +3.1 %, 5.9 %
-    // with the same profile (+4 % out to 1.25 from the foot), not understood yet; on Mitsuba's
-    // renders of a like scene (a coarse sphere on a floor, 128²–256² textures) both agree with
-    // the truth to 0.6 %.
+    // Measured (64² textures, 96² views): one pass bias −6.9 %, mean |error| 8.4 % (−82 % on the
+    // texels at the foot, −47 % within one radius of it); two passes +2.2 %, 4.35 % (+17 % at the
+    // foot, +10 % within a radius, +3.4 % at two). The fixed-point solver (5 iterations) gives
+    // +1.7 %, 3.4 % (+4 … +5 % out to two radii): the residual is mostly the model's, not
+    // understood; repeating the second pass (the model re-made from the corrected E_i) made it
+    // worse at the foot (+21 %, +27 %), so there is one. With a point light instead of this
+    // square one, one pass −6.6 %, two +3.5 %: the hard shadow's edge adds its own texel aliasing.
+    // On Mitsuba's renders of a like scene (tests/conformance/test_unseen.py) +1.0 %.
     EXPECT_LT(one.bias, -0.04);
     EXPECT_LT(std::abs(two.bias), 0.6 * std::abs(one.bias));
     EXPECT_LT(two.mean_abs, 0.7 * one.mean_abs);
