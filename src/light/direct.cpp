@@ -76,9 +76,9 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
     };
     // Traces points [j0, j1) of every replicate of texel tx, and first (with_pilot) the pilot's
     // kPilot points (replicate R), as one Embree stream written in place (rays leave p on the
-    // side of ng their direction is on, so they share one of two origins; as in Mitsuba 3 the
-    // side of the surface a direction counts on is that of the shading normal alone, and a
-    // direction below the geometric plane leaves through the surface; the stream without Embree's "coherent" flag:
+    // side of ng their direction is on, so they share one of two origins: as in Mitsuba 3, the
+    // shading normal alone decides whether a direction counts, and one below the geometric
+    // plane leaves through the surface; the stream without Embree's "coherent" flag:
     // faster on cbox, 15.7 vs 14.6 Mrays/s, and on a 250k-triangle terrain, 10.6 vs 7.6,
     // `bench_irradiance`), and adds the samples into `sums`. Samples are made eight at a time
     // (the eight replicates of one point index, or the pilot's eight points) and stay in their
@@ -212,7 +212,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
         if (has_lights) A += Vec3d(lights.unoccluded(local, tx.ns));
         if (has_env) A += Vec3d(env) * kPi;
         Pilot& pl = pilot[i];
-        // Every light integrated in closed form and none of it above the texel's hemispheres
+        // Every light integrated in closed form and none of it above the texel's shading hemisphere
         // (facing away from the lights, or behind them): every sample would be worth 0.
         if (lights.all_analytic() && !has_env && !(max_component(A) > 0.0)) {
             pl.dark = true;
