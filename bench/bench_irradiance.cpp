@@ -109,18 +109,19 @@ int main(int argc, char** argv) {
     Pcg32 rng(5);
     // --- E_d as delight computes it.
     if (only.rfind("gather", 0) != 0) {  // "ed", "ed-delight" or all
-    uint64_t ed_rays = 0;
-    double ed_t = median_time(repeat, [&] {
-        ed_rays = 0;
+    auto ed_delight = [&] {
+        uint64_t n = 0;
         for (std::size_t s : shapes) {
             light::EstimatorStats st;
             light::direct_irradiance(sc, tracer, lights, s, maps[s], so, &st);
-            ed_rays += st.rays;
+            n += st.rays;
         }
-    });
-    const double ed_cpu = last_cpu;
+        return double(n);
+    };
     if (only == "ed-delight") {  // profiling: delight's E_d alone
-        std::printf("E_d:    delight %.2f Mrays/s (%llu rays, %.2f s)\n", double(ed_rays) / ed_t * 1e-6, (unsigned long long)ed_rays, ed_t);
+        uint64_t n = 0;
+        double t = median_time(repeat, [&] { n = uint64_t(ed_delight()); });
+        std::printf("E_d:    delight %.2f Mrays/s (%llu rays, %.2f s)\n", double(n) / t * 1e-6, (unsigned long long)n, t);
         return 0;
     }
     // --- Plain shadow rays of the same kind: texel point → uniform point on an area light triangle.
@@ -202,75 +203,85 @@ int main(int argc, char** argv) {
                     "%.1f, four at a time %.1f (checksums %.6g, %.6g)\n",
                     one, four, sum1, sum4);
     }
+    // Delight's E_d and the plain ways, each once a round (bench::run_rounds).
     std::vector<uint8_t> occ(shadow.size());
-    double single_t = median_time(repeat, [&] {
-        parallel_for(shadow.size(), 4096, [&](std::size_t a, std::size_t b) {
-            for (std::size_t i = a; i < b; ++i) occ[i] = tracer.occluded(shadow[i]);
-        });
-    });
-    double plain_cpu = last_cpu;  // the least CPU time of the plain ways below
-    // Streams of k rays (one call each), with or without Embree's coherent flag.
+    const double n_shadow = double(shadow.size());
     auto streams = [&](std::size_t k, bool coherent) {
-        return median_time(repeat, [&] {
+        return [&, k, coherent] {
             parallel_for((shadow.size() + k - 1) / k, std::max<std::size_t>(1, 4096 / k), [&](std::size_t a, std::size_t b) {
                 for (std::size_t c = a; c < b; ++c) {
                     const std::size_t lo = c * k, m = std::min(k, shadow.size() - lo);
                     tracer.occluded(std::span<const trace::TRay>(shadow.data() + lo, m), std::span<uint8_t>(occ.data() + lo, m), coherent);
                 }
             });
-        });
+            return n_shadow;
+        };
     };
-    const double coh16_t = streams(16, true);
-    plain_cpu = std::min(plain_cpu, last_cpu);
-    const double coh_t = streams(std::size_t(samples), true);
-    plain_cpu = std::min(plain_cpu, last_cpu);
-    const double inc_t = streams(std::size_t(samples), false);
-    plain_cpu = std::min(plain_cpu, last_cpu);
-    // Streams of k rays written straight into Embree's records (Tracer::occluded(RayBatch&)), the rays
-    // written into the batch's arrays inside the timing as the TRay streams convert theirs.
-    auto soa_streams = [&](std::size_t k) {
-        return median_time(repeat, [&] {
+    // Streams of k rays written straight into Embree's records (Tracer::occluded(RayBatch&)), the
+    // rays written into the batch inside the timing as the TRay streams convert theirs; flagged
+    // coherent as E_d flags its batches (Tracer::packets decides).
+    auto in_place = [&](std::size_t k) {
+        return [&, k] {
             parallel_for((shadow.size() + k - 1) / k, std::max<std::size_t>(1, 4096 / k), [&](std::size_t a, std::size_t b) {
                 thread_local trace::RayBatch batch;
                 for (std::size_t c = a; c < b; ++c) {
                     const std::size_t lo = c * k, m = std::min(k, shadow.size() - lo);
                     batch.clear();
                     for (std::size_t i = 0; i < m; ++i) batch.push(shadow[lo + i]);
-                    tracer.occluded(batch);
+                    tracer.occluded(batch, true);
                     for (std::size_t i = 0; i < m; ++i) occ[lo + i] = batch.t(i) < 0.0f;
                 }
             });
-        });
+            return n_shadow;
+        };
     };
-    const double soa_t = soa_streams(std::size_t(samples));
-    plain_cpu = std::min(plain_cpu, last_cpu);
-    double ed_rate = double(ed_rays) / ed_t, plain_best = double(shadow.size()) / std::min({single_t, coh16_t, coh_t, inc_t, soa_t});
-    auto mrays = [&](double t) { return double(shadow.size()) / t * 1e-6; };
-    std::printf("E_d:    plain occluded (%zu rays), Mrays/s: one by one %.2f; streams of 16 coherent %.2f; streams of a texel's %d "
-                "coherent %.2f, incoherent %.2f, in place (RayBatch) %.2f\n",
-                shadow.size(), mrays(single_t), mrays(coh16_t), samples, mrays(coh_t), mrays(inc_t), mrays(soa_t));
-    std::printf("E_d:    delight %.2f Mrays/s (%llu rays, %.2f s); best plain %.2f Mrays/s; ratio %.3f\n", ed_rate * 1e-6,
-                (unsigned long long)ed_rays, ed_t, plain_best * 1e-6, ed_rate / plain_best);
-    std::printf("E_d:    CPU time per ray (all threads; meaningful when the machine is shared): delight %.1f ns, best plain %.1f ns; "
-                "ratio %.3f\n",
-                ed_cpu / double(ed_rays) * 1e9, plain_cpu / double(shadow.size()) * 1e9,
-                (plain_cpu / double(shadow.size())) / (ed_cpu / double(ed_rays)));
+    const std::size_t k = std::size_t(samples);
+    std::vector<bench::Variant> ed{
+        {"delight", false, ed_delight, {}, {}},
+        {"one by one", true, [&] {
+             parallel_for(shadow.size(), 4096, [&](std::size_t a, std::size_t b) {
+                 for (std::size_t i = a; i < b; ++i) occ[i] = tracer.occluded(shadow[i]);
+             });
+             return n_shadow;
+         }, {}, {}},
+        {"streams of 16, coherent", true, streams(16, true), {}, {}},
+        {"streams of a texel's rays, coherent", true, streams(k, true), {}, {}},
+        {"streams of a texel's rays, incoherent", true, streams(k, false), {}, {}},
+        {"in place (RayBatch)", true, in_place(k), {}, {}},
+    };
+    {  // Whether Embree's packets and its incoherent streams answer alike (they are different kernels).
+        streams(k, true)();
+        const std::vector<uint8_t> coh = occ;
+        streams(k, false)();
+        std::size_t differ = 0;
+        for (std::size_t i = 0; i < occ.size(); ++i) differ += occ[i] != coh[i];
+        std::printf("E_d:    coherent (packets) and incoherent streams disagree on %zu of %zu shadow rays\n", differ, occ.size());
+    }
+    bench::run_rounds(ed, repeat);
+    std::printf("E_d:    Mrays/s, median of %d rounds (each runs every way once, the order rotated):\n", repeat);
+    for (const bench::Variant& v : ed)
+        std::printf("          %-40s %6.2f  (%.0f rays; CPU %.1f ns a ray)\n", v.name.c_str(), bench::median_rate(v) * 1e-6, v.rays[0],
+                    v.t[0].cpu / v.rays[0] * 1e9);
+    const bench::Ratio edr = bench::ratio_per_round(ed, ed[0]);
+    std::printf("E_d:    ratio delight / fastest plain (mostly: %s; Embree packets %s): %.3f (rounds %.3f–%.3f); CPU-time ratio %.3f\n",
+                edr.best.c_str(), tracer.packets() ? "on" : "off", edr.wall, edr.wall_min, edr.wall_max, edr.cpu);
     }
     if (only == "ed") return 0;
 
     // --- Gather as delight computes it.
-    uint64_t g_rays = 0;
-    double g_t = median_time(repeat, [&] {
-        g_rays = 0;
+    auto g_delight = [&] {
+        uint64_t n = 0;
         for (std::size_t s : shapes) {
             light::EstimatorStats st;
             light::gather_indirect(sc, tracer, field, s, maps[s], so, nullptr, &st);
-            g_rays += st.rays;
+            n += st.rays;
         }
-    });
-    const double g_cpu = last_cpu;
+        return double(n);
+    };
     if (only == "gather-delight") {  // profiling: delight's gather alone
-        std::printf("gather: delight %.2f Mrays/s (%llu rays, %.2f s)\n", double(g_rays) / g_t * 1e-6, (unsigned long long)g_rays, g_t);
+        uint64_t n = 0;
+        double t = median_time(repeat, [&] { n = uint64_t(g_delight()); });
+        std::printf("gather: delight %.2f Mrays/s (%llu rays, %.2f s)\n", double(n) / t * 1e-6, (unsigned long long)n, t);
         return 0;
     }
     // --- Plain closest-hit rays, cosine-distributed from the same texels.
@@ -289,35 +300,47 @@ int main(int argc, char** argv) {
         }
     }
     std::vector<trace::Hit> hits(rays.size());
-    double gs_t = median_time(repeat, [&] {
-        parallel_for(rays.size(), 4096, [&](std::size_t a, std::size_t b) {
-            for (std::size_t i = a; i < b; ++i) hits[i] = tracer.intersect(rays[i], false);
-        });
-    });
-    double gplain_cpu = last_cpu;
-    double gb_t = median_time(repeat, [&] {
-        parallel_for(rays.size() / 256, 4, [&](std::size_t a, std::size_t b) {
-            tracer.intersect(std::span<const trace::TRay>(rays.data() + a * 256, (b - a) * 256),
-                             std::span<trace::Hit>(hits.data() + a * 256, (b - a) * 256), false);
-        });
-    });
-    gplain_cpu = std::min(gplain_cpu, last_cpu);
-    double gc_t = median_time(repeat, [&] {
-        parallel_for(rays.size() / 16, 64, [&](std::size_t a, std::size_t b) {
-            for (std::size_t k = a; k < b; ++k)
-                tracer.intersect(std::span<const trace::TRay>(rays.data() + k * 16, 16), std::span<trace::Hit>(hits.data() + k * 16, 16),
-                                 false, true);
-        });
-    });
-    std::printf("gather: plain intersect as coherent streams of 16 (Embree packets): %.2f Mrays/s (slower for hemisphere rays; not used)\n",
-                double(rays.size()) / gc_t * 1e-6);
-    double g_rate = double(g_rays) / g_t, g_best = double(rays.size()) / std::min(gs_t, gb_t);
-    std::printf("gather: delight %.2f Mrays/s (%llu rays, %.2f s); plain intersect: one by one %.2f, streams %.2f Mrays/s "
-                "(%zu rays); ratio %.3f\n",
-                g_rate * 1e-6, (unsigned long long)g_rays, g_t, double(rays.size()) / gs_t * 1e-6, double(rays.size()) / gb_t * 1e-6,
-                rays.size(), g_rate / g_best);
-    std::printf("gather: CPU time per ray (all threads): delight %.1f ns, best plain %.1f ns; ratio %.3f\n",
-                g_cpu / double(g_rays) * 1e9, gplain_cpu / double(rays.size()) * 1e9,
-                (gplain_cpu / double(rays.size())) / (g_cpu / double(g_rays)));
+    const double n_rays = double(rays.size());
+    auto gstreams = [&](std::size_t k, bool coherent) {
+        return [&, k, coherent] {
+            parallel_for(rays.size() / k, std::max<std::size_t>(1, 1024 / k), [&](std::size_t a, std::size_t b) {
+                for (std::size_t c = a; c < b; ++c)
+                    tracer.intersect(std::span<const trace::TRay>(rays.data() + c * k, k), std::span<trace::Hit>(hits.data() + c * k, k),
+                                     false, coherent);
+            });
+            return double(rays.size() / k * k);
+        };
+    };
+    std::vector<bench::Variant> g{
+        {"delight", false, g_delight, {}, {}},
+        {"one by one", true, [&] {
+             parallel_for(rays.size(), 4096, [&](std::size_t a, std::size_t b) {
+                 for (std::size_t i = a; i < b; ++i) hits[i] = tracer.intersect(rays[i], false);
+             });
+             return n_rays;
+         }, {}, {}},
+        {"streams of 256", true, gstreams(256, false), {}, {}},
+        {"streams of 16, coherent", true, gstreams(16, true), {}, {}},
+        {"streams of 256, coherent", true, gstreams(256, true), {}, {}},
+    };
+    {
+        gstreams(256, true)();
+        const std::vector<trace::Hit> coh = hits;
+        gstreams(256, false)();
+        std::size_t differ = 0;
+        for (std::size_t i = 0; i < rays.size() / 256 * 256; ++i)
+            differ += hits[i].valid != coh[i].valid || hits[i].shape != coh[i].shape || hits[i].triangle != coh[i].triangle ||
+                      hits[i].t != coh[i].t || hits[i].b1 != coh[i].b1 || hits[i].b2 != coh[i].b2;
+        std::printf("gather: coherent (packets) and incoherent streams disagree on %zu of %zu hits (shape, triangle, t, b1, b2)\n",
+                    differ, rays.size());
+    }
+    bench::run_rounds(g, repeat);
+    std::printf("gather: Mrays/s of closest hits (cheap hit records), median of %d rounds:\n", repeat);
+    for (const bench::Variant& v : g)
+        std::printf("          %-40s %6.2f  (%.0f rays; CPU %.1f ns a ray)\n", v.name.c_str(), bench::median_rate(v) * 1e-6, v.rays[0],
+                    v.t[0].cpu / v.rays[0] * 1e9);
+    const bench::Ratio gr = bench::ratio_per_round(g, g[0]);
+    std::printf("gather: ratio delight / fastest plain (mostly: %s): %.3f (rounds %.3f–%.3f); CPU-time ratio %.3f\n", gr.best.c_str(),
+                gr.wall, gr.wall_min, gr.wall_max, gr.cpu);
     return 0;
 }

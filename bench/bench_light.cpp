@@ -127,76 +127,80 @@ int main(int argc, char** argv) {
         w.photons = std::min<uint64_t>(photons, 200'000);
         light::trace_light(sc, tracer, targets, w);
     }
-    double lt_rays_s[2] = {0, 0}, lt_photons_s[2] = {0, 0}, lt_cpu_ns[2] = {0, 0};
-    uint64_t lt_rays = 0;
-    for (int wf = 1; wf >= (only_wavefront ? 1 : 0); --wf) {
-        o.wavefront = wf == 1;
-        std::vector<double> rs, ps, cpu;
+    if (only_wavefront) {  // profiling: the wavefront light tracer alone
+        o.wavefront = true;
+        std::vector<double> rs;
+        light::LightTracerResult res;
         for (int r = 0; r < repeat; ++r) {
-            light::LightTracerResult res;
-            const bench::Times t = bench::time_once([&] { res = light::trace_light(sc, tracer, targets, o); });
+            res = light::trace_light(sc, tracer, targets, o);
             rs.push_back(double(res.rays) / res.seconds);
-            ps.push_back(double(res.photons) / res.seconds);
-            cpu.push_back(t.cpu / double(res.rays) * 1e9);
-            lt_rays = res.rays;
         }
-        lt_cpu_ns[wf] = median(cpu);
-        lt_rays_s[wf] = median(rs);
-        lt_photons_s[wf] = median(ps);
-        std::printf("light tracer %-10s: %llu photons, %llu rays (%.2f per photon): %.2f Mrays/s, %.2f Mphotons/s (median of %d)\n",
-                    wf ? "wavefront" : "one-by-one", (unsigned long long)photons, (unsigned long long)lt_rays,
-                    double(lt_rays) / double(photons), lt_rays_s[wf] * 1e-6, lt_photons_s[wf] * 1e-6, repeat);
+        std::printf("light tracer wavefront: %llu photons, %llu rays: %.2f Mrays/s (median of %d)\n", (unsigned long long)photons,
+                    (unsigned long long)res.rays, median(rs) * 1e-6, repeat);
+        return 0;
     }
-
-    if (only_wavefront) return 0;
-    // The same rays, recorded in a separate run (recording costs time and memory).
+    // The light tracer's rays, recorded in a separate run (recording costs time and memory).
     std::vector<trace::TRay> rays;
-    o.wavefront = true;
-    o.record_rays = &rays;
-    light::trace_light(sc, tracer, targets, o);
+    {
+        light::LightTracerOptions rec = o;
+        rec.wavefront = true;
+        rec.record_rays = &rays;
+        light::trace_light(sc, tracer, targets, rec);
+    }
     std::printf("recorded %zu rays (%.0f MB)\n", rays.size(), double(rays.size() * sizeof(trace::TRay)) / 1e6);
 
-    // Plain closest hits: same order, same work-item sized chunks, all threads.
+    // Plain closest hits of the same rays: same order, same work-item sized chunks, all threads;
+    // and the light tracer both ways, every one once a round (bench::run_rounds).
     constexpr std::size_t kChunk = 1 << 14;
     const std::size_t chunks = (rays.size() + kChunk - 1) / kChunk;
     tbb::enumerable_thread_specific<std::vector<trace::Hit>> hits_tls([] { return std::vector<trace::Hit>(kChunk); });
-    std::vector<double> batched, cheap, single, cpu_cheap, cpu_single;
-    for (int r = 0; r < repeat; ++r) {
-        for (bool full : {true, false}) {
-            const bench::Times t = bench::time_once([&] {
-                parallel_for(chunks, 1, [&](std::size_t b, std::size_t e) {
-                    std::vector<trace::Hit>& hits = hits_tls.local();
-                    for (std::size_t c = b; c < e; ++c) {
-                        std::size_t lo = c * kChunk, n = std::min(kChunk, rays.size() - lo);
-                        tracer.intersect(std::span<const trace::TRay>(rays.data() + lo, n), std::span<trace::Hit>(hits.data(), n), full);
-                    }
-                });
-            });
-            (full ? batched : cheap).push_back(double(rays.size()) / t.wall);
-            if (!full) cpu_cheap.push_back(t.cpu / double(rays.size()) * 1e9);
-        }
-        std::vector<uint32_t> sink(chunks, 0);  // keeps the single hits alive
-        const bench::Times t = bench::time_once([&] {
+    auto batched = [&](bool full) {
+        return [&, full] {
             parallel_for(chunks, 1, [&](std::size_t b, std::size_t e) {
+                std::vector<trace::Hit>& hits = hits_tls.local();
                 for (std::size_t c = b; c < e; ++c) {
                     std::size_t lo = c * kChunk, n = std::min(kChunk, rays.size() - lo);
-                    uint32_t s = 0;
-                    for (std::size_t i = 0; i < n; ++i) s += tracer.intersect(rays[lo + i], false).triangle;
-                    sink[c] = s;
+                    tracer.intersect(std::span<const trace::TRay>(rays.data() + lo, n), std::span<trace::Hit>(hits.data(), n), full);
                 }
             });
-        });
-        single.push_back(double(rays.size()) / t.wall);
-        cpu_single.push_back(t.cpu / double(rays.size()) * 1e9);
-    }
-    double rb = median(batched), rc = median(cheap), rsgl = median(single), best = std::max({rb, rc, rsgl});
-    std::printf("plain Tracer::intersect, same rays: batched %.2f Mrays/s (full hit records), %.2f (cheap records: shape, "
-                "triangle, barycentrics, ng, as the light tracer takes them), single (cheap) %.2f Mrays/s (median of %d)\n",
-                rb * 1e-6, rc * 1e-6, rsgl * 1e-6, repeat);
-    std::printf("ratio light tracer / best plain: wavefront %.3f, one-by-one %.3f\n", lt_rays_s[1] / best, lt_rays_s[0] / best);
-    const double plain_cpu = std::min(median(cpu_cheap), median(cpu_single));
-    std::printf("CPU time per ray (all threads; meaningful when the machine is shared): light tracer wavefront %.1f ns, "
-                "plain %.1f ns; ratio %.3f\n",
-                lt_cpu_ns[1], plain_cpu, plain_cpu / lt_cpu_ns[1]);
+            return double(rays.size());
+        };
+    };
+    std::vector<uint32_t> sink(chunks, 0);  // keeps the single hits alive
+    auto tracer_run = [&](bool wavefront) {
+        return [&, wavefront] {
+            light::LightTracerOptions w = o;
+            w.wavefront = wavefront;
+            return double(light::trace_light(sc, tracer, targets, w).rays);
+        };
+    };
+    std::vector<bench::Variant> v{
+        {"light tracer, wavefront", false, tracer_run(true), {}, {}},
+        {"light tracer, one by one", false, tracer_run(false), {}, {}},
+        {"plain streams, full hit records", true, batched(true), {}, {}},
+        {"plain streams, cheap hit records", true, batched(false), {}, {}},
+        {"plain one by one, cheap records", true, [&] {
+             parallel_for(chunks, 1, [&](std::size_t b, std::size_t e) {
+                 for (std::size_t c = b; c < e; ++c) {
+                     std::size_t lo = c * kChunk, n = std::min(kChunk, rays.size() - lo);
+                     uint32_t s = 0;
+                     for (std::size_t i = 0; i < n; ++i) s += tracer.intersect(rays[lo + i], false).triangle;
+                     sink[c] = s;
+                 }
+             });
+             return double(rays.size());
+         }, {}, {}},
+    };
+    bench::run_rounds(v, repeat);
+    std::printf("Mrays/s, median of %d rounds (each runs every way once, the order rotated); the light tracer's own time "
+                "includes its setup and the fixed-point to irradiance conversion; cheap records: shape, triangle, barycentrics, "
+                "ng, as the light tracer takes them:\n", repeat);
+    for (const bench::Variant& x : v)
+        std::printf("  %-36s %6.2f  (%.0f rays, %.2f per photon; CPU %.1f ns a ray)\n", x.name.c_str(), bench::median_rate(x) * 1e-6,
+                    x.rays[0], x.rays[0] / double(photons), x.t[0].cpu / x.rays[0] * 1e9);
+    const bench::Ratio wf = bench::ratio_per_round(v, v[0]), one = bench::ratio_per_round(v, v[1]);
+    std::printf("ratio light tracer / fastest plain (mostly: %s): wavefront %.3f (rounds %.3f–%.3f), one by one %.3f; "
+                "CPU-time ratios %.3f, %.3f\n",
+                wf.best.c_str(), wf.wall, wf.wall_min, wf.wall_max, one.wall, wf.cpu, one.cpu);
     return 0;
 }

@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <chrono>
 #include <ctime>
+#include <functional>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -30,6 +32,73 @@ template <class F> Times median_times(int repeat, F&& f) {
     for (int r = 0; r < std::max(1, repeat); ++r) t.push_back(time_once(f));
     std::sort(t.begin(), t.end(), [](const Times& a, const Times& b) { return a.wall < b.wall; });
     return t[t.size() / 2];
+}
+
+/// A timed region among others measured in the same rounds.
+struct Variant {
+    std::string name;
+    bool plain = true;       // a baseline (false: delight's own)
+    std::function<double()> run;  // runs once, returns the rays it traced
+    std::vector<Times> t;    // one per round
+    std::vector<double> rays;
+};
+
+/// Runs every variant once per round, `rounds` rounds, the order rotated from round to round, so
+/// that a machine whose speed drifts (shared hosts, clock changes) slows both sides of a ratio
+/// alike rather than whichever ran last.
+inline void run_rounds(std::vector<Variant>& v, int rounds) {
+    for (int r = 0; r < std::max(1, rounds); ++r)
+        for (std::size_t k = 0; k < v.size(); ++k) {
+            Variant& x = v[(k + std::size_t(r)) % v.size()];
+            double n = 0.0;
+            x.t.push_back(time_once([&] { n = x.run(); }));
+            x.rays.push_back(n);
+        }
+}
+
+inline double median_of(std::vector<double> a) {
+    std::sort(a.begin(), a.end());
+    return a.empty() ? 0.0 : a[a.size() / 2];
+}
+
+/// Median over rounds of a variant's rays per wall second.
+inline double median_rate(const Variant& x) {
+    std::vector<double> r;
+    for (std::size_t i = 0; i < x.t.size(); ++i) r.push_back(x.rays[i] / x.t[i].wall);
+    return median_of(r);
+}
+
+struct Ratio {
+    double wall = 0.0, cpu = 0.0;    // medians over rounds
+    double wall_min = 0.0, wall_max = 0.0;
+    std::string best;                // the plain variant fastest in most rounds
+};
+
+/// Per round, `own`'s rays/s over the fastest plain variant's of that round (wall) and its rays
+/// per CPU second over the best plain one (cpu); medians and range over the rounds.
+inline Ratio ratio_per_round(const std::vector<Variant>& v, const Variant& own) {
+    std::vector<double> w, c;
+    std::vector<int> wins(v.size(), 0);
+    for (std::size_t r = 0; r < own.t.size(); ++r) {
+        double best_w = 0.0, best_c = 0.0;
+        std::size_t arg = 0;
+        for (std::size_t k = 0; k < v.size(); ++k) {
+            if (!v[k].plain) continue;
+            const double rw = v[k].rays[r] / v[k].t[r].wall, rc = v[k].rays[r] / std::max(1e-9, v[k].t[r].cpu);
+            if (rw > best_w) best_w = rw, arg = k;
+            best_c = std::max(best_c, rc);
+        }
+        ++wins[arg];
+        w.push_back(own.rays[r] / own.t[r].wall / best_w);
+        c.push_back(own.rays[r] / std::max(1e-9, own.t[r].cpu) / best_c);
+    }
+    Ratio q;
+    q.wall = median_of(w);
+    q.cpu = median_of(c);
+    q.wall_min = *std::min_element(w.begin(), w.end());
+    q.wall_max = *std::max_element(w.begin(), w.end());
+    q.best = v[std::size_t(std::max_element(wins.begin(), wins.end()) - wins.begin())].name;
+    return q;
 }
 
 }  // namespace bench

@@ -153,7 +153,10 @@ void write(const Image& img, const std::string& path, bool half) {
         OIIO::TypeDesc fmt = ldr ? OIIO::TypeDesc::UINT8 : (half ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT);
         if (ext_is(path, {".hdr", ".pfm"})) fmt = OIIO::TypeDesc::FLOAT;
         OIIO::ImageSpec spec(img.width(), img.height(), img.channels(), fmt);
-        if (ext_is(path, {".exr"})) spec.attribute("compression", "zip");
+        // RLE: float data with noise in its low bits (renders, recovered maps) gains ~4 % from zlib
+        // at 5× RLE's time (a 285² RGB map: 70 vs 14 ms, 945 vs 980 KB); RLE still packs what
+        // is constant (gutters, unlit maps, coverage).
+        if (ext_is(path, {".exr"})) spec.attribute("compression", "rle");
         // OIIO picks the writer from the file name, so the temporary name keeps the extension.
         tmp = target.parent_path() / (".tmp-" + target.stem().string() + target.extension().string());
         check_interrupt();  // after Ctrl-C nothing more is written

@@ -78,9 +78,10 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
     // kPilot points (replicate R), as one Embree stream written in place (rays leave p on the
     // side of ng their direction is on, so they share one of two origins: as in Mitsuba 3, the
     // shading normal alone decides whether a direction counts, and one below the geometric
-    // plane leaves through the surface; the stream without Embree's "coherent" flag:
-    // faster on cbox, 15.7 vs 14.6 Mrays/s, and on a 250k-triangle terrain, 10.6 vs 7.6,
-    // `bench_irradiance`), and adds the samples into `sums`. Samples are made eight at a time
+    // plane leaves through the surface; flagged coherent, so traced as Embree packets where
+    // Tracer::packets says they pay: on a 2-core Xeon (AVX-512) cbox's shadow rays ran 2× faster
+    // as packets, on an EPYC (AVX2) 15.7 vs 14.6 Mrays/s and, on a 250k-triangle terrain, 10.6
+    // vs 7.6 as an incoherent stream; `bench_irradiance`), and adds the samples into `sums`. Samples are made eight at a time
     // (the eight replicates of one point index, or the pilot's eight points) and stay in their
     // lanes through the stream: lanes that carry nothing (below the horizon, no light) are traced
     // as inactive rays and weigh 0. Each replicate sees its points in order.
@@ -166,7 +167,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
         if (with_pilot) group(v8u{0, 1, 2, 3, 4, 5, 6, 7}, 1);
         for (uint32_t j = j0; j < j1; ++j) group(v8u{} + j, 0);
         if (rays == 0) return rays;
-        tracer.occluded(batch);
+        tracer.occluded(batch, true);  // one texel's rays towards the lights: coherent
         // Per slot and lane in float over at most kFlush groups at a time (rounding stays at
         // the 1e-5 level), then into the double sums.
         constexpr std::size_t kFlush = 128;

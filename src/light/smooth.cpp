@@ -24,18 +24,20 @@ float texel_world_size(const atlas::TexelMap& texels) {
     return side[side.size() / 2];
 }
 
-/// Four floats at a time (delight/core/simd.h: SSE on x86-64, NEON on ARM, portable C elsewhere).
+/// Eight floats at a time (delight/core/simd.h: AVX2 where built for it, else pairs of SSE or NEON
+/// registers). Eight lanes instead of four: smoothing of cbox's 7 shapes at 96², σ = 3 texels
+/// (`bench_irradiance --only smooth`), 2-core Xeon: see README.
 using simd::hsum;
-using simd::load4;
-using simd::v4f;
-using simd::v4i;
+using simd::load8;
+using simd::v8f;
+using simd::v8i;
 
 /// exp(−x) for x ∈ [0, 4.5] (the kernel is cut at 3σ, x = d² / 2σ² ≤ 4.5) as (e^(−x/8))⁸, the
 /// inner exponential by its degree-7 Taylor polynomial: relative error < 4e-6, no table, four
 /// at a time. Lanes beyond 4.5 are garbage that the caller masks out.
-inline v4f exp_neg(v4f x) {
-    const v4f y = x * 0.125f;
-    v4f e = 1.0f - y * (1.0f / 7);
+inline v8f exp_neg(v8f x) {
+    const v8f y = x * 0.125f;
+    v8f e = 1.0f - y * (1.0f / 7);
     e = 1.0f - y * (1.0f / 6) * e;
     e = 1.0f - y * (1.0f / 5) * e;
     e = 1.0f - y * (1.0f / 4) * e;
@@ -47,15 +49,15 @@ inline v4f exp_neg(v4f x) {
     return e * e;
 }
 
-/// The texel map as structure-of-arrays floats, rows padded to a multiple of four columns plus
-/// four (off-surface, weight 0), so that a row of neighbours is whole vectors in every quantity:
+/// The texel map as structure-of-arrays floats, rows padded to a multiple of eight columns plus
+/// eight (off-surface, weight 0), so that a row of neighbours is whole vectors in every quantity:
 /// positions, normals, 1 on the surface / 0 elsewhere, 9 × reach² (the squared world distance
 /// within which a texel lets others average it) and, for smoothing, the RGB values.
 struct Soa {
     int n = 0, stride = 0;
     std::vector<float> px, py, pz, nx, ny, nz, on, reach9, r, g, b;
     Soa(const atlas::TexelMap& t, const std::vector<float>* reach, const image::Image* values) : n(t.size) {
-        stride = (n + 3) / 4 * 4 + 4;
+        stride = (n + 7) / 8 * 8 + 8;
         const std::size_t m = std::size_t(stride) * std::size_t(n);
         for (auto* v : {&px, &py, &pz, &nx, &ny, &nz, &on}) v->assign(m, 0.0f);
         reach9.assign(m, INFINITY);
@@ -101,7 +103,7 @@ Kernel kernel(float h, float sigma_texels, float max_sigma = INFINITY) {
 /// so that a texel whose E_i bends close by, a light's back a hair away, is not spread into its
 /// neighbours), with weights w_j and tangent-plane offsets (dx, dy): the moments m = Σ w (1, dx,
 /// dy, dx², dx dy, dy²); with values, v = Σ w · (value − value_i) (1, dx, dy) per channel; without,
-/// q = the moments of w² (for the gain). Four neighbours at a time; reduced once at the end.
+/// q = the moments of w² (for the gain). Eight neighbours at a time; reduced once at the end.
 struct Sums {
     float m[6] = {0, 0, 0, 0, 0, 0};
     float v[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
@@ -113,8 +115,8 @@ void neighbour_sums(const atlas::TexelMap& t, const Soa& a, std::size_t i, const
     const Vec3f p = t.position[i], nr = t.normal[i];
     const Frame f(nr);
     const float inv2s2 = k.inv2s2, max_d2 = k.max_d2, min_cos = k.min_cos;
-    v4f acc[15];
-    for (v4f& v : acc) v = v4f{0, 0, 0, 0};
+    v8f acc[15];
+    for (v8f& v : acc) v = v8f{};
     // Values relative to texel i's own (added back by the caller): smaller summands, so the float
     // sums lose less to the linear fit's cancellations.
     const std::size_t self = std::size_t(y) * std::size_t(a.stride) + std::size_t(x);
@@ -124,24 +126,24 @@ void neighbour_sums(const atlas::TexelMap& t, const Soa& a, std::size_t i, const
         if (yy < 0 || yy >= n) continue;
         const int x0 = std::max(x - k.radius, 0), x1 = std::min(x + k.radius, n - 1);
         const std::size_t row = std::size_t(yy) * std::size_t(a.stride);
-        for (int xx = x0; xx <= x1; xx += 4) {  // up to 3 lanes past x1: padding or beyond the radius
+        for (int xx = x0; xx <= x1; xx += 8) {  // up to 7 lanes past x1: padding or beyond the radius
             const std::size_t o = row + std::size_t(xx);
-            const v4f ex = load4(&a.px[o]) - p.x, ey = load4(&a.py[o]) - p.y, ez = load4(&a.pz[o]) - p.z;
-            const v4f d2 = ex * ex + ey * ey + ez * ez;
-            const v4f c = load4(&a.nx[o]) * nr.x + load4(&a.ny[o]) * nr.y + load4(&a.nz[o]) * nr.z;
-            const v4i lane = v4i{xx, xx + 1, xx + 2, xx + 3};
-            const v4i ok = (load4(&a.on[o]) > 0.0f) & (d2 <= max_d2) & (c >= min_cos) & (d2 <= load4(&a.reach9[o])) & (lane <= x1);
-            const v4f w = (v4f)((v4i)exp_neg(d2 * inv2s2) & ok);
-            const v4f dx = ex * f.s.x + ey * f.s.y + ez * f.s.z, dyv = ex * f.t.x + ey * f.t.y + ez * f.t.z;
-            const v4f wx = w * dx, wy = w * dyv;
+            const v8f ex = load8(&a.px[o]) - p.x, ey = load8(&a.py[o]) - p.y, ez = load8(&a.pz[o]) - p.z;
+            const v8f d2 = ex * ex + ey * ey + ez * ez;
+            const v8f c = load8(&a.nx[o]) * nr.x + load8(&a.ny[o]) * nr.y + load8(&a.nz[o]) * nr.z;
+            const v8i lane = v8i{0, 1, 2, 3, 4, 5, 6, 7} + xx;
+            const v8i ok = (load8(&a.on[o]) > 0.0f) & (d2 <= max_d2) & (c >= min_cos) & (d2 <= load8(&a.reach9[o])) & (lane <= x1);
+            const v8f w = (v8f)((v8i)exp_neg(d2 * inv2s2) & ok);
+            const v8f dx = ex * f.s.x + ey * f.s.y + ez * f.s.z, dyv = ex * f.t.x + ey * f.t.y + ez * f.t.z;
+            const v8f wx = w * dx, wy = w * dyv;
             acc[0] += w; acc[1] += wx; acc[2] += wy; acc[3] += wx * dx; acc[4] += wx * dyv; acc[5] += wy * dyv;
             if (values) {
-                const v4f vr = load4(&a.r[o]) - cr, vg = load4(&a.g[o]) - cg, vb = load4(&a.b[o]) - cb;
+                const v8f vr = load8(&a.r[o]) - cr, vg = load8(&a.g[o]) - cg, vb = load8(&a.b[o]) - cb;
                 acc[6] += w * vr; acc[7] += w * vg; acc[8] += w * vb;
                 acc[9] += wx * vr; acc[10] += wx * vg; acc[11] += wx * vb;
                 acc[12] += wy * vr; acc[13] += wy * vg; acc[14] += wy * vb;
             } else {
-                const v4f w2 = w * w, w2x = w2 * dx, w2y = w2 * dyv;
+                const v8f w2 = w * w, w2x = w2 * dx, w2y = w2 * dyv;
                 acc[6] += w2; acc[7] += w2x; acc[8] += w2y; acc[9] += w2x * dx; acc[10] += w2x * dyv; acc[11] += w2y * dyv;
             }
         }

@@ -185,10 +185,16 @@ light::RadianceField field_of(const std::vector<ShapeData>& shapes, const std::v
     return f;
 }
 
+/// Per shape (index into `shapes`), the smoothing's gain: a property of the texel map and σ
+/// alone, so made once for all of a solve's gathers.
+using Gains = std::vector<std::vector<float>>;
+
 uint64_t gather_all(const scene::Scene& scene, const trace::Tracer& tracer, std::vector<ShapeData>& shapes,
-                    const light::RadianceField& field, const SolveOptions& o, int round, bool add = false) {
+                    const light::RadianceField& field, const SolveOptions& o, int round, Gains& gains, bool add = false) {
     uint64_t rays = 0;
-    for (auto& s : shapes) {
+    gains.resize(shapes.size());
+    for (std::size_t k = 0; k < shapes.size(); ++k) {
+        ShapeData& s = shapes[k];
         if (!s.solved) continue;
         light::SamplingOptions so = o.gather_sampling;
         so.seed = mix64(o.seed ^ (uint64_t(round) << 32) ^ 0x51ed2701u);
@@ -203,7 +209,8 @@ uint64_t gather_all(const scene::Scene& scene, const trace::Tracer& tracer, std:
         // Smoothing (the gather solver only, see SolveOptions::indirect_smoothing): each texel
         // needs `gain` times less precision before it.
         const float sigma = o.solver == Solver::Gather ? o.indirect_smoothing : 0.0f;
-        std::vector<float> gain = light::smoothing_gain(s.texels, sigma), reach;
+        if (gains[k].size() != s.texels.kind.size()) gains[k] = light::smoothing_gain(s.texels, sigma);
+        std::vector<float> gain = gains[k], reach;
         // Unobserved texels (inpainted albedo) need less: their E_i also enters their observed
         // neighbours' smoothing, hence a milder factor than E_d's.
         for (std::size_t i = 0; i < gain.size(); ++i)
@@ -321,6 +328,7 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
     }
     rep.direct_seconds = since(t_start);
     auto t_solve = Clock::now();
+    Gains gains;
     auto emit = [&](IterationStats it) {
         rep.iterations.push_back(it);
         rep.rays += it.rays;
@@ -332,7 +340,7 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
         std::vector<const image::Image*> maps;
         for (auto& s : shapes) maps.push_back(&s.observed.radiance);
         IterationStats it;
-        it.rays = gather_all(scene, tracer, shapes, field_of(shapes, maps, scene.meshes.size()), o, 0);
+        it.rays = gather_all(scene, tracer, shapes, field_of(shapes, maps, scene.meshes.size()), o, 0, gains);
         // E_i as gathered (albedo_from raises it where ρ would pass albedo_max): the second pass adds to it.
         std::vector<image::Image> gathered;
         for (auto& s : shapes) gathered.push_back(s.solved ? s.indirect : image::Image());
@@ -378,7 +386,7 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
                     if (shapes[j].solved) shapes[j].indirect = gathered[j];
                 IterationStats it2;
                 it2.iteration = 1;
-                it2.rays = gather_all(scene, tracer, shapes, field_of(shapes, dmaps, scene.meshes.size()), o, 1, true);
+                it2.rays = gather_all(scene, tracer, shapes, field_of(shapes, dmaps, scene.meshes.size()), o, 1, gains, true);
                 std::vector<image::Image> before;
                 for (auto& s : shapes) before.push_back(s.solved ? s.albedo : image::Image());
                 finish(it2);
@@ -412,7 +420,7 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
                         if (shapes[j].solved) models[j] = model_radiance(shapes[j]);
                         maps.push_back(shapes[j].solved ? &models[j] : &shapes[j].observed.radiance);
                     }
-                    it.rays = gather_all(scene, tracer, shapes, field_of(shapes, maps, scene.meshes.size()), o, k);
+                    it.rays = gather_all(scene, tracer, shapes, field_of(shapes, maps, scene.meshes.size()), o, k, gains);
                 }
                 for (auto& s : shapes) {
                     if (!s.solved) continue;

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <cstdlib>
 #include <bit>
 #include <cstring>
 #include <mutex>
@@ -113,7 +114,7 @@ struct Tracer::Impl {
 
 Tracer::Tracer(const scene::Scene& scene) : m_impl(std::make_unique<Impl>()), m_scene(scene) {
     Impl& im = *m_impl;
-    im.device = rtcNewDevice(nullptr);
+    im.device = rtcNewDevice(std::getenv("DELIGHT_EMBREE_CONFIG"));
     if (!im.device) {
         RTCError code = rtcGetDeviceError(nullptr);
         throw Error(ErrorKind::Solver, fmt::format("Embree: cannot create a device: {}", error_name(code)));
@@ -167,6 +168,9 @@ Tracer::Tracer(const scene::Scene& scene) : m_impl(std::make_unique<Impl>()), m_
     }
     rtcCommitScene(im.scene);
     im.check("rtcCommitScene");
+
+    m_packets = rtcGetDeviceProperty(im.device, RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED) != 0;
+    if (const char* env = std::getenv("DELIGHT_EMBREE_PACKETS"); env && *env) m_packets = std::strcmp(env, "0") != 0;
 }
 
 Tracer::~Tracer() = default;
@@ -250,19 +254,21 @@ static_assert(sizeof(RTCRayHit) == 80 && offsetof(RTCRayHit, hit) == 48 && offse
               offsetof(RTCHit, v) == 16 && offsetof(RTCHit, primID) == 20 && offsetof(RTCHit, geomID) == 24 &&
               offsetof(RTCHit, instID) == 28 && RTC_INVALID_GEOMETRY_ID == ~0u);
 
-void Tracer::occluded(RayBatch& b) const {
+void Tracer::occluded(RayBatch& b, bool coherent) const {
     if (b.m_n == 0) return;
     if (b.m_stride != 3) throw Error(ErrorKind::Usage, "Tracer::occluded: the RayBatch was made for closest hits");
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
+    if (coherent && m_packets) ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     rtcOccluded1M(m_impl->scene, &ctx, reinterpret_cast<RTCRay*>(b.m_data.data()), unsigned(b.m_n), sizeof(RTCRay));
 }
 
-void Tracer::intersect(RayBatch& b) const {
+void Tracer::intersect(RayBatch& b, bool coherent) const {
     if (b.m_n == 0) return;
     if (b.m_stride != 5) throw Error(ErrorKind::Usage, "Tracer::intersect: the RayBatch was made without room for hits");
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
+    if (coherent && m_packets) ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     rtcIntersect1M(m_impl->scene, &ctx, reinterpret_cast<RTCRayHit*>(b.m_data.data()), unsigned(b.m_n), sizeof(RTCRayHit));
 }
 

@@ -1,6 +1,8 @@
 // Tracer: hit records, occlusion, batched = single, self-intersection avoidance, empty scenes.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <string>
 #include <vector>
 
 #include "delight/core/random.h"
@@ -239,6 +241,61 @@ TEST(TraceTracer, RayBatchInPlaceEqualsSingleRays) {
     // A batch made for shadow rays cannot take closest hits, and the other way round.
     EXPECT_THROW(tr.intersect(shadow), Error);
     EXPECT_THROW(tr.occluded(closest), Error);
+}
+
+TEST(TraceTracer, CoherentBatchesAsPacketsAnswerAsStreams) {
+    // A coherent batch goes to Embree as packets where Tracer::packets() says so (forced here
+    // both ways through DELIGHT_EMBREE_PACKETS): the same visibility and hits as single rays,
+    // inactive lanes still skipped (tnear > tfar inside a packet).
+    const scene::Scene sc = sphere_over_floor();
+    const char* before = std::getenv("DELIGHT_EMBREE_PACKETS");
+    const std::string saved = before ? before : "";
+    for (const char* mode : {"1", "0"}) {
+        setenv("DELIGHT_EMBREE_PACKETS", mode, 1);
+        trace::Tracer tr(sc);
+        EXPECT_EQ(tr.packets(), mode[0] == '1');
+        Pcg32 rng(7, 3);
+        trace::RayBatch shadow, closest(true);
+        std::vector<trace::TRay> rays;
+        std::vector<int> active;
+        for (int g = 0; g < 64; ++g) {  // one origin, directions in a cone: a texel's rays
+            const Vec3f o{0.3f, -0.2f, 3.0f};
+            simd::v4f dx, dy, dz, tmax;
+            simd::v4i on;
+            for (int l = 0; l < 4; ++l) {
+                dx[l] = 1.2f * (rng.next_float() - 0.5f), dy[l] = 1.2f * (rng.next_float() - 0.5f), dz[l] = -1.0f;
+                tmax[l] = rng.next_float() < 0.5f ? 2.5f : INFINITY;
+                on[l] = rng.next_float() < 0.8f ? -1 : 0;
+                rays.push_back({o, {dx[l], dy[l], dz[l]}, 0.0f, tmax[l]});
+                active.push_back(on[l] != 0);
+            }
+            shadow.push4(o, dx, dy, dz, tmax, on);
+            closest.push4(o, dx, dy, dz, tmax, on);
+        }
+        tr.occluded(shadow, true);
+        tr.intersect(closest, true);
+        int blocked = 0, open = 0;
+        for (std::size_t i = 0; i < rays.size(); ++i) {
+            if (!active[i]) {
+                EXPECT_FALSE(shadow.t(i) >= 0.0f) << mode << " " << i;
+                EXPECT_FALSE(closest.hit(i)) << mode << " " << i;
+                continue;
+            }
+            const bool occ = tr.occluded(rays[i]);
+            EXPECT_EQ(shadow.t(i) >= 0.0f, !occ) << mode << " " << i;
+            (occ ? blocked : open) += 1;
+            const trace::Hit h = tr.intersect(rays[i], false);
+            ASSERT_EQ(closest.hit(i), h.valid) << mode << " " << i;
+            if (!h.valid) continue;
+            EXPECT_EQ(closest.shape(i), h.shape) << mode << " " << i;
+            EXPECT_EQ(closest.triangle(i), h.triangle) << mode << " " << i;
+            EXPECT_NEAR(closest.t(i), h.t, 1e-5f * h.t) << mode << " " << i;
+        }
+        EXPECT_GT(blocked, 20);  // the sphere or the floor in the way of most
+        EXPECT_GT(open, 20);     // those cut short past the sphere's edge reach nothing
+    }
+    if (before) setenv("DELIGHT_EMBREE_PACKETS", saved.c_str(), 1);
+    else unsetenv("DELIGHT_EMBREE_PACKETS");
 }
 
 TEST(TraceTracer, SphereNormalsAreOutwardAndSmooth) {

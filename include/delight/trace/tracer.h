@@ -174,10 +174,18 @@ public:
     void occluded(std::span<const TRay> rays, std::span<uint8_t> result, bool coherent = false) const;
 
     /// Batched occlusion of a RayBatch in place (one Embree stream, no copy): afterwards
-    /// batch.visible4 tells which rays were unoccluded.
-    void occluded(RayBatch& batch) const;
-    /// Batched closest hits of a RayBatch made with hits = true, in place.
-    void intersect(RayBatch& batch) const;
+    /// batch.visible4 tells which rays were unoccluded. `coherent`: the caller's rays are
+    /// coherent (one origin); they are then traced as packets where packets() says they pay.
+    void occluded(RayBatch& batch, bool coherent = false) const;
+    /// Batched closest hits of a RayBatch made with hits = true, in place (`coherent` as above).
+    void intersect(RayBatch& batch, bool coherent = false) const;
+    /// Whether coherent batches go to Embree as packets (its coherent flag). Which is faster
+    /// depends on the CPU: with 16-wide packets (AVX-512) a texel's shadow rays ran 2× faster as
+    /// packets than as an incoherent stream (Xeon Skylake-SP); with 8-wide ones (AVX2, EPYC) the
+    /// stream was 12 % faster. So: packets where Embree traces 16-wide packets natively, unless
+    /// DELIGHT_EMBREE_PACKETS=0 or 1 says otherwise. A fixed rule rather than a timing, so that
+    /// one machine always traces the same way.
+    bool packets() const { return m_packets; }
 
     /// Fills shading normal, uv and position of a hit from (shape, triangle, b1, b2).
     void complete(Hit& hit) const;
@@ -222,6 +230,7 @@ private:
     struct Impl;
     std::unique_ptr<Impl> m_impl;
     const scene::Scene& m_scene;
+    bool m_packets = false;
 };
 
 }  // namespace delight::trace
