@@ -259,9 +259,7 @@ int main(int argc, char** argv) {
     }
     bench::run_rounds(ed, repeat);
     std::printf("E_d:    Mrays/s, median of %d rounds (each runs every way once, the order rotated):\n", repeat);
-    for (const bench::Variant& v : ed)
-        std::printf("          %-40s %6.2f  (%.0f rays; CPU %.1f ns a ray)\n", v.name.c_str(), bench::median_rate(v) * 1e-6, v.rays[0],
-                    v.t[0].cpu / v.rays[0] * 1e9);
+    bench::print_rates(ed);
     const bench::Ratio edr = bench::ratio_per_round(ed, ed[0]);
     std::printf("E_d:    ratio delight / fastest plain (mostly: %s; Embree packets %s): %.3f (rounds %.3f–%.3f); CPU-time ratio %.3f\n",
                 edr.best.c_str(), tracer.packets() ? "on" : "off", edr.wall, edr.wall_min, edr.wall_max, edr.cpu);
@@ -336,9 +334,7 @@ int main(int argc, char** argv) {
     }
     bench::run_rounds(g, repeat);
     std::printf("gather: Mrays/s of closest hits (cheap hit records), median of %d rounds:\n", repeat);
-    for (const bench::Variant& v : g)
-        std::printf("          %-40s %6.2f  (%.0f rays; CPU %.1f ns a ray)\n", v.name.c_str(), bench::median_rate(v) * 1e-6, v.rays[0],
-                    v.t[0].cpu / v.rays[0] * 1e9);
+    bench::print_rates(g);
     const bench::Ratio gr = bench::ratio_per_round(g, g[0]);
     std::printf("gather: ratio delight / fastest plain (mostly: %s): %.3f (rounds %.3f–%.3f); CPU-time ratio %.3f\n", gr.best.c_str(),
                 gr.wall, gr.wall_min, gr.wall_max, gr.cpu);

@@ -195,9 +195,8 @@ int main(int argc, char** argv) {
     std::printf("Mrays/s, median of %d rounds (each runs every way once, the order rotated); the light tracer's own time "
                 "includes its setup and the fixed-point to irradiance conversion; cheap records: shape, triangle, barycentrics, "
                 "ng, as the light tracer takes them:\n", repeat);
-    for (const bench::Variant& x : v)
-        std::printf("  %-36s %6.2f  (%.0f rays, %.2f per photon; CPU %.1f ns a ray)\n", x.name.c_str(), bench::median_rate(x) * 1e-6,
-                    x.rays[0], x.rays[0] / double(photons), x.t[0].cpu / x.rays[0] * 1e9);
+    std::printf("%.2f rays per photon\n", double(v[0].rays[0]) / double(photons));
+    bench::print_rates(v, "  ");
     const bench::Ratio wf = bench::ratio_per_round(v, v[0]), one = bench::ratio_per_round(v, v[1]);
     std::printf("ratio light tracer / fastest plain (mostly: %s): wavefront %.3f (rounds %.3f–%.3f), one by one %.3f; "
                 "CPU-time ratios %.3f, %.3f\n",

@@ -5,6 +5,7 @@
 // ratio), so the benchmarks print ratios of both.
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <ctime>
 #include <functional>
 #include <string>
@@ -66,6 +67,13 @@ inline double median_rate(const Variant& x) {
     std::vector<double> r;
     for (std::size_t i = 0; i < x.t.size(); ++i) r.push_back(x.rays[i] / x.t[i].wall);
     return median_of(r);
+}
+
+/// One line per variant: its median Mrays/s, rays and CPU time per ray (first round).
+inline void print_rates(const std::vector<Variant>& v, const char* indent = "          ") {
+    for (const Variant& x : v)
+        std::printf("%s%-40s %6.2f  (%.0f rays; CPU %.1f ns a ray)\n", indent, x.name.c_str(), median_rate(x) * 1e-6, x.rays[0],
+                    x.t[0].cpu / x.rays[0] * 1e9);
 }
 
 struct Ratio {
