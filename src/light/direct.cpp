@@ -79,10 +79,10 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
     // side of ng their direction is on, so they share one of two origins: as in Mitsuba 3, the
     // shading normal alone decides whether a direction counts, and one below the geometric
     // plane leaves through the surface; flagged coherent, so traced as Embree packets where
-    // Tracer::packets says they pay: on a 2-core Xeon (AVX-512) cbox's shadow rays ran 2× faster
-    // as packets, on an EPYC (AVX2) 15.7 vs 14.6 Mrays/s and, on a 250k-triangle terrain, 10.6
-    // vs 7.6 as an incoherent stream; `bench_irradiance`), and adds the samples into `sums`. Samples are made eight at a time
-    // (the eight replicates of one point index, or the pilot's eight points) and stay in their
+    // Tracer::packets says they pay: on a 2-core Xeon (AVX-512) cbox's shadow rays ran 2×
+    // faster as packets, on an EPYC (AVX2) 15.7 vs 14.6 Mrays/s and, on a 250k-triangle
+    // terrain, 10.6 vs 7.6 as an incoherent stream; `bench_irradiance`), and adds the samples
+    // into `sums`. Samples are made eight at a time (the eight replicates of one point index, or the pilot's eight points) and stay in their
     // lanes through the stream: lanes that carry nothing (below the horizon, no light) are traced
     // as inactive rays and weigh 0. Each replicate sees its points in order.
     auto trace_points = [&](const Texel& tx, const EmitterSampler::Local& local, bool with_pilot, uint32_t j0, uint32_t j1,

@@ -25,15 +25,15 @@ float texel_world_size(const atlas::TexelMap& texels) {
 }
 
 /// Eight floats at a time (delight/core/simd.h: AVX2 where built for it, else pairs of SSE or NEON
-/// registers). Eight lanes instead of four: smoothing of cbox's 7 shapes at 96², σ = 3 texels
-/// (`bench_irradiance --only smooth`), 2-core Xeon: see README.
+/// registers). Eight lanes instead of four: cbox's 7 shapes at 256², σ = 3 texels, 0.80 → 0.59 s
+/// on a 2-core Xeon (`bench_irradiance --size 256 --only smooth`), the same sums to 9 digits.
 using simd::hsum;
 using simd::load8;
 using simd::v8f;
 using simd::v8i;
 
 /// exp(−x) for x ∈ [0, 4.5] (the kernel is cut at 3σ, x = d² / 2σ² ≤ 4.5) as (e^(−x/8))⁸, the
-/// inner exponential by its degree-7 Taylor polynomial: relative error < 4e-6, no table, four
+/// inner exponential by its degree-7 Taylor polynomial: relative error < 4e-6, no table, eight
 /// at a time. Lanes beyond 4.5 are garbage that the caller masks out.
 inline v8f exp_neg(v8f x) {
     const v8f y = x * 0.125f;

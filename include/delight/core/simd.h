@@ -144,13 +144,13 @@ inline v4f lo(v8f v) { return __builtin_shufflevector(v, v, 0, 1, 2, 3); }
 inline v4f hi(v8f v) { return __builtin_shufflevector(v, v, 4, 5, 6, 7); }
 inline v4i lo(v8i v) { return __builtin_shufflevector(v, v, 0, 1, 2, 3); }
 inline v4i hi(v8i v) { return __builtin_shufflevector(v, v, 4, 5, 6, 7); }
-/// (a, b): a in lanes 0–3, b in 4–7.
 inline v8f load8(const float* p) {
     v8f v;
     std::memcpy(&v, p, sizeof v);
     return v;
 }
 inline float hsum(v8f v) { return hsum(lo(v) + hi(v)); }
+/// (a, b): a in lanes 0–3, b in 4–7.
 inline v8f join(v4f a, v4f b) { return __builtin_shufflevector(a, b, 0, 1, 2, 3, 4, 5, 6, 7); }
 inline v8i join(v4i a, v4i b) { return __builtin_shufflevector(a, b, 0, 1, 2, 3, 4, 5, 6, 7); }
 inline v8u join(v4u a, v4u b) { return __builtin_shufflevector(a, b, 0, 1, 2, 3, 4, 5, 6, 7); }
