@@ -114,10 +114,13 @@ struct Tracer::Impl {
 
 Tracer::Tracer(const scene::Scene& scene) : m_impl(std::make_unique<Impl>()), m_scene(scene) {
     Impl& im = *m_impl;
-    im.device = rtcNewDevice(std::getenv("DELIGHT_EMBREE_CONFIG"));
+    const char* config = std::getenv("DELIGHT_EMBREE_CONFIG");  // e.g. "isa=avx2" (README)
+    im.device = rtcNewDevice(config);
     if (!im.device) {
         RTCError code = rtcGetDeviceError(nullptr);
-        throw Error(ErrorKind::Solver, fmt::format("Embree: cannot create a device: {}", error_name(code)));
+        throw Error(config && *config ? ErrorKind::Usage : ErrorKind::Solver,
+                    fmt::format("Embree: cannot create a device: {}{}", error_name(code),
+                                config && *config ? fmt::format(" (DELIGHT_EMBREE_CONFIG=\"{}\")", config) : std::string()));
     }
     rtcSetDeviceErrorFunction(im.device, embree_error_callback, &im.errors);
     im.check("rtcNewDevice");
