@@ -298,6 +298,31 @@ int main(int argc, char** argv) {
         }
     }
     std::vector<trace::Hit> hits(rays.size());
+    // The same rays with each texel's sorted by direction as delight's gather orders its own
+    // (about 16 rays a cell of directions: n / 32 sectors of azimuth, each split in elevation at
+    // cos²θ = ½), for the plain way that shows what delight's own work costs on top of Embree.
+    std::vector<trace::TRay> sorted = rays;
+    std::vector<std::size_t> sorted_start{0};
+    {
+        const int sectors = std::max(1, samples / 32);
+        std::size_t off = 0;
+        for (std::size_t s : shapes) {
+            const atlas::TexelMap& tm = maps[s];
+            for (std::size_t i = 0; i < tm.kind.size(); ++i) {
+                if (tm.kind[i] != atlas::TexelKind::Inside && tm.kind[i] != atlas::TexelKind::Border) continue;
+                const Frame f(sc.meshes[s].face_normal(std::size_t(tm.triangle[i])));
+                auto cell = [&](const trace::TRay& r) {
+                    const Vec3f l = f.to_local(r.d);
+                    const float phi = std::atan2(l.y, l.x) + 3.14159265f;
+                    return std::min(sectors - 1, int(phi / (2 * 3.14159265f) * float(sectors))) * 2 + (l.z * l.z > 0.5f ? 1 : 0);
+                };
+                std::stable_sort(sorted.begin() + std::ptrdiff_t(off), sorted.begin() + std::ptrdiff_t(off) + samples,
+                                 [&](const trace::TRay& a, const trace::TRay& b) { return cell(a) < cell(b); });
+                off += std::size_t(samples);
+                sorted_start.push_back(off);
+            }
+        }
+    }
     const double n_rays = double(rays.size());
     auto gstreams = [&](std::size_t k, bool coherent) {
         return [&, k, coherent] {
@@ -320,6 +345,15 @@ int main(int argc, char** argv) {
         {"streams of 256", true, gstreams(256, false), {}, {}},
         {"streams of 16, coherent", true, gstreams(16, true), {}, {}},
         {"streams of 256, coherent", true, gstreams(256, true), {}, {}},
+        {"sorted by direction, coherent", true, [&] {
+             parallel_for(sorted_start.size() - 1, 8, [&](std::size_t a, std::size_t b) {
+                 for (std::size_t c = a; c < b; ++c) {
+                     const std::size_t lo = sorted_start[c], m = sorted_start[c + 1] - lo;
+                     tracer.intersect(std::span<const trace::TRay>(sorted.data() + lo, m), std::span<trace::Hit>(hits.data() + lo, m), false, true);
+                 }
+             });
+             return n_rays;
+         }, {}, {}, true},
     };
     {
         gstreams(256, true)();
@@ -335,8 +369,10 @@ int main(int argc, char** argv) {
     bench::run_rounds(g, repeat);
     std::printf("gather: Mrays/s of closest hits (cheap hit records), median of %d rounds:\n", repeat);
     bench::print_rates(g);
-    const bench::Ratio gr = bench::ratio_per_round(g, g[0]);
-    std::printf("gather: ratio delight / fastest plain (mostly: %s): %.3f (rounds %.3f–%.3f); CPU-time ratio %.3f\n", gr.best.c_str(),
-                gr.wall, gr.wall_min, gr.wall_max, gr.cpu);
+    const bench::Ratio gr = bench::ratio_per_round(g, g[0]), go = bench::ratio_per_round(g, g[0], true);
+    std::printf("gather: ratio delight / fastest plain on rays in the order made (mostly: %s): %.3f (rounds %.3f–%.3f); CPU-time ratio %.3f\n",
+                gr.best.c_str(), gr.wall, gr.wall_min, gr.wall_max, gr.cpu);
+    std::printf("gather: ratio delight / fastest plain, rays sorted by direction allowed (mostly: %s): %.3f (rounds %.3f–%.3f); CPU-time ratio %.3f\n",
+                go.best.c_str(), go.wall, go.wall_min, go.wall_max, go.cpu);
     return 0;
 }

@@ -42,6 +42,9 @@ struct Variant {
     std::function<double()> run;  // runs once, returns the rays it traced
     std::vector<Times> t;    // one per round
     std::vector<double> rays;
+    // A plain way given its rays sorted by direction, as delight orders its own, rather than in
+    // the order they were made: left out of the headline ratio (see ratio_per_round).
+    bool ordered = false;
 };
 
 /// Runs every variant once per round, `rounds` rounds, the order rotated from round to round, so
@@ -83,15 +86,16 @@ struct Ratio {
 };
 
 /// Per round, `own`'s rays/s over the fastest plain variant's of that round (wall) and its rays
-/// per CPU second over the best plain one (cpu); medians and range over the rounds.
-inline Ratio ratio_per_round(const std::vector<Variant>& v, const Variant& own) {
+/// per CPU second over the best plain one (cpu); medians and range over the rounds. Plain ways
+/// on reordered rays count only `with_ordered`.
+inline Ratio ratio_per_round(const std::vector<Variant>& v, const Variant& own, bool with_ordered = false) {
     std::vector<double> w, c;
     std::vector<int> wins(v.size(), 0);
     for (std::size_t r = 0; r < own.t.size(); ++r) {
         double best_w = 0.0, best_c = 0.0;
         std::size_t arg = 0;
         for (std::size_t k = 0; k < v.size(); ++k) {
-            if (!v[k].plain) continue;
+            if (!v[k].plain || (v[k].ordered && !with_ordered)) continue;
             const double rw = v[k].rays[r] / v[k].t[r].wall, rc = v[k].rays[r] / std::max(1e-9, v[k].t[r].cpu);
             if (rw > best_w) best_w = rw, arg = k;
             best_c = std::max(best_c, rc);

@@ -193,6 +193,8 @@ inline v8f sqrt(v8f x) {
 #endif
 }
 inline v8f to_float(v8i x) { return __builtin_convertvector(x, v8f); }
+/// Truncation toward zero, lane by lane.
+inline v8i to_int(v8f x) { return __builtin_convertvector(x, v8i); }
 
 /// The lane types that go together: V<v4f>::i is v4i, …
 template <int N> struct Lanes;
