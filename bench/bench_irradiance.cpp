@@ -228,7 +228,7 @@ int main(int argc, char** argv) {
                     const std::size_t lo = c * k, m = std::min(k, shadow.size() - lo);
                     batch.clear();
                     for (std::size_t i = 0; i < m; ++i) batch.push(shadow[lo + i]);
-                    tracer.occluded(batch, true);
+                    tracer.occluded(batch, trace::Order::OneOrigin);
                     for (std::size_t i = 0; i < m; ++i) occ[lo + i] = batch.t(i) < 0.0f;
                 }
             });

@@ -167,7 +167,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
         if (with_pilot) group(v8u{0, 1, 2, 3, 4, 5, 6, 7}, 1);
         for (uint32_t j = j0; j < j1; ++j) group(v8u{} + j, 0);
         if (rays == 0) return rays;
-        tracer.occluded(batch, true);  // one texel's rays towards the lights: coherent
+        tracer.occluded(batch, trace::Order::OneOrigin);  // one texel's rays towards the lights: coherent
         // Per slot and lane in float over at most kFlush groups at a time (rounding stays at
         // the 1e-5 level), then into the double sums.
         constexpr std::size_t kFlush = 128;

@@ -199,7 +199,7 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
             batch.push(trace::TRay{origins[sl / R][below[r]], {wx[r], wy[r], wz[r]}, 0.0f, INFINITY});
             sorted_slot[s] = sl;
         }
-        tracer.intersect(batch, true);
+        tracer.intersect(batch, trace::Order::Sorted);
         // The hits' radiance lookups in two passes: where each reads (four hits at a time;
         // prefetched), then the reads (the radiance maps are read at random texels). Sums per
         // job and replicate in float over at most kFlush rays, then into the double sums.

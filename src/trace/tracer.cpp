@@ -173,7 +173,7 @@ Tracer::Tracer(const scene::Scene& scene) : m_impl(std::make_unique<Impl>()), m_
     im.check("rtcCommitScene");
 
     m_packets = rtcGetDeviceProperty(im.device, RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED) != 0;
-    if (const char* env = std::getenv("DELIGHT_EMBREE_PACKETS"); env && *env) m_packets = std::strcmp(env, "0") != 0;
+    if (const char* env = std::getenv("DELIGHT_EMBREE_PACKETS"); env && *env) m_packets = m_sorted_packets = std::strcmp(env, "0") != 0;
 }
 
 Tracer::~Tracer() = default;
@@ -257,21 +257,21 @@ static_assert(sizeof(RTCRayHit) == 80 && offsetof(RTCRayHit, hit) == 48 && offse
               offsetof(RTCHit, v) == 16 && offsetof(RTCHit, primID) == 20 && offsetof(RTCHit, geomID) == 24 &&
               offsetof(RTCHit, instID) == 28 && RTC_INVALID_GEOMETRY_ID == ~0u);
 
-void Tracer::occluded(RayBatch& b, bool coherent) const {
+void Tracer::occluded(RayBatch& b, Order order) const {
     if (b.m_n == 0) return;
     if (b.m_stride != 3) throw Error(ErrorKind::Usage, "Tracer::occluded: the RayBatch was made for closest hits");
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
-    if (coherent && m_packets) ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    if (packets_for(order)) ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     rtcOccluded1M(m_impl->scene, &ctx, reinterpret_cast<RTCRay*>(b.m_data.data()), unsigned(b.m_n), sizeof(RTCRay));
 }
 
-void Tracer::intersect(RayBatch& b, bool coherent) const {
+void Tracer::intersect(RayBatch& b, Order order) const {
     if (b.m_n == 0) return;
     if (b.m_stride != 5) throw Error(ErrorKind::Usage, "Tracer::intersect: the RayBatch was made without room for hits");
     RTCIntersectContext ctx;
     rtcInitIntersectContext(&ctx);
-    if (coherent && m_packets) ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    if (packets_for(order)) ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     rtcIntersect1M(m_impl->scene, &ctx, reinterpret_cast<RTCRayHit*>(b.m_data.data()), unsigned(b.m_n), sizeof(RTCRayHit));
 }
 

@@ -244,9 +244,10 @@ TEST(TraceTracer, RayBatchInPlaceEqualsSingleRays) {
 }
 
 TEST(TraceTracer, CoherentBatchesAsPacketsAnswerAsStreams) {
-    // A coherent batch goes to Embree as packets where Tracer::packets() says so (forced here
-    // both ways through DELIGHT_EMBREE_PACKETS): the same visibility and hits as single rays,
-    // inactive lanes still skipped (tnear > tfar inside a packet).
+    // A batch of Order::OneOrigin goes to Embree as packets where Tracer::packets() says so, one
+    // of Order::Sorted always (both forced here both ways through DELIGHT_EMBREE_PACKETS): the
+    // same visibility and hits as single rays, inactive lanes still skipped (tnear > tfar
+    // inside a packet).
     const scene::Scene sc = sphere_over_floor();
     const char* before = std::getenv("DELIGHT_EMBREE_PACKETS");
     const std::string saved = before ? before : "";
@@ -272,8 +273,8 @@ TEST(TraceTracer, CoherentBatchesAsPacketsAnswerAsStreams) {
             shadow.push4(o, dx, dy, dz, tmax, on);
             closest.push4(o, dx, dy, dz, tmax, on);
         }
-        tr.occluded(shadow, true);
-        tr.intersect(closest, true);
+        tr.occluded(shadow, trace::Order::OneOrigin);
+        tr.intersect(closest, trace::Order::Sorted);
         int blocked = 0, open = 0;
         for (std::size_t i = 0; i < rays.size(); ++i) {
             if (!active[i]) {

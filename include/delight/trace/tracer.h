@@ -152,6 +152,13 @@ private:
     std::vector<simd::v4f> m_data;  // 16-byte aligned, as Embree asks
 };
 
+/// How the rays of a RayBatch go together, which decides how Embree is asked to trace them.
+enum class Order {
+    None,       ///< no order: an incoherent stream
+    OneOrigin,  ///< one origin, directions spread (a texel's shadow rays): packets where Tracer::packets() says they pay
+    Sorted,     ///< runs of rays from nearly one origin in nearly one direction: packets (unless DELIGHT_EMBREE_PACKETS=0)
+};
+
 /// Built once from a scene; holds no reference to the scene's vertex arrays after construction
 /// besides the scene itself, which must outlive it.
 class Tracer {
@@ -174,17 +181,21 @@ public:
     void occluded(std::span<const TRay> rays, std::span<uint8_t> result, bool coherent = false) const;
 
     /// Batched occlusion of a RayBatch in place (one Embree stream, no copy): afterwards
-    /// batch.visible4 tells which rays were unoccluded. `coherent`: the caller's rays are
-    /// coherent (one origin); they are then traced as packets where packets() says they pay.
-    void occluded(RayBatch& batch, bool coherent = false) const;
-    /// Batched closest hits of a RayBatch made with hits = true, in place (`coherent` as above).
-    void intersect(RayBatch& batch, bool coherent = false) const;
-    /// Whether coherent batches go to Embree as packets (its coherent flag). Which is faster
-    /// depends on the CPU: with 16-wide packets (AVX-512) a texel's shadow rays ran 2× faster as
-    /// packets than as an incoherent stream (Xeon Skylake-SP); with 8-wide ones (AVX2, EPYC) the
-    /// stream was 12 % faster. So: packets where Embree traces 16-wide packets natively, unless
+    /// batch.visible4 tells which rays were unoccluded. `order`: how the caller's rays go
+    /// together; Order::OneOrigin batches are traced as packets where packets() says they pay,
+    /// Order::Sorted ones always (Embree's coherent flag).
+    void occluded(RayBatch& batch, Order order = Order::None) const;
+    /// Batched closest hits of a RayBatch made with hits = true, in place (`order` as above).
+    void intersect(RayBatch& batch, Order order = Order::None) const;
+    /// Whether Order::OneOrigin batches go to Embree as packets. Which is faster depends on the
+    /// CPU: with 16-wide packets (AVX-512) a texel's shadow rays ran 2× faster as packets than as
+    /// an incoherent stream (Xeon Skylake-SP); with 8-wide ones (AVX2, EPYC) the stream was 12 %
+    /// faster. So: packets where Embree traces 16-wide packets natively, unless
     /// DELIGHT_EMBREE_PACKETS=0 or 1 says otherwise. A fixed rule rather than a timing, so that
-    /// one machine always traces the same way.
+    /// one machine always traces the same way. Sorted batches (the gather's: rays of neighbouring
+    /// texels in cells of nearly one direction) ran faster as packets with either width (Xeon,
+    /// AVX-512: 1.45× the fastest unsorted plain way; Embree held to AVX2 there: 7.9 as 8-wide
+    /// packets against 4.9 Mrays/s as a stream), so only DELIGHT_EMBREE_PACKETS=0 turns them off.
     bool packets() const { return m_packets; }
 
     /// Fills shading normal, uv and position of a hit from (shape, triangle, b1, b2).
@@ -227,10 +238,14 @@ public:
     const scene::Scene& scene() const { return m_scene; }
 
 private:
+    bool packets_for(Order order) const {
+        return (order == Order::OneOrigin && m_packets) || (order == Order::Sorted && m_sorted_packets);
+    }
     struct Impl;
     std::unique_ptr<Impl> m_impl;
     const scene::Scene& m_scene;
     bool m_packets = false;
+    bool m_sorted_packets = true;  // Order::Sorted as packets (false only with DELIGHT_EMBREE_PACKETS=0)
 };
 
 }  // namespace delight::trace
