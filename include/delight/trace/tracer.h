@@ -193,9 +193,10 @@ public:
     /// faster. So: packets where Embree traces 16-wide packets natively, unless
     /// DELIGHT_EMBREE_PACKETS=0 or 1 says otherwise. A fixed rule rather than a timing, so that
     /// one machine always traces the same way. Sorted batches (the gather's: rays of neighbouring
-    /// texels in cells of nearly one direction) ran faster as packets with either width (Xeon,
-    /// AVX-512: 1.45× the fastest unsorted plain way; Embree held to AVX2 there: 7.9 as 8-wide
-    /// packets against 4.9 Mrays/s as a stream), so only DELIGHT_EMBREE_PACKETS=0 turns them off.
+    /// texels in cells of nearly one direction) ran faster as packets with either width on cbox
+    /// (Xeon, AVX-512: 1.49× the fastest plain way on unsorted rays; Embree held to AVX2 there:
+    /// 7.9 as 8-wide packets against 4.9 Mrays/s as a stream) and even on an open 250k-triangle
+    /// terrain (6.8 against 7.1), so only DELIGHT_EMBREE_PACKETS=0 turns them off.
     bool packets() const { return m_packets; }
 
     /// Fills shading normal, uv and position of a hit from (shape, triangle, b1, b2).
