@@ -13,8 +13,10 @@
 #include <tbb/task_arena.h>
 
 #include "delight/core/error.h"
+#include "delight/core/huge_pages.h"
 #include "delight/core/parallel.h"
 #include "delight/core/random.h"
+#include "delight/core/simd.h"
 #include "photon_emitter.h"
 #include "sampling.h"
 
@@ -72,7 +74,11 @@ struct DirectSink {
     void add(uint64_t slot, const Color& v) const {
         for (int c = 0; c < 3; ++c) acc[slot + c] = add_saturating(acc[slot + c], to_fixed(v[c]));
     }
-    [[gnu::always_inline]] void prefetch(uint64_t slot) const { __builtin_prefetch(acc + slot, 1); }
+    /// A deposit's 3 values span 24 bytes, which cross a cache line at some texels: both lines.
+    [[gnu::always_inline]] void prefetch(uint64_t slot) const {
+        __builtin_prefetch(acc + slot, 1);
+        __builtin_prefetch(acc + slot + 2, 1);
+    }
 };
 
 /// One deposit kept for later (the low-memory path).
@@ -93,10 +99,87 @@ struct RecordSink {
     void prefetch(uint64_t) const {}
 };
 
+struct RaySorter;
+
+/// The paths of a wave that bounce, waiting for their new rays (bounce8): the surface point,
+/// the shading and geometric normals (both turned to the side the photon came from), the two
+/// uniform numbers of the direction and the path's place in the wave. Lanes of eight.
+struct Bounces {
+    std::vector<float> px, py, pz, nx, ny, nz, gx, gy, gz, u1, u2;
+    std::vector<uint32_t> index;
+    std::size_t n = 0;
+
+    void reserve(std::size_t m) {
+        m = (m + 7) / 8 * 8;
+        for (auto* v : {&px, &py, &pz, &nx, &ny, &nz, &gx, &gy, &gz, &u1, &u2}) v->resize(m);
+        index.resize(m);
+    }
+    void push(const Vec3f& p, const Vec3f& ns, const Vec3f& ng, float a, float b, uint32_t i) {
+        px[n] = p.x, py[n] = p.y, pz[n] = p.z;
+        nx[n] = ns.x, ny[n] = ns.y, nz[n] = ns.z;
+        gx[n] = ng.x, gy[n] = ng.y, gz[n] = ng.z;
+        u1[n] = a, u2[n] = b;
+        index[n] = i;
+        ++n;
+    }
+    /// Fills the last lanes up to a multiple of eight with a harmless bounce (results unused).
+    void pad() {
+        for (std::size_t k = n; k % 8 != 0; ++k) {
+            px[k] = py[k] = pz[k] = 0.0f;
+            nx[k] = ny[k] = gx[k] = gy[k] = 0.0f;
+            nz[k] = gz[k] = 1.0f;
+            u1[k] = u2[k] = 0.5f;
+            index[k] = 0;
+        }
+    }
+};
+
+/// Lanes j … j+7 of `b`: the cosine-distributed direction about the shading normal and the
+/// offset origin (Tracer::offset_origin's rule) of each bounce, as new rays; ok[l] = 0 where a
+/// tilted shading normal put the direction below the surface (that part of the lobe is lost, not
+/// leaked). Eight at a time: this float work was about a third of the light tracer's own time
+/// done one path at a time. The one-by-one path uses it too (one lane), so both give the same bytes.
+void bounce8(const Bounces& b, std::size_t j, trace::TRay* out, int32_t* ok) {
+    using namespace simd;
+    const v8f p[3] = {load8(&b.px[j]), load8(&b.py[j]), load8(&b.pz[j])};
+    const v8f nx = load8(&b.nx[j]), ny = load8(&b.ny[j]), nz = load8(&b.nz[j]);
+    const v8f g[3] = {load8(&b.gx[j]), load8(&b.gy[j]), load8(&b.gz[j])};
+    v8f lx, ly, lz;
+    detail::cosine_hemisphere8(load8(&b.u1[j]), load8(&b.u2[j]), &lx, &ly, &lz);
+    // Frame(ns) (the branchless basis of Frame), sign = copysign(1, nz).
+    const v8i sign_bit = reinterpret_cast<v8i>(nz) & int32_t(0x80000000u);
+    const v8f sign = reinterpret_cast<v8f>(reinterpret_cast<v8i>(v8f{} + 1.0f) | sign_bit);
+    const v8f a = -1.0f / (sign + nz), bb = nx * ny * a;
+    const v8f sx = 1.0f + sign * nx * nx * a, sy = sign * bb, sz = -sign * nx;
+    const v8f tx = bb, ty = sign + ny * ny * a, tz = -ny;
+    v8f w[3] = {sx * lx + tx * ly + nx * lz, sy * lx + ty * ly + ny * lz, sz * lx + tz * ly + nz * lz};
+    const v8f len = simd::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+    for (v8f& c : w) c = c / len;
+    const v8i valid = (w[0] * g[0] + w[1] * g[1] + w[2] * g[2]) > 0.0f;
+    // Offset origin: the direction is on the side of g wherever it counts (the valid lanes).
+    v8f o[3];
+    for (int k = 0; k < 3; ++k) {
+        const v8i of = to_int(256.0f * g[k]);
+        const v8i bits = reinterpret_cast<v8i>(p[k]);
+        const v8f pi = reinterpret_cast<v8f>(bits + select(p[k] < 0.0f, -of, of));
+        const v8f ap = reinterpret_cast<v8f>(reinterpret_cast<v8i>(p[k]) & int32_t(0x7fffffff));
+        o[k] = select(ap < (1.0f / 32.0f), p[k] + (1.0f / 65536.0f) * g[k], pi);
+    }
+    for (int l = 0; l < 8; ++l) {
+        trace::TRay& r = out[l];
+        r.o = {o[0][l], o[1][l], o[2][l]};
+        r.d = {w[0][l], w[1][l], w[2][l]};
+        r.tmin = 0.0f;
+        r.tmax = INFINITY;
+        ok[l] = valid[l];
+    }
+}
+
 /// Everything shared read-only by the workers.
 struct Context {
     const trace::Tracer* tracer = nullptr;
     const PhotonEmitter* emitter = nullptr;
+    const RaySorter* sorter = nullptr;
     std::vector<ShapeInfo> shapes;
     uint64_t photons = 0;
     uint64_t seed_key = 0;
@@ -114,12 +197,12 @@ struct Context {
         st.bounces = 0;
     }
 
-    /// Texel that receives the flux of `hit` (ray: the ray that found it), or −1 when the path
+    /// Texel that receives the flux of `hit` (d: the direction of the ray that found it), or −1 when the path
     /// ends there without a deposit.
-    long texel_hit(const trace::Hit& hit, const trace::TRay& ray) const {
+    long texel_hit(const trace::Hit& hit, const Vec3f& d) const {
         if (!hit.valid) return -1;
         const ShapeInfo& si = shapes[hit.shape];
-        float cos_g = -dot(ray.d, hit.ng);
+        float cos_g = -dot(d, hit.ng);
         // Back of a one-sided surface: absorbed, as Mitsuba's one-sided diffuse is black there.
         // Exactly grazing hits carry no flux across the surface either.
         if (!(cos_g > 0.0f) && !(si.twosided && cos_g < 0.0f)) return -1;
@@ -127,34 +210,43 @@ struct Context {
         return texel_of(*si.atlas, hit.triangle, hit.b1, hit.b2);
     }
     /// Accumulator slot of a deposit: 6 per texel, direct RGB then indirect RGB.
-    static uint64_t slot(const ShapeInfo& si, long texel, const PathState& st) {
-        return (si.base + uint64_t(texel)) * 6 + (st.bounces > 0 ? 3 : 0);
-    }
+    static uint64_t slot(const ShapeInfo& si, long texel, bool indirect) { return (si.base + uint64_t(texel)) * 6 + (indirect ? 3 : 0); }
     /// The texel of a later hit (texel_hit), and a prefetch of the accumulator line (and albedo)
     /// it will touch: the deposits go to random texels of a buffer far larger than the caches,
     /// and their misses cost more than the rest of a hit's work. Forced inline: GCC 12 deems an
     /// out-of-line function whose only effect is a prefetch to be const and deletes its calls.
-    template <class Sink> [[gnu::always_inline]] long prefetch(const trace::Hit& hit, const trace::TRay& ray, const PathState& st, const Sink& sink) const {
-        const long texel = texel_hit(hit, ray);
+    template <class Sink> [[gnu::always_inline]] long prefetch(const trace::Hit& hit, const Vec3f& d, bool indirect, const Sink& sink) const {
+        const long texel = texel_hit(hit, d);
         if (texel < 0) return texel;
         const ShapeInfo& si = shapes[hit.shape];
-        sink.prefetch(slot(si, texel, st));
+        sink.prefetch(slot(si, texel, indirect));
         if (si.albedo) __builtin_prefetch(si.albedo->data().data() + std::size_t(texel) * std::size_t(si.albedo->channels()));
         return texel;
     }
 
-    /// What happens at a hit whose texel_hit is `texel`: deposit, then absorb or bounce. Updates
-    /// `ray` to the bounced ray and returns true when the path goes on.
-    template <class Sink> bool interact(const trace::Hit& hit, long texel, trace::TRay& ray, PathState& st, const Sink& sink) const {
+    /// What happens at a hit whose texel_hit is `texel`: the deposit, then absorption or a
+    /// bounce. A path that goes on is pushed to `out` (at wave place `index`) for bounce8 to give
+    /// its ray; its RNG has drawn the direction's two numbers and, past rr_bounces, survived
+    /// Russian roulette. Returns whether it was pushed.
+    template <class Sink> bool interact(const trace::Hit& hit, long texel, const Vec3f& d, PathState& st, const Sink& sink, Bounces& out,
+                                        uint32_t index) const {
         if (texel < 0) return false;
         const ShapeInfo& si = shapes[hit.shape];
-        const float cos_g = -dot(ray.d, hit.ng);
-        sink.add(slot(si, texel, st), st.base * st.throughput);
+        const float cos_g = -dot(d, hit.ng);
+        sink.add(slot(si, texel, st.bounces > 0), st.base * st.throughput);
 
         if (!si.albedo) return false;
         if (max_bounces >= 0 && st.bounces >= max_bounces) return false;
         st.throughput *= si.albedo->rgb_at(std::size_t(texel));  // texel = y · size + x
         if (!(max_component(st.throughput) > 0.0f)) return false;
+        const float u1 = st.rng.next_float(), u2 = st.rng.next_float();
+        // Roulette before the direction is known: a path whose direction falls below the surface
+        // ends there anyway, so the numbers drawn and the outcome are those of roulette after it.
+        if (st.bounces >= rr_bounces) {
+            float q = std::min(max_component(st.throughput), 0.95f);
+            if (!(st.rng.next_float() < q)) return false;
+            st.throughput = st.throughput / q;
+        }
         // The hit's position and shading normal, only for paths that go on (the tracer returns
         // cheap hit records: shape, triangle, barycentrics, ng).
         trace::Hit full = hit;
@@ -165,31 +257,87 @@ struct Context {
             ng = -ng;
             ns = -ns;
         }
-        float u1 = st.rng.next_float(), u2 = st.rng.next_float();
-        Vec3f local;
-        detail::cosine_hemisphere(u1, u2, &local.x, &local.y, &local.z);
-        Vec3f wi = normalize(Frame(ns).to_world(local));
-        // A shading normal can tilt the lobe below the surface: that part is lost, not leaked.
-        if (!(dot(wi, ng) > 0.0f)) return false;
-        if (st.bounces >= rr_bounces) {
-            float q = std::min(max_component(st.throughput), 0.95f);
-            if (!(st.rng.next_float() < q)) return false;
-            st.throughput = st.throughput / q;
-        }
-        ++st.bounces;
-        ray.o = trace::Tracer::offset_origin(full.p, ng, wi);
-        ray.d = wi;
-        ray.tmin = 0.0f;
-        ray.tmax = INFINITY;
+        out.push(full.p, ns, ng, u1, u2, index);
         return true;
     }
 };
 
 /// Reused buffers of one worker thread (no allocation per work item).
 struct Scratch {
-    std::vector<trace::TRay> rays;
-    std::vector<trace::Hit> hits;
-    std::vector<PathState> states;
+    Bounces bounces;
+    std::vector<int32_t> ok;
+    std::vector<trace::TRay> rays, next;  // the wave's rays as made; the new rays of its bounces
+    trace::RayBatch batch{true};          // the wave's rays in sorted order, as Embree reads them, and their hits
+    std::vector<PathState> states, sorted_states;
+    std::vector<uint32_t> order, keys, counts;
+};
+
+/// Orders a wave of rays so that neighbours in the order leave nearby points in nearby
+/// directions, which lets Embree trace them as packets: a counting sort on the top bits of a 6D
+/// Morton code of the origin (3 bits an axis, in the scene's bounds) and the unit direction (3
+/// bits a component). About 16 rays a cell, at most 2^12 cells. The order changes nothing but
+/// speed: each path keeps its own RNG and the deposits are integers, summed in any order to the
+/// same bytes. (cbox, 12.4M light-tracer rays in waves of 16384: Embree ran them 1.5-2x faster
+/// sorted, as packets, than as an incoherent stream in the order they were made.)
+struct RaySorter {
+    Vec3f lo{0.f}, scale{0.f};  // origin → [0, 8) an axis
+
+    explicit RaySorter(const Bounds3& b) {
+        if (!b.valid()) return;
+        lo = b.lo;
+        const Vec3f e = b.extent();
+        for (int a = 0; a < 3; ++a) scale[a] = e[a] > 0.0f ? 8.0f / e[a] : 0.0f;
+    }
+    static uint32_t q3(float v) { return v >= 7.0f ? 7u : (v > 0.0f ? uint32_t(v) : 0u); }  // NaN → 0
+    /// 18-bit key: at each of the 3 bit levels (most significant first) the bits of d.z, d.y,
+    /// d.x, o.z, o.y, o.x.
+    uint32_t key(const trace::TRay& r) const {
+        static constexpr uint32_t kSpread[8] = {0, 1, 1u << 6, (1u << 6) | 1, 1u << 12, (1u << 12) | 1, (1u << 12) | (1u << 6), (1u << 12) | (1u << 6) | 1};
+        uint32_t k = 0;
+        for (int a = 0; a < 3; ++a) {
+            k |= kSpread[q3((r.o[a] - lo[a]) * scale[a])] << a;
+            k |= kSpread[q3((r.d[a] + 1.0f) * 4.0f)] << (3 + a);
+        }
+        return k;
+    }
+    /// sc.batch and sc.sorted_states: sc.rays[0, n) and their paths' states in sorted order
+    /// (stable).
+    void sort(std::size_t n, Scratch& sc) const {
+        int bits = 0;
+        while (bits < 12 && (std::size_t(16) << (bits + 1)) <= n) ++bits;
+        const trace::TRay* rays = sc.rays.data();
+        sc.batch.clear();
+        sc.sorted_states.resize(n);
+        if (bits == 0) {
+            for (std::size_t i = 0; i < n; ++i) sc.batch.push(rays[i]);
+            std::copy(sc.states.begin(), sc.states.begin() + std::ptrdiff_t(n), sc.sorted_states.begin());
+            return;
+        }
+        sc.order.resize(n);
+        sc.keys.resize(n);
+        sc.counts.assign((std::size_t(1) << bits) + 1, 0);
+        for (std::size_t i = 0; i < n; ++i) {
+            const uint32_t k = key(rays[i]) >> (18 - bits);
+            sc.keys[i] = k;
+            ++sc.counts[k + 1];
+        }
+        for (std::size_t c = 1; c < sc.counts.size(); ++c) sc.counts[c] += sc.counts[c - 1];
+        for (std::size_t i = 0; i < n; ++i) sc.order[sc.counts[sc.keys[i]]++] = uint32_t(i);
+        // Gathered in sorted order; the rays and states 16 places on are prefetched (they are
+        // read at random from arrays bigger than L2: without it this loop waited on memory).
+        constexpr std::size_t kAhead = 16;
+        for (std::size_t i = 0; i < n; ++i) {
+            if (i + kAhead < n) {
+                const uint32_t a = sc.order[i + kAhead];
+                __builtin_prefetch(rays + a);
+                const char* st = reinterpret_cast<const char*>(sc.states.data() + a);
+                __builtin_prefetch(st);
+                __builtin_prefetch(st + sizeof(PathState) - 1);
+            }
+            sc.batch.push(rays[sc.order[i]]);
+            sc.sorted_states[i] = sc.states[sc.order[i]];
+        }
+    }
 };
 
 /// Traces the photons of work item `item`; returns the number of rays traced.
@@ -200,42 +348,83 @@ uint64_t trace_item(const Context& cx, uint64_t item, bool wavefront, Scratch& s
     const std::size_t n = std::size_t(std::min(kItemPhotons, cx.photons - first));
     uint64_t rays = 0;
     if (!wavefront) {
-        trace::TRay ray;
+        trace::TRay ray, next[8];
         PathState st;
+        Bounces& b = sc.bounces;
+        b.reserve(8);
+        int32_t ok[8];
         for (std::size_t i = 0; i < n; ++i) {
             cx.start(first + i, ray, st);
             for (;;) {
                 trace::Hit hit = cx.tracer->intersect(ray, false);
                 ++rays;
                 if (record) record->push_back(ray);
-                if (!cx.interact(hit, cx.texel_hit(hit, ray), ray, st, sink)) break;
+                b.n = 0;
+                if (!cx.interact(hit, cx.texel_hit(hit, ray.d), ray.d, st, sink, b, 0)) break;
+                b.pad();
+                bounce8(b, 0, next, ok);
+                if (!ok[0]) break;
+                ray = next[0];
+                ++st.bounces;
             }
         }
         return rays;
     }
-    // Wavefront: all live paths' next rays in one batch, then their hits, then compaction.
+    // Wavefront: all live paths' next rays in one batch, sorted with their paths (RaySorter),
+    // then their hits in that order, the paths that go on compacted into the next wave (which so
+    // starts nearly sorted).
     sc.rays.resize(n);
-    sc.hits.resize(n);
+    sc.next.resize((n + 7) / 8 * 8);  // bounce8 writes eight at a time
     sc.states.resize(n);
+    sc.bounces.reserve(n);
+    sc.ok.resize(sc.bounces.index.size());
     for (std::size_t i = 0; i < n; ++i) cx.start(first + i, sc.rays[i], sc.states[i]);
+    const trace::RayBatch& batch = sc.batch;
+    // Cheap hit record of batch ray k (as Tracer::intersect(ray, false) gives it).
+    auto hit_at = [&](std::size_t k) {
+        trace::Hit h;
+        if (!batch.hit(k)) return h;
+        h.valid = true;
+        h.shape = batch.shape(k);
+        h.triangle = batch.triangle(k);
+        h.b1 = batch.b1(k);
+        h.b2 = batch.b2(k);
+        h.ng = cx.tracer->face_normal(h.shape, h.triangle);
+        return h;
+    };
     std::size_t active = n;
-    while (active > 0) {
-        cx.tracer->intersect(std::span<const trace::TRay>(sc.rays.data(), active), std::span<trace::Hit>(sc.hits.data(), active), false);
-        rays += active;
+    for (int wave = 0; active > 0; ++wave) {
+        const bool indirect = wave > 0;  // the paths of a wave have all bounced `wave` times
         if (record) record->insert(record->end(), sc.rays.begin(), sc.rays.begin() + std::ptrdiff_t(active));
-        std::size_t live = 0;
-        // Each hit's texel found once, kPrefetch hits ahead (with the prefetch), in a ring.
+        cx.sorter->sort(active, sc);
+        cx.tracer->intersect(sc.batch, trace::Order::Sorted);
+        rays += active;
+        // Each hit's deposit, and the paths that go on listed (texels found kPrefetch hits
+        // ahead, with the prefetch, in a ring); then their new rays eight at a time; then the
+        // paths that go on compacted into the next wave.
+        Bounces& b = sc.bounces;
+        b.n = 0;
         long ahead[kPrefetch];
-        for (std::size_t i = 0; i < std::min(kPrefetch, active); ++i) ahead[i] = cx.prefetch(sc.hits[i], sc.rays[i], sc.states[i], sink);
+        trace::Hit ahead_hit[kPrefetch];
+        auto look_ahead = [&](std::size_t k) {
+            ahead_hit[k % kPrefetch] = hit_at(k);
+            ahead[k % kPrefetch] = cx.prefetch(ahead_hit[k % kPrefetch], batch.dir(k), indirect, sink);
+        };
+        for (std::size_t i = 0; i < std::min(kPrefetch, active); ++i) look_ahead(i);
         for (std::size_t i = 0; i < active; ++i) {
+            const trace::Hit hit = ahead_hit[i % kPrefetch];
             const long texel = ahead[i % kPrefetch];
-            if (i + kPrefetch < active)
-                ahead[i % kPrefetch] = cx.prefetch(sc.hits[i + kPrefetch], sc.rays[i + kPrefetch], sc.states[i + kPrefetch], sink);
-            if (!cx.interact(sc.hits[i], texel, sc.rays[i], sc.states[i], sink)) continue;
-            if (live != i) {
-                sc.rays[live] = sc.rays[i];
-                sc.states[live] = sc.states[i];
-            }
+            if (i + kPrefetch < active) look_ahead(i + kPrefetch);
+            cx.interact(hit, texel, batch.dir(i), sc.sorted_states[i], sink, b, uint32_t(i));
+        }
+        b.pad();
+        for (std::size_t j = 0; j < b.n; j += 8) bounce8(b, j, &sc.next[j], &sc.ok[j]);
+        std::size_t live = 0;
+        for (std::size_t j = 0; j < b.n; ++j) {
+            if (!sc.ok[j]) continue;
+            sc.rays[live] = sc.next[j];
+            sc.states[live] = sc.sorted_states[b.index[j]];
+            ++sc.states[live].bounces;
             ++live;
         }
         active = live;
@@ -286,6 +475,11 @@ LightTracerResult trace_light(const scene::Scene& scene, const trace::Tracer& tr
     result.photons = options.photons;
     PhotonEmitter emitter(scene);
     cx.emitter = &emitter;
+    Bounds3 bounds;
+    for (const scene::Mesh& mesh : scene.meshes)
+        for (const Vec3f& p : mesh.positions) bounds.expand(p);
+    const RaySorter sorter(bounds);
+    cx.sorter = &sorter;
     const uint64_t slots = texels * 6;
     if (emitter.empty() || options.photons == 0 || texels == 0 || !(emitter.max_weight() > 0.0)) {
         for (std::size_t m = 0; m < scene.meshes.size(); ++m)
@@ -316,7 +510,8 @@ LightTracerResult trace_light(const scene::Scene& scene, const trace::Tracer& tr
     const bool per_thread = double(slots) * 8.0 * double(threads) <= double(options.memory_budget) && double(slots) * 8.0 <= kBinnedFrom;
     if (per_thread) {
         // Per-thread accumulators, merged once: cheapest when they fit.
-        tbb::enumerable_thread_specific<std::vector<int64_t>> acc([&] { return std::vector<int64_t>(slots, 0); });
+        using Acc = std::vector<int64_t, HugePageAllocator<int64_t>>;
+        tbb::enumerable_thread_specific<Acc> acc([&] { return Acc(slots, 0); });
         parallel_for(items, 1, [&](std::size_t b, std::size_t e) {
             Scratch& sc = scratch.local();
             DirectSink sink{acc.local().data()};
@@ -324,7 +519,7 @@ LightTracerResult trace_light(const scene::Scene& scene, const trace::Tracer& tr
                 item_rays[it] = trace_item(cx, it, options.wavefront, sc, sink, options.record_rays ? &item_record[it] : nullptr);
         });
         parallel_for(slots, 1 << 16, [&](std::size_t b, std::size_t e) {
-            for (const std::vector<int64_t>& a : acc)
+            for (const Acc& a : acc)
                 for (std::size_t i = b; i < e; ++i) total[i] = add_saturating(total[i], a[i]);
         });
     } else {

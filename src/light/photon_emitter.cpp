@@ -53,7 +53,8 @@ PhotonEmitter::PhotonEmitter(const scene::Scene& scene) {
             Vec3f p0 = mesh.positions[tri[0]], e1 = mesh.positions[tri[1]] - p0, e2 = mesh.positions[tri[2]] - p0;
             Vec3f c = cross(e1, e2);
             float len = length(c);
-            m_triangles.push_back({p0, e1, e2, len > 0.0f ? c / len : Vec3f{0.0f, 0.0f, 1.0f}});
+            const Vec3f n = len > 0.0f ? c / len : Vec3f{0.0f, 0.0f, 1.0f};
+            m_triangles.push_back({p0, e1, e2, n, Frame(n)});
             total += 0.5 * double(len);
             running.push_back(total);
         }
@@ -168,7 +169,7 @@ EmittedPhoton PhotonEmitter::sample(Pcg32& rng) const {
             const Triangle& t = m_triangles[s.first + k];
             float su = std::sqrt(v), b1 = 1.0f - su, b2 = u2 * su;  // uniform on the triangle
             Vec3f p = t.p0 + t.e1 * b1 + t.e2 * b2;
-            Vec3f d = normalize(Frame(t.n).to_world(cosine_hemisphere(u3, u4)));
+            Vec3f d = normalize(t.frame.to_world(cosine_hemisphere(u3, u4)));
             ph.ray.o = trace::Tracer::offset_origin(p, t.n, d);
             ph.ray.d = d;
             ph.weight = s.weight;

@@ -38,6 +38,7 @@ public:
 private:
     struct Triangle {
         Vec3f p0, e1, e2, n;  // vertex, edges, unit geometric normal
+        Frame frame;          // Frame(n), made once
     };
     struct Source {
         scene::Emitter::Type type = scene::Emitter::Type::Area;

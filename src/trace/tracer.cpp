@@ -171,6 +171,7 @@ Tracer::Tracer(const scene::Scene& scene) : m_impl(std::make_unique<Impl>()), m_
     }
     rtcCommitScene(im.scene);
     im.check("rtcCommitScene");
+    m_face_normals = im.face_normals.data();
 
     m_packets = rtcGetDeviceProperty(im.device, RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED) != 0;
     if (const char* env = std::getenv("DELIGHT_EMBREE_PACKETS"); env && *env) m_packets = m_sorted_packets = std::strcmp(env, "0") != 0;

@@ -18,9 +18,13 @@ struct LightTracerOptions {
     uint64_t seed = 0;               ///< same seed → same result at any thread count
     int max_bounces = -1;            ///< diffuse bounces after emission (−1: until Russian roulette ends the path)
     int rr_bounces = 3;              ///< Russian roulette from this bounce on (0-based: 0 = from the first bounce)
-    bool wavefront = true;           ///< trace each work item bounce by bounce in batches (same bytes as one ray at a time)
+    /// Trace each work item bounce by bounce in batches, each sorted by origin and direction and
+    /// traced as Embree packets. The same estimator as one ray at a time, and the same bytes but
+    /// where Embree's packet and single-ray kernels part on a ray that grazes an edge (cbox: 79
+    /// of 12.4M rays took another path).
+    bool wavefront = true;
     std::size_t memory_budget = std::size_t(2) << 30;  ///< bytes for per-thread accumulators; beyond, per-item deposit lists
-    std::vector<trace::TRay>* record_rays = nullptr;   ///< benchmarks: when set, receives every ray traced (item order)
+    std::vector<trace::TRay>* record_rays = nullptr;   ///< benchmarks: when set, receives every ray traced (item order, each wave as made, before its sort)
 };
 
 /// Irradiance per texel (flux / texel area), the first hits apart from the later ones.

@@ -176,6 +176,11 @@ public:
     /// Batched closest hits (Embree streams); hits.size() must equal rays.size(). `full` as for
     /// one ray; `coherent`: the rays share an origin or direction (Embree packets them).
     void intersect(std::span<const TRay> rays, std::span<Hit> hits, bool full = true, bool coherent = false) const;
+    /// The same, the rays' order told as for a RayBatch (Order::Sorted: packets unless
+    /// DELIGHT_EMBREE_PACKETS=0; Order::OneOrigin: where packets() says they pay).
+    void intersect(std::span<const TRay> rays, std::span<Hit> hits, bool full, Order order) const {
+        intersect(rays, hits, full, packets_for(order));
+    }
     /// Batched occlusion; result[i] = 1 when occluded. `coherent`: the rays share an origin or
     /// a direction (Embree then traces them as packets).
     void occluded(std::span<const TRay> rays, std::span<uint8_t> result, bool coherent = false) const;
@@ -201,6 +206,8 @@ public:
 
     /// Fills shading normal, uv and position of a hit from (shape, triangle, b1, b2).
     void complete(Hit& hit) const;
+    /// The unit geometric normal a cheap hit record gives for this triangle of this shape.
+    const Vec3f& face_normal(uint32_t shape, uint32_t triangle) const { return m_face_normals[shape][triangle]; }
     /// Only the position and the shading normal (ns = ng where the mesh has no smooth normals;
     /// ng must be set, as a cheap hit record has it): what a bounce needs, inline.
     void surface(Hit& hit) const {
@@ -246,6 +253,7 @@ private:
     std::unique_ptr<Impl> m_impl;
     const scene::Scene& m_scene;
     bool m_packets = false;
+    const std::vector<Vec3f>* m_face_normals = nullptr;  // m_impl's, per shape, for inline face_normal()
     bool m_sorted_packets = true;  // Order::Sorted as packets (false only with DELIGHT_EMBREE_PACKETS=0)
 };
 
