@@ -498,7 +498,7 @@ LightTracerResult trace_light(const scene::Scene& scene, const trace::Tracer& tr
     std::vector<uint64_t> item_rays(items, 0);
     std::vector<std::vector<trace::TRay>> item_record(options.record_rays ? items : 0);
     tbb::enumerable_thread_specific<Scratch> scratch;
-    std::vector<int64_t> total(slots, 0);
+    std::vector<int64_t, HugePageAllocator<int64_t>> total(slots, 0);  // huge pages: the binned path adds into it at random within a stripe
 
     const std::size_t threads = std::size_t(std::max(1, tbb::this_task_arena::max_concurrency()));
     // Per-thread accumulators while each is small enough that its random deposits mostly hit the
