@@ -266,9 +266,9 @@ struct Context {
 struct Scratch {
     Bounces bounces;
     std::vector<int32_t> ok;
-    std::vector<trace::TRay> rays, next;  // the wave's rays as made; the new rays of its bounces
-    trace::RayBatch batch{true};          // the wave's rays in sorted order, as Embree reads them, and their hits
-    std::vector<PathState> states, sorted_states;
+    std::vector<trace::TRay> next;              // the new rays of a wave's bounces
+    trace::RayBatch batch{true}, next_batch{true};  // a wave's rays as made, in Embree's records (and their hits)
+    std::vector<PathState> states;
     std::vector<uint32_t> order, keys, counts;
 };
 
@@ -291,52 +291,58 @@ struct RaySorter {
     static uint32_t q3(float v) { return v >= 7.0f ? 7u : (v > 0.0f ? uint32_t(v) : 0u); }  // NaN → 0
     /// 18-bit key: at each of the 3 bit levels (most significant first) the bits of d.z, d.y,
     /// d.x, o.z, o.y, o.x.
-    uint32_t key(const trace::TRay& r) const {
+    uint32_t key(const Vec3f& o, const Vec3f& d) const {
         static constexpr uint32_t kSpread[8] = {0, 1, 1u << 6, (1u << 6) | 1, 1u << 12, (1u << 12) | 1, (1u << 12) | (1u << 6), (1u << 12) | (1u << 6) | 1};
         uint32_t k = 0;
         for (int a = 0; a < 3; ++a) {
-            k |= kSpread[q3((r.o[a] - lo[a]) * scale[a])] << a;
-            k |= kSpread[q3((r.d[a] + 1.0f) * 4.0f)] << (3 + a);
+            k |= kSpread[q3((o[a] - lo[a]) * scale[a])] << a;
+            k |= kSpread[q3((d[a] + 1.0f) * 4.0f)] << (3 + a);
         }
         return k;
     }
-    /// sc.batch and sc.sorted_states: sc.rays[0, n) and their paths' states in sorted order
-    /// (stable).
-    void sort(std::size_t n, Scratch& sc) const {
+    /// key() of rays k … k+7 of `batch`, lane by lane (the same integers).
+    simd::v8i key8(const trace::RayBatch& batch, std::size_t k) const {
+        using namespace simd;
+        v8f c[6];
+        for (int l = 0; l < 8; ++l) {
+            const Vec3f o = batch.origin(k + std::size_t(l)), d = batch.dir(k + std::size_t(l));
+            for (int a = 0; a < 3; ++a) c[a][l] = (o[a] - lo[a]) * scale[a], c[3 + a][l] = (d[a] + 1.0f) * 4.0f;
+        }
+        v8i key{};
+        for (int a = 0; a < 6; ++a) {
+            // q3: 7 at or above 7, the integer part in (0, 7), 0 at or below 0 and for NaN.
+            const v8i q = select(c[a] >= 7.0f, v8i{} + 7, select(c[a] > 0.0f, to_int(c[a]), v8i{}));
+            const v8i spread = (q & 1) | ((q & 2) << 5) | ((q & 4) << 10);
+            key |= spread << (a < 3 ? a : a);
+        }
+        return key;
+    }
+    /// sc.order[0, n): the places of the n rays of `batch` in sorted order (stable).
+    void sort(const trace::RayBatch& batch, std::size_t n, Scratch& sc) const {
         int bits = 0;
         while (bits < 12 && (std::size_t(16) << (bits + 1)) <= n) ++bits;
-        const trace::TRay* rays = sc.rays.data();
-        sc.batch.clear();
-        sc.sorted_states.resize(n);
+        sc.order.resize(n);
         if (bits == 0) {
-            for (std::size_t i = 0; i < n; ++i) sc.batch.push(rays[i]);
-            std::copy(sc.states.begin(), sc.states.begin() + std::ptrdiff_t(n), sc.sorted_states.begin());
+            for (std::size_t i = 0; i < n; ++i) sc.order[i] = uint32_t(i);
             return;
         }
-        sc.order.resize(n);
         sc.keys.resize(n);
         sc.counts.assign((std::size_t(1) << bits) + 1, 0);
-        for (std::size_t i = 0; i < n; ++i) {
-            const uint32_t k = key(rays[i]) >> (18 - bits);
+        std::size_t i = 0;
+        for (; i + 8 <= n; i += 8) {
+            const simd::v8i k8 = key8(batch, i) >> (18 - bits);
+            for (int l = 0; l < 8; ++l) {
+                sc.keys[i + std::size_t(l)] = uint32_t(k8[l]);
+                ++sc.counts[std::size_t(k8[l]) + 1];
+            }
+        }
+        for (; i < n; ++i) {
+            const uint32_t k = key(batch.origin(i), batch.dir(i)) >> (18 - bits);
             sc.keys[i] = k;
             ++sc.counts[k + 1];
         }
         for (std::size_t c = 1; c < sc.counts.size(); ++c) sc.counts[c] += sc.counts[c - 1];
         for (std::size_t i = 0; i < n; ++i) sc.order[sc.counts[sc.keys[i]]++] = uint32_t(i);
-        // Gathered in sorted order; the rays and states 16 places on are prefetched (they are
-        // read at random from arrays bigger than L2: without it this loop waited on memory).
-        constexpr std::size_t kAhead = 16;
-        for (std::size_t i = 0; i < n; ++i) {
-            if (i + kAhead < n) {
-                const uint32_t a = sc.order[i + kAhead];
-                __builtin_prefetch(rays + a);
-                const char* st = reinterpret_cast<const char*>(sc.states.data() + a);
-                __builtin_prefetch(st);
-                __builtin_prefetch(st + sizeof(PathState) - 1);
-            }
-            sc.batch.push(rays[sc.order[i]]);
-            sc.sorted_states[i] = sc.states[sc.order[i]];
-        }
     }
 };
 
@@ -370,63 +376,70 @@ uint64_t trace_item(const Context& cx, uint64_t item, bool wavefront, Scratch& s
         }
         return rays;
     }
-    // Wavefront: all live paths' next rays in one batch, sorted with their paths (RaySorter),
-    // then their hits in that order, the paths that go on compacted into the next wave (which so
-    // starts nearly sorted).
-    sc.rays.resize(n);
-    sc.next.resize((n + 7) / 8 * 8);  // bounce8 writes eight at a time
+    // Wavefront: all live paths' next rays in one batch, stored as made and given to Embree in
+    // sorted order (RaySorter: by pointer, nothing moves); then each hit's deposit in the order
+    // made, the new rays of the paths that go on, and those paths compacted into the next wave.
+    trace::RayBatch* batch = &sc.batch;
+    trace::RayBatch* next_batch = &sc.next_batch;
+    batch->clear();
     sc.states.resize(n);
+    sc.next.resize((n + 7) / 8 * 8);  // bounce8 writes eight at a time
     sc.bounces.reserve(n);
     sc.ok.resize(sc.bounces.index.size());
-    for (std::size_t i = 0; i < n; ++i) cx.start(first + i, sc.rays[i], sc.states[i]);
-    const trace::RayBatch& batch = sc.batch;
-    // Cheap hit record of batch ray k (as Tracer::intersect(ray, false) gives it).
-    auto hit_at = [&](std::size_t k) {
-        trace::Hit h;
-        if (!batch.hit(k)) return h;
-        h.valid = true;
-        h.shape = batch.shape(k);
-        h.triangle = batch.triangle(k);
-        h.b1 = batch.b1(k);
-        h.b2 = batch.b2(k);
-        h.ng = cx.tracer->face_normal(h.shape, h.triangle);
-        return h;
-    };
+    for (std::size_t i = 0; i < n; ++i) {
+        trace::TRay ray;
+        cx.start(first + i, ray, sc.states[i]);
+        batch->push(ray);
+    }
     std::size_t active = n;
     for (int wave = 0; active > 0; ++wave) {
         const bool indirect = wave > 0;  // the paths of a wave have all bounced `wave` times
-        if (record) record->insert(record->end(), sc.rays.begin(), sc.rays.begin() + std::ptrdiff_t(active));
-        cx.sorter->sort(active, sc);
-        cx.tracer->intersect(sc.batch, trace::Order::Sorted);
+        const trace::RayBatch& b_ = *batch;
+        if (record)
+            for (std::size_t k = 0; k < active; ++k) record->push_back(b_.ray(k));
+        cx.sorter->sort(b_, active, sc);
+        cx.tracer->intersect(*batch, std::span<const uint32_t>(sc.order.data(), active), trace::Order::Sorted);
         rays += active;
-        // Each hit's deposit, and the paths that go on listed (texels found kPrefetch hits
-        // ahead, with the prefetch, in a ring); then their new rays eight at a time; then the
-        // paths that go on compacted into the next wave.
+        // Cheap hit record of ray k (as Tracer::intersect(ray, false) gives it).
+        auto hit_at = [&](std::size_t k) {
+            trace::Hit h;
+            if (!b_.hit(k)) return h;
+            h.valid = true;
+            h.shape = b_.shape(k);
+            h.triangle = b_.triangle(k);
+            h.b1 = b_.b1(k);
+            h.b2 = b_.b2(k);
+            h.ng = cx.tracer->face_normal(h.shape, h.triangle);
+            return h;
+        };
         Bounces& b = sc.bounces;
         b.n = 0;
         long ahead[kPrefetch];
         trace::Hit ahead_hit[kPrefetch];
         auto look_ahead = [&](std::size_t k) {
             ahead_hit[k % kPrefetch] = hit_at(k);
-            ahead[k % kPrefetch] = cx.prefetch(ahead_hit[k % kPrefetch], batch.dir(k), indirect, sink);
+            ahead[k % kPrefetch] = cx.prefetch(ahead_hit[k % kPrefetch], b_.dir(k), indirect, sink);
         };
         for (std::size_t i = 0; i < std::min(kPrefetch, active); ++i) look_ahead(i);
         for (std::size_t i = 0; i < active; ++i) {
             const trace::Hit hit = ahead_hit[i % kPrefetch];
             const long texel = ahead[i % kPrefetch];
             if (i + kPrefetch < active) look_ahead(i + kPrefetch);
-            cx.interact(hit, texel, batch.dir(i), sc.sorted_states[i], sink, b, uint32_t(i));
+            cx.interact(hit, texel, b_.dir(i), sc.states[i], sink, b, uint32_t(i));
         }
         b.pad();
         for (std::size_t j = 0; j < b.n; j += 8) bounce8(b, j, &sc.next[j], &sc.ok[j]);
+        // In place: bounce j's path is at place index[j] ≥ j ≥ live.
+        next_batch->clear();
         std::size_t live = 0;
         for (std::size_t j = 0; j < b.n; ++j) {
             if (!sc.ok[j]) continue;
-            sc.rays[live] = sc.next[j];
-            sc.states[live] = sc.sorted_states[b.index[j]];
+            next_batch->push(sc.next[j]);
+            sc.states[live] = sc.states[b.index[j]];
             ++sc.states[live].bounces;
             ++live;
         }
+        std::swap(batch, next_batch);
         active = live;
     }
     return rays;

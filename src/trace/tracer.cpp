@@ -276,6 +276,21 @@ void Tracer::intersect(RayBatch& b, Order order) const {
     rtcIntersect1M(m_impl->scene, &ctx, reinterpret_cast<RTCRayHit*>(b.m_data.data()), unsigned(b.m_n), sizeof(RTCRayHit));
 }
 
+void Tracer::intersect(RayBatch& b, std::span<const uint32_t> sequence, Order order) const {
+    if (sequence.empty()) return;
+    if (b.m_stride != 5) throw Error(ErrorKind::Usage, "Tracer::intersect: the RayBatch was made without room for hits");
+    if (sequence.size() > b.m_n)
+        throw Error(ErrorKind::Usage, fmt::format("Tracer::intersect: {} rays in the sequence, {} in the batch", sequence.size(), b.m_n));
+    RTCIntersectContext ctx;
+    rtcInitIntersectContext(&ctx);
+    if (packets_for(order)) ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    thread_local std::vector<RTCRayHit*> ptrs;
+    ptrs.resize(sequence.size());
+    RTCRayHit* base = reinterpret_cast<RTCRayHit*>(b.m_data.data());
+    for (std::size_t i = 0; i < sequence.size(); ++i) ptrs[i] = base + sequence[i];
+    rtcIntersect1Mp(m_impl->scene, &ctx, ptrs.data(), unsigned(ptrs.size()));
+}
+
 void Tracer::occluded(std::span<const TRay> rays, std::span<uint8_t> result, bool coherent) const {
     if (result.size() != rays.size())
         throw Error(ErrorKind::Usage,

@@ -115,6 +115,12 @@ public:
         const simd::v4f d = field(k, 1);
         return {d[0], d[1], d[2]};
     }
+    Vec3f origin(std::size_t k) const {
+        const simd::v4f o = field(k, 0);
+        return {o[0], o[1], o[2]};
+    }
+    /// Ray k as pushed (before a query: a closest-hit query shortens its tfar).
+    TRay ray(std::size_t k) const { return {origin(k), dir(k), field(k, 0)[3], field(k, 2)[0]}; }
     /// After Tracer::intersect: rays k..k+3 lane by lane — distance, shape (~0u: no hit),
     /// triangle, barycentrics, and whether the ray met the front of what it hit (dir · Ng < 0).
     struct Hits4 {
@@ -192,6 +198,9 @@ public:
     void occluded(RayBatch& batch, Order order = Order::None) const;
     /// Batched closest hits of a RayBatch made with hits = true, in place (`order` as above).
     void intersect(RayBatch& batch, Order order = Order::None) const;
+    /// The same, Embree given the rays in the order `sequence` lists them (each once): rays
+    /// sorted for coherence without moving them.
+    void intersect(RayBatch& batch, std::span<const uint32_t> sequence, Order order) const;
     /// Whether Order::OneOrigin batches go to Embree as packets. Which is faster depends on the
     /// CPU: with 16-wide packets (AVX-512) a texel's shadow rays ran 2× faster as packets than as
     /// an incoherent stream (Xeon Skylake-SP); with 8-wide ones (AVX2, EPYC) the stream was 12 %
