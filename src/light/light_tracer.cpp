@@ -265,8 +265,6 @@ struct Context {
 /// Reused buffers of one worker thread (no allocation per work item).
 struct Scratch {
     Bounces bounces;
-    std::vector<int32_t> ok;
-    std::vector<trace::TRay> next;              // the new rays of a wave's bounces
     trace::RayBatch batch{true}, next_batch{true};  // a wave's rays as made, in Embree's records (and their hits)
     std::vector<PathState> states;
     std::vector<uint32_t> order, keys, counts;
@@ -383,9 +381,7 @@ uint64_t trace_item(const Context& cx, uint64_t item, bool wavefront, Scratch& s
     trace::RayBatch* next_batch = &sc.next_batch;
     batch->clear();
     sc.states.resize(n);
-    sc.next.resize((n + 7) / 8 * 8);  // bounce8 writes eight at a time
     sc.bounces.reserve(n);
-    sc.ok.resize(sc.bounces.index.size());
     for (std::size_t i = 0; i < n; ++i) {
         trace::TRay ray;
         cx.start(first + i, ray, sc.states[i]);
@@ -428,16 +424,22 @@ uint64_t trace_item(const Context& cx, uint64_t item, bool wavefront, Scratch& s
             cx.interact(hit, texel, b_.dir(i), sc.states[i], sink, b, uint32_t(i));
         }
         b.pad();
-        for (std::size_t j = 0; j < b.n; j += 8) bounce8(b, j, &sc.next[j], &sc.ok[j]);
-        // In place: bounce j's path is at place index[j] ≥ j ≥ live.
+        // The new rays eight at a time, straight into the next wave's batch; the states compacted
+        // in place (bounce j's path is at place index[j] ≥ j ≥ live).
         next_batch->clear();
         std::size_t live = 0;
-        for (std::size_t j = 0; j < b.n; ++j) {
-            if (!sc.ok[j]) continue;
-            next_batch->push(sc.next[j]);
-            sc.states[live] = sc.states[b.index[j]];
-            ++sc.states[live].bounces;
-            ++live;
+        for (std::size_t j = 0; j < b.n; j += 8) {
+            trace::TRay next[8];
+            int32_t ok[8];
+            bounce8(b, j, next, ok);
+            const std::size_t lanes = std::min<std::size_t>(8, b.n - j);
+            for (std::size_t l = 0; l < lanes; ++l) {
+                if (!ok[l]) continue;
+                next_batch->push(next[l]);
+                sc.states[live] = sc.states[b.index[j + l]];
+                ++sc.states[live].bounces;
+                ++live;
+            }
         }
         std::swap(batch, next_batch);
         active = live;
