@@ -1,7 +1,8 @@
 // Light tracer throughput (rays/s, photons/s) against plain closest-hit tracing of the very same
-// rays in the same run: the rays the light tracer traced are recorded in a separate run, then
-// traced again through Tracer::intersect, batched (streams; full or cheap hit records) and one at
-// a time (cheap records); the ratio is against the fastest.
+// rays in the same run: the rays the light tracer traced are recorded in a separate run, in the
+// order it made them (each wave before the light tracer sorts it for Embree), then traced again
+// through Tracer::intersect, batched (streams; full or cheap hit records) and one at a time
+// (cheap records); the ratio is against the fastest.
 //   build/bench/bench_light [--photons N] [--size S] [--repeat R] [--cbox PATH] [--only-wavefront]
 #include <algorithm>
 #include <chrono>
