@@ -287,7 +287,11 @@ void Tracer::intersect(RayBatch& b, std::span<const uint32_t> sequence, Order or
     thread_local std::vector<RTCRayHit*> ptrs;
     ptrs.resize(sequence.size());
     RTCRayHit* base = reinterpret_cast<RTCRayHit*>(b.m_data.data());
-    for (std::size_t i = 0; i < sequence.size(); ++i) ptrs[i] = base + sequence[i];
+    for (std::size_t i = 0; i < sequence.size(); ++i) {
+        if (sequence[i] >= b.m_n)
+            throw Error(ErrorKind::Usage, fmt::format("Tracer::intersect: place {} in the sequence, {} rays in the batch", sequence[i], b.m_n));
+        ptrs[i] = base + sequence[i];
+    }
     rtcIntersect1Mp(m_impl->scene, &ctx, ptrs.data(), unsigned(ptrs.size()));
 }
 

@@ -1,10 +1,12 @@
 // Tracer: hit records, occlusion, batched = single, self-intersection avoidance, empty scenes.
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <cstdlib>
 #include <string>
 #include <vector>
 
+#include "delight/core/huge_pages.h"
 #include "delight/core/random.h"
 #include "delight/trace/tracer.h"
 #include "test_render_scenes.h"
@@ -360,4 +362,66 @@ TEST(TraceTracer, OffsetShadowRaysBetweenSurfacesAreUnblocked) {
         Vec3f t = trace::Tracer::offset_origin(q, {0, 0, -1}, p - q);
         EXPECT_FALSE(tr.occluded({o, t - o, 0.0f, 1.0f - 1e-4f}));
     }
+}
+
+TEST(TraceTracer, RayBatchTracedInAGivenSequence) {
+    // Rays left where they were pushed and handed to Embree in another order (by pointer): each
+    // record gets its own ray's hit, the same as single rays; ray(k) gives back what was pushed
+    // (tfar: the hit distance after the query); face_normal is the cheap record's ng.
+    const scene::Scene sc = sphere_over_floor();
+    trace::Tracer tr(sc);
+    Pcg32 rng(5, 9);
+    trace::RayBatch batch(true);
+    std::vector<trace::TRay> rays;
+    for (int k = 0; k < 600; ++k) {
+        trace::TRay r{{rng.next_float() * 6 - 3, rng.next_float() * 6 - 3, 3.0f},
+                      {rng.next_float() - 0.5f, rng.next_float() - 0.5f, -1.0f}, 0.0f, rng.next_float() < 0.2f ? 2.0f : INFINITY};
+        rays.push_back(r);
+        batch.push(r);
+    }
+    for (std::size_t k = 0; k < rays.size(); ++k) {
+        const trace::TRay r = batch.ray(k);
+        EXPECT_EQ(r.o, rays[k].o);
+        EXPECT_EQ(r.d, rays[k].d);
+        EXPECT_EQ(r.tmin, rays[k].tmin);
+        EXPECT_EQ(r.tmax, rays[k].tmax);
+    }
+    // A sequence that reverses the pairs and skips nothing.
+    std::vector<uint32_t> seq(rays.size());
+    for (std::size_t k = 0; k < seq.size(); ++k) seq[k] = uint32_t(k ^ 1u);
+    tr.intersect(batch, seq, trace::Order::Sorted);
+    int hits = 0;
+    for (std::size_t k = 0; k < rays.size(); ++k) {
+        const trace::Hit h = tr.intersect(rays[k], false);
+        ASSERT_EQ(batch.hit(k), h.valid) << k;
+        if (!h.valid) continue;
+        ++hits;
+        EXPECT_EQ(batch.shape(k), h.shape) << k;
+        EXPECT_EQ(batch.triangle(k), h.triangle) << k;
+        EXPECT_NEAR(batch.t(k), h.t, 1e-5f * h.t) << k;
+        EXPECT_EQ(tr.face_normal(h.shape, h.triangle), h.ng) << k;
+    }
+    EXPECT_GT(hits, 300);
+    // More places than rays, or a batch without room for hits: refused.
+    std::vector<uint32_t> too_long(rays.size() + 1, 0);
+    EXPECT_THROW(tr.intersect(batch, too_long, trace::Order::Sorted), Error);
+    std::vector<uint32_t> out_of_range{0, uint32_t(rays.size())};
+    EXPECT_THROW(tr.intersect(batch, out_of_range, trace::Order::Sorted), Error);
+    trace::RayBatch shadow;
+    shadow.push(rays[0]);
+    EXPECT_THROW(tr.intersect(shadow, std::vector<uint32_t>{0}, trace::Order::Sorted), Error);
+}
+
+TEST(TraceTracer, HugePageAllocatorGivesAlignedZeroedArrays) {
+    // Big blocks come 2 MiB-aligned (so transparent huge pages can back them), small ones as
+    // usual; a vector on it behaves as any other.
+    std::vector<int64_t, HugePageAllocator<int64_t>> big(std::size_t(3) << 18, 0), small(100, 7);
+    EXPECT_EQ(reinterpret_cast<std::uintptr_t>(big.data()) % (std::uintptr_t(2) << 20), 0u);
+    EXPECT_EQ(reinterpret_cast<std::uintptr_t>(small.data()) % 64, 0u);
+    for (std::size_t i = 0; i < big.size(); i += 4099) EXPECT_EQ(big[i], 0);
+    big[big.size() - 1] = 5;
+    big.resize(big.size() * 2, 1);  // reallocates: the values move over
+    EXPECT_EQ(big[(std::size_t(3) << 18) - 1], 5);
+    EXPECT_EQ(big.back(), 1);
+    EXPECT_EQ(small[99], 7);
 }
