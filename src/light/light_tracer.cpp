@@ -311,7 +311,7 @@ struct RaySorter {
             // q3: 7 at or above 7, the integer part in (0, 7), 0 at or below 0 and for NaN.
             const v8i q = select(c[a] >= 7.0f, v8i{} + 7, select(c[a] > 0.0f, to_int(c[a]), v8i{}));
             const v8i spread = (q & 1) | ((q & 2) << 5) | ((q & 4) << 10);
-            key |= spread << (a < 3 ? a : a);
+            key |= spread << a;  // o.x, o.y, o.z, d.x, d.y, d.z at bits 0 … 5 of each level
         }
         return key;
     }
