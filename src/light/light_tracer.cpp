@@ -158,13 +158,7 @@ void bounce8(const Bounces& b, std::size_t j, trace::TRay* out, int32_t* ok) {
     const v8i valid = (w[0] * g[0] + w[1] * g[1] + w[2] * g[2]) > 0.0f;
     // Offset origin: the direction is on the side of g wherever it counts (the valid lanes).
     v8f o[3];
-    for (int k = 0; k < 3; ++k) {
-        const v8i of = to_int(256.0f * g[k]);
-        const v8i bits = reinterpret_cast<v8i>(p[k]);
-        const v8f pi = reinterpret_cast<v8f>(bits + select(p[k] < 0.0f, -of, of));
-        const v8f ap = reinterpret_cast<v8f>(reinterpret_cast<v8i>(p[k]) & int32_t(0x7fffffff));
-        o[k] = select(ap < (1.0f / 32.0f), p[k] + (1.0f / 65536.0f) * g[k], pi);
-    }
+    trace::Tracer::offset_origin8(p, g, o);
     for (int l = 0; l < 8; ++l) {
         trace::TRay& r = out[l];
         r.o = {o[0][l], o[1][l], o[2][l]};
@@ -490,10 +484,7 @@ LightTracerResult trace_light(const scene::Scene& scene, const trace::Tracer& tr
     result.photons = options.photons;
     PhotonEmitter emitter(scene);
     cx.emitter = &emitter;
-    Bounds3 bounds;
-    for (const scene::Mesh& mesh : scene.meshes)
-        for (const Vec3f& p : mesh.positions) bounds.expand(p);
-    const RaySorter sorter(bounds);
+    const RaySorter sorter(scene.bounds());
     cx.sorter = &sorter;
     const uint64_t slots = texels * 6;
     if (emitter.empty() || options.photons == 0 || texels == 0 || !(emitter.max_weight() > 0.0)) {

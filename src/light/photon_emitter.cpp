@@ -104,9 +104,7 @@ PhotonEmitter::PhotonEmitter(const scene::Scene& scene) {
         }
     }
     if (max_component(env) > 0.0f) {
-        Bounds3 b;
-        for (const scene::Mesh& m : scene.meshes)
-            for (const Vec3f& p : m.positions) b.expand(p);
+        const Bounds3 b = scene.bounds();
         if (b.valid()) {
             m_centre = b.center();
             // A little larger than the bounding sphere, so the disk lies wholly outside the scene.

@@ -36,6 +36,13 @@ Bounds3 Mesh::bounds() const {
     return b;
 }
 
+Bounds3 Scene::bounds() const {
+    Bounds3 b;
+    for (const Mesh& m : meshes)
+        for (const auto& p : m.positions) b.expand(p);
+    return b;
+}
+
 std::size_t Scene::find_sensor(const std::string& id_or_index) const {
     if (sensors.empty()) throw Error(ErrorKind::Usage, fmt::format("{}: the scene has no sensor", path));
     for (std::size_t i = 0; i < sensors.size(); ++i)

@@ -1,6 +1,7 @@
 // Tracer: hit records, occlusion, batched = single, self-intersection avoidance, empty scenes.
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cstdint>
 #include <cstdlib>
 #include <string>
@@ -424,4 +425,24 @@ TEST(TraceTracer, HugePageAllocatorGivesAlignedZeroedArrays) {
     EXPECT_EQ(big[(std::size_t(3) << 18) - 1], 5);
     EXPECT_EQ(big.back(), 1);
     EXPECT_EQ(small[99], 7);
+}
+
+TEST(TraceTracer, OffsetOriginEightLanesEqualsOneAtATime) {
+    // Points near and far from the origin, of either sign, normals in any direction: each lane of
+    // offset_origin8 is offset_origin of that lane, bit for bit.
+    Pcg32 rng(3, 17);
+    for (int round = 0; round < 200; ++round) {
+        simd::v8f p[3], n[3], o[3];
+        for (int l = 0; l < 8; ++l) {
+            const float scale = (l % 3 == 0) ? 0.02f : (l % 3 == 1 ? 5.0f : 3000.0f);
+            Vec3f nn = normalize(Vec3f{rng.next_float() - 0.5f, rng.next_float() - 0.5f, rng.next_float() - 0.5f});
+            for (int a = 0; a < 3; ++a) p[a][l] = (rng.next_float() * 2 - 1) * scale, n[a][l] = nn[a];
+        }
+        trace::Tracer::offset_origin8(p, n, o);
+        for (int l = 0; l < 8; ++l) {
+            const Vec3f pl{p[0][l], p[1][l], p[2][l]}, nl{n[0][l], n[1][l], n[2][l]};
+            const Vec3f s = trace::Tracer::offset_origin(pl, nl, nl);
+            for (int a = 0; a < 3; ++a) EXPECT_EQ(std::bit_cast<uint32_t>(o[a][l]), std::bit_cast<uint32_t>(s[a])) << round << " " << l;
+        }
+    }
 }

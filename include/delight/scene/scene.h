@@ -109,6 +109,9 @@ struct Scene {
     std::vector<Sensor> sensors;
     IntegratorSettings integrator;
 
+    /// Bounding box of every shape's vertices (invalid when there are none).
+    Bounds3 bounds() const;
+
     /// Index of the sensor with that id, or that 0-based index written as a number; throws Usage.
     std::size_t find_sensor(const std::string& id_or_index) const;
     /// Throws Input naming the first shape whose BSDF is not diffuse (the method's assumption).

@@ -182,11 +182,6 @@ public:
     /// Batched closest hits (Embree streams); hits.size() must equal rays.size(). `full` as for
     /// one ray; `coherent`: the rays share an origin or direction (Embree packets them).
     void intersect(std::span<const TRay> rays, std::span<Hit> hits, bool full = true, bool coherent = false) const;
-    /// The same, the rays' order told as for a RayBatch (Order::Sorted: packets unless
-    /// DELIGHT_EMBREE_PACKETS=0; Order::OneOrigin: where packets() says they pay).
-    void intersect(std::span<const TRay> rays, std::span<Hit> hits, bool full, Order order) const {
-        intersect(rays, hits, full, packets_for(order));
-    }
     /// Batched occlusion; result[i] = 1 when occluded. `coherent`: the rays share an origin or
     /// a direction (Embree then traces them as packets).
     void occluded(std::span<const TRay> rays, std::span<uint8_t> result, bool coherent = false) const;
@@ -238,20 +233,32 @@ public:
         // the offset scales with the rounding error of p whatever its magnitude; near the origin,
         // where ULPs are tiny, fall back to a small absolute offset. Inline: the light tracer and
         // the estimators call it once per ray.
-        constexpr float kOrigin = 1.0f / 32.0f;
-        constexpr float kFloatScale = 1.0f / 65536.0f;
-        constexpr float kIntScale = 256.0f;
         const Vec3f n = dot(ng, dir) < 0.0f ? -ng : ng;
         Vec3f out;
         for (int a = 0; a < 3; ++a) {
             const float pa = p[a], na = n[a];
-            const int32_t of = int32_t(kIntScale * na);
+            const int32_t of = int32_t(kOffsetIntScale * na);
             const int32_t bits = std::bit_cast<int32_t>(pa);
             const float pi = std::bit_cast<float>(bits + (pa < 0.0f ? -of : of));
-            out[a] = std::abs(pa) < kOrigin ? pa + kFloatScale * na : pi;
+            out[a] = std::abs(pa) < kOffsetNear ? pa + kOffsetFloatScale * na : pi;
         }
         return out;
     }
+    /// The same rule eight lanes at a time, n already on the side the rays leave by (lane l
+    /// equals offset_origin(p[l], n[l], n[l])).
+    static void offset_origin8(const simd::v8f (&p)[3], const simd::v8f (&n)[3], simd::v8f (&out)[3]) {
+        using namespace simd;
+        for (int a = 0; a < 3; ++a) {
+            const v8i of = to_int(kOffsetIntScale * n[a]);
+            const v8i bits = reinterpret_cast<v8i>(p[a]);
+            const v8f pi = reinterpret_cast<v8f>(bits + select(p[a] < 0.0f, -of, of));
+            const v8f abs_p = reinterpret_cast<v8f>(bits & int32_t(0x7fffffff));
+            out[a] = select(abs_p < kOffsetNear, p[a] + kOffsetFloatScale * n[a], pi);
+        }
+    }
+    static constexpr float kOffsetNear = 1.0f / 32.0f;         ///< below this |p|, an absolute offset
+    static constexpr float kOffsetFloatScale = 1.0f / 65536.0f;  ///< the absolute offset per unit normal
+    static constexpr float kOffsetIntScale = 256.0f;             ///< ULPs per unit normal
     const scene::Scene& scene() const { return m_scene; }
 
 private:
