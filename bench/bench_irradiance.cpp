@@ -249,6 +249,46 @@ int main(int argc, char** argv) {
         {"streams of a texel's rays, incoherent", true, streams(k, false), {}, {}},
         {"in place (RayBatch)", true, in_place(k), {}, {}},
     };
+    // --- E_d's own rays, recorded in a separate run (its active rays, each texel's trace call as
+    // one run, in the order traced), traced plain: one stream a run (coherent, as E_d flags its
+    // batches), and in place as E_d writes them.
+    std::vector<trace::TRay> own;
+    std::vector<uint32_t> runs;
+    {
+        light::SamplingOptions rec = so;
+        rec.record_rays = &own;
+        rec.record_runs = &runs;
+        for (std::size_t s : shapes) light::direct_irradiance(sc, tracer, lights, s, maps[s], rec, nullptr);
+    }
+    std::vector<std::size_t> run_start(runs.size() + 1, 0);
+    for (std::size_t r = 0; r < runs.size(); ++r) run_start[r + 1] = run_start[r] + runs[r];
+    std::vector<uint8_t> own_occ(own.size());
+    const double n_own = double(own.size());
+    std::printf("E_d:    recorded E_d's own %zu rays in %zu runs (%.1f a run)\n", own.size(), runs.size(),
+                n_own / double(std::max<std::size_t>(1, runs.size())));
+    ed.push_back({"E_d's own rays, a run a stream, coherent", true, [&] {
+                      parallel_for(runs.size(), 16, [&](std::size_t a, std::size_t b) {
+                          for (std::size_t r = a; r < b; ++r) {
+                              const std::size_t lo = run_start[r], m = runs[r];
+                              tracer.occluded(std::span<const trace::TRay>(own.data() + lo, m),
+                                              std::span<uint8_t>(own_occ.data() + lo, m), true);
+                          }
+                      });
+                      return n_own;
+                  }, {}, {}});
+    ed.push_back({"E_d's own rays, in place (RayBatch)", true, [&] {
+                      parallel_for(runs.size(), 16, [&](std::size_t a, std::size_t b) {
+                          thread_local trace::RayBatch batch;
+                          for (std::size_t r = a; r < b; ++r) {
+                              const std::size_t lo = run_start[r], m = runs[r];
+                              batch.clear();
+                              for (std::size_t i = 0; i < m; ++i) batch.push(own[lo + i]);
+                              tracer.occluded(batch, trace::Order::OneOrigin);
+                              for (std::size_t i = 0; i < m; ++i) own_occ[lo + i] = batch.t(i) < 0.0f;
+                          }
+                      });
+                      return n_own;
+                  }, {}, {}});
     {  // Whether Embree's packets and its incoherent streams answer alike (they are different kernels).
         streams(k, true)();
         const std::vector<uint8_t> coh = occ;

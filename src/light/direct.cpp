@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <mutex>
 #include <cmath>
 #include <span>
 #include <vector>
@@ -58,6 +59,18 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
         Texel(const Sobol3& sobol, uint64_t seed, uint64_t key, bool lights, bool env)
             : seq_light(sobol, seed, key * 2 + 0, lights), seq_env(sobol, seed, key * 2 + 1, env) {}
     };
+    // Benchmarks: a batch's active rays (before it is traced: tracing overwrites tfar), as one run.
+    std::mutex record_mutex;
+    auto record = [&](const trace::RayBatch& batch) {
+        std::lock_guard<std::mutex> lock(record_mutex);
+        const std::size_t before = o.record_rays->size();
+        for (std::size_t k = 0; k < batch.size(); ++k) {
+            trace::TRay r = batch.ray(k);
+            if (!(r.tmax >= r.tmin)) continue;  // inactive (tfar −1)
+            o.record_rays->push_back(r);
+        }
+        if (o.record_runs) o.record_runs->push_back(uint32_t(o.record_rays->size() - before));
+    };
     auto texel = [&](std::size_t i) {
         Texel t(sobol, o.seed, (uint64_t(shape) << 40) ^ uint64_t(i), has_lights, has_env);
         t.p = texels.position[i];
@@ -82,9 +95,10 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
     // Tracer::packets says they pay: on a 2-core Xeon (AVX-512) cbox's shadow rays ran 2×
     // faster as packets, on an EPYC (AVX2) 15.7 vs 14.6 Mrays/s and, on a 250k-triangle
     // terrain, 10.6 vs 7.6 as an incoherent stream; `bench_irradiance`), and adds the samples
-    // into `sums`. Samples are made eight at a time (the eight replicates of one point index, or the pilot's eight points) and stay in their
-    // lanes through the stream: lanes that carry nothing (below the horizon, no light) are traced
-    // as inactive rays and weigh 0. Each replicate sees its points in order.
+    // into `sums`. Samples are made eight at a time (the eight replicates of one point index, or
+    // the pilot's eight points) and keep their lanes: only lanes with a ray go into the stream
+    // (packed; lanes that carry nothing, below the horizon or no light, weigh 0), and each
+    // group's answers are read back into its lanes. Each replicate sees its points in order.
     auto trace_points = [&](const Texel& tx, const EmitterSampler::Local& local, bool with_pilot, uint32_t j0, uint32_t j1,
                             Sums& sums) {
         using namespace simd;
@@ -94,7 +108,9 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
         struct Group {
             v8f fr, fg, fb;
             v8i analytic;
-            int slot;
+            uint32_t first;   // its rays' place in the batch (only its active lanes are there)
+            uint16_t active;  // its lanes with a ray, as bits
+            uint16_t slot;
         };
         static_assert(R == 8 && kPilot == 8, "a group's eight lanes are the eight replicates, or the pilot's eight points");
         thread_local trace::RayBatch batch;
@@ -112,13 +128,6 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
             scr_env[0] = Sobol3::join(seq_env.pack(0, 1, 2, 3), seq_env.pack(4, 5, 6, 7));
             scr_env[1] = Sobol3::join(seq_env.pack(R, R, R, R), seq_env.pack(R, R, R, R));
         }
-        // Lanes of the group just pushed (at ray index base) whose direction is below the
-        // geometric plane leave from the other side.
-        auto below_from = [&](std::size_t base, v8i below) {
-            if (!any(below)) return;
-            for (int l = 0; l < 8; ++l)
-                if (below[l]) batch.set_origin(base + std::size_t(l), tx.origin_below);
-        };
         // One group: lane l is point idx[l] of the slot's lane l.
         auto group = [&](v8u idx, int slot) {
             if (has_lights) {
@@ -138,13 +147,13 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                 if (any(ok)) {
                     const v8f tmax = select(ls.delta, ls.dist * (1.0f - 1e-5f), ls.dist * (1.0f - 1e-4f));
                     const v8f w = cos_s / select(ok, ls.pdf, v8f{} + 1.0f);
-                    const std::size_t base = batch.size();
-                    batch.push8(tx.origin, ls.wx, ls.wy, ls.wz, tmax, ok);
-                    below_from(base, ok & (cos_g <= 0.0f));
-                    rays += std::size_t(count(ok));
+                    // Only the lanes with a ray go to Embree; those below the geometric
+                    // plane leave from the other side.
+                    const uint32_t first = uint32_t(batch.size());
+                    rays += batch.push8_packed(tx.origin, tx.origin_below, ls.wx, ls.wy, ls.wz, tmax, ok, cos_g <= 0.0f);
                     // Unused lanes weigh exactly 0 (whatever their other fields hold).
                     groups.push_back({select(ok, ls.vr * w, v8f{}), select(ok, ls.vg * w, v8f{}), select(ok, ls.vb * w, v8f{}),
-                                      ls.analytic, slot});
+                                      ls.analytic, first, uint16_t(mask_bits(ok)), uint16_t(slot)});
                 }
             }
             if (has_env) {
@@ -156,17 +165,18 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                           dz = fr.s.z * lx + fr.t.z * ly + fr.n.z * lz;
                 // Every direction counts (above the shading plane by construction).
                 const v8i live = lz >= 0.0f;
-                const std::size_t base = batch.size();
-                batch.push8(tx.origin, dx, dy, dz, v8f{} + INFINITY, live);
-                below_from(base, live & (dx * tx.ng.x + dy * tx.ng.y + dz * tx.ng.z <= 0.0f));
-                rays += std::size_t(count(live));
+                const uint32_t first = uint32_t(batch.size());
+                rays += batch.push8_packed(tx.origin, tx.origin_below, dx, dy, dz, v8f{} + INFINITY, live,
+                                           dx * tx.ng.x + dy * tx.ng.y + dz * tx.ng.z <= 0.0f);
                 const v8f pi_env = select(live, v8f{} + 1.0f, v8f{}) * float(kPi);
-                groups.push_back({pi_env * env.x, pi_env * env.y, pi_env * env.z, v8i{} - 1, slot});
+                groups.push_back({pi_env * env.x, pi_env * env.y, pi_env * env.z, v8i{} - 1, first, uint16_t(mask_bits(live)),
+                                  uint16_t(slot)});
             }
         };
         if (with_pilot) group(v8u{0, 1, 2, 3, 4, 5, 6, 7}, 1);
         for (uint32_t j = j0; j < j1; ++j) group(v8u{} + j, 0);
         if (rays == 0) return rays;
+        if (o.record_rays) record(batch);
         tracer.occluded(batch, trace::Order::OneOrigin);  // one texel's rays towards the lights: coherent
         // Per slot and lane in float over at most kFlush groups at a time (rounding stays at
         // the 1e-5 level), then into the double sums.
@@ -175,7 +185,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
             v8f acc[2][3][3] = {};  // [slot][f·V, g, g·V][channel]
             for (std::size_t k = k0; k < std::min(groups.size(), k0 + kFlush); ++k) {
                 const Group& gr = groups[k];
-                const v8i vis = batch.visible8(8 * k);
+                const v8i vis = batch.visible8_packed(gr.first, gr.active);
                 const v8f f[3] = {gr.fr, gr.fg, gr.fb};
                 v8f(&a)[3][3] = acc[gr.slot];
                 for (int c = 0; c < 3; ++c) {

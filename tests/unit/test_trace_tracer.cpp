@@ -1,6 +1,7 @@
 // Tracer: hit records, occlusion, batched = single, self-intersection avoidance, empty scenes.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <bit>
 #include <cstdint>
 #include <cstdlib>
@@ -244,6 +245,68 @@ TEST(TraceTracer, RayBatchInPlaceEqualsSingleRays) {
     // A batch made for shadow rays cannot take closest hits, and the other way round.
     EXPECT_THROW(tr.intersect(shadow), Error);
     EXPECT_THROW(tr.occluded(closest), Error);
+}
+
+TEST(TraceTracer, PackedGroupsHoldOnlyTheirActiveLanes) {
+    // Groups of eight pushed packed (only active lanes stored, each from one of two origins) and
+    // traced: the batch holds exactly the active rays in lane order, and visible8_packed gives
+    // each lane the answer of its own ray as a single ray (inactive lanes: not visible).
+    const scene::Scene sc = sphere_over_floor();
+    trace::Tracer tr(sc);
+    Pcg32 rng(12, 7);
+    trace::RayBatch batch;
+    struct Group {
+        uint32_t first;
+        unsigned active;
+        std::array<trace::TRay, 8> rays;
+    };
+    std::vector<Group> groups;
+    std::size_t n_active = 0;
+    for (int g = 0; g < 200; ++g) {  // past the first allocations
+        const Vec3f o{rng.next_float() * 6 - 3, rng.next_float() * 6 - 3, 3.0f}, ob{o.x, o.y, 2.5f};
+        simd::v8f dx, dy, dz, tmax;
+        simd::v8i on, below;
+        Group gr{uint32_t(batch.size()), 0u, {}};
+        for (int l = 0; l < 8; ++l) {
+            dx[l] = rng.next_float() - 0.5f, dy[l] = rng.next_float() - 0.5f, dz[l] = -1.0f;
+            tmax[l] = rng.next_float() < 0.3f ? 3.0f : INFINITY;
+            on[l] = (g % 17 == 0 || rng.next_float() < 0.7f) && g % 23 != 0 ? -1 : 0;  // some groups full, some empty
+            below[l] = rng.next_float() < 0.4f ? -1 : 0;
+            gr.rays[std::size_t(l)] = {below[l] ? ob : o, {dx[l], dy[l], dz[l]}, 0.0f, tmax[l]};
+            if (on[l]) gr.active |= 1u << l;
+        }
+        const std::size_t pushed = batch.push8_packed(o, ob, dx, dy, dz, tmax, on, below);
+        EXPECT_EQ(pushed, std::size_t(std::popcount(gr.active)));
+        EXPECT_EQ(simd::mask_bits(on), gr.active);
+        n_active += pushed;
+        groups.push_back(gr);
+    }
+    ASSERT_EQ(batch.size(), n_active);
+    std::size_t k = 0;
+    for (const Group& gr : groups)
+        for (int l = 0; l < 8; ++l)
+            if (gr.active >> l & 1u) {  // stored in lane order, as pushed
+                const trace::TRay r = batch.ray(k++), &e = gr.rays[std::size_t(l)];
+                EXPECT_EQ(r.o.z, e.o.z);
+                EXPECT_EQ(r.d.x, e.d.x);
+                EXPECT_EQ(r.tmax, e.tmax);
+            }
+    tr.occluded(batch, trace::Order::OneOrigin);
+    int n_visible = 0, n_blocked = 0;
+    for (const Group& gr : groups) {
+        const simd::v8i vis = batch.visible8_packed(gr.first, gr.active);
+        for (int l = 0; l < 8; ++l) {
+            if (!(gr.active >> l & 1u)) {
+                EXPECT_EQ(vis[l], 0);
+                continue;
+            }
+            const bool single = !tr.occluded(gr.rays[std::size_t(l)]);
+            EXPECT_EQ(vis[l] != 0, single);
+            (single ? n_visible : n_blocked)++;
+        }
+    }
+    EXPECT_GT(n_visible, 100);
+    EXPECT_GT(n_blocked, 100);
 }
 
 TEST(TraceTracer, CoherentBatchesAsPacketsAnswerAsStreams) {

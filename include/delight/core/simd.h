@@ -178,6 +178,16 @@ inline int count(v8i m) {
     return -(m[0] + m[1] + m[2] + m[3] + m[4] + m[5] + m[6] + m[7]);
 #endif
 }
+/// Bit l set where lane l of the mask is.
+inline unsigned mask_bits(v8i m) {
+#if defined(__AVX__)
+    return unsigned(_mm256_movemask_ps(reinterpret_cast<__m256>(m)));
+#else
+    unsigned b = 0;
+    for (int l = 0; l < 8; ++l) b |= unsigned(m[l] != 0) << l;
+    return b;
+#endif
+}
 inline int count(v4i m) {
 #if defined(__SSE2__)
     return __builtin_popcount(unsigned(_mm_movemask_ps(reinterpret_cast<__m128>(m))));

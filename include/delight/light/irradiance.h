@@ -22,6 +22,11 @@ struct SamplingOptions {
     int max_samples = 4096;
     float target_noise = 0.003f;  ///< relative standard error of the estimate (0.3 %)
     uint64_t seed = 0;
+    /// Benchmarks (E_d only): when set, receives every active ray traced, each trace call's
+    /// rays (one texel's, in the order traced) as one run, whose lengths go to record_runs.
+    /// Texels in the order the threads finish them; recording costs time.
+    std::vector<trace::TRay>* record_rays = nullptr;
+    std::vector<uint32_t>* record_runs = nullptr;
 };
 
 /// Counters of one estimator run.

@@ -74,6 +74,47 @@ public:
         push4(o, lo(dx), lo(dy), lo(dz), lo(tmax), lo(active));
         push4(o, hi(dx), hi(dy), hi(dz), hi(tmax), hi(active));
     }
+    /// Appends only the active lanes of eight rays, in lane order (lane l leaving from
+    /// `below[l] ? o_below : o`): no inactive rays for Embree to carry in its packets. Returns
+    /// how many; visible8_packed reads their answers back into their lanes.
+    std::size_t push8_packed(const Vec3f& o, const Vec3f& o_below, simd::v8f dx, simd::v8f dy, simd::v8f dz,
+                             simd::v8f tmax, simd::v8i active, simd::v8i below) {
+        using namespace simd;
+        if (m_n + 9 > m_cap) grow(m_n + 9);  // one spare record: visible8_packed may look one past the end
+        const v4f org[2] = {v4f{o.x, o.y, o.z, 0.0f}, v4f{o_below.x, o_below.y, o_below.z, 0.0f}};
+        v4f* r = m_data.data() + m_n * m_stride;
+        std::size_t k = 0;
+        for (int h = 0; h < 2; ++h) {
+            v4f d0 = h ? hi(dx) : lo(dx), d1 = h ? hi(dy) : lo(dy), d2 = h ? hi(dz) : lo(dz), d3{};
+            transpose4(d0, d1, d2, d3);
+            v4f t0 = h ? hi(tmax) : lo(tmax), t1 = bits(v4u{} + ~0u), t2{}, t3{};
+            transpose4(t0, t1, t2, t3);
+            const v4f dir[4] = {d0, d1, d2, d3}, far[4] = {t0, t1, t2, t3};
+            for (int l = 0; l < 4; ++l) {
+                // Written whatever the lane; the next active lane writes over an inactive one's.
+                v4f* q = r + k * m_stride;
+                q[0] = org[below[4 * h + l] ? 1 : 0];
+                q[1] = dir[l];
+                q[2] = far[l];
+                if (m_stride == 5) q[4] = bits(v4u{0u, 0u, ~0u, ~0u});
+                k += active[4 * h + l] ? 1 : 0;
+            }
+        }
+        m_n += k;
+        return k;
+    }
+    /// After Tracer::occluded: the lanes of a push8_packed group (its rays from `first`, its
+    /// `active` lanes' bits) whose rays reached their tmax unoccluded; inactive lanes: 0.
+    simd::v8i visible8_packed(std::size_t first, unsigned active) const {
+        simd::v8i v{};
+        std::size_t k = first;
+        for (int l = 0; l < 8; ++l) {
+            const int on = int(active >> l) & 1;
+            v[l] = on & int(t(k) >= 0.0f) ? -1 : 0;
+            k += std::size_t(on);
+        }
+        return v;
+    }
     /// Appends one ray.
     void push(const TRay& ray) {
         using namespace simd;
