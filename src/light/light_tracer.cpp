@@ -181,14 +181,29 @@ struct Context {
     int max_bounces = -1, rr_bounces = 3;
 
     /// Starts photon `index` (global): its own RNG stream, keyed by (seed, photon), so that
-    /// batched and one-at-a-time tracing use the same numbers.
-    void start(uint64_t index, trace::TRay& ray, PathState& st) const {
+    /// batched and one-at-a-time tracing use the same numbers. A photon from an area emitter is
+    /// pushed to `out` (at wave place `place`) for bounce8 to make its ray, as a bounce off the
+    /// emitter (cosine about its normal; `emitted` then takes it), and true returned; any other's
+    /// ray is set in `ray`.
+    bool start(uint64_t index, PathState& st, Bounces& out, uint32_t place, trace::TRay& ray) const {
         st.rng = Pcg32(mix64(seed_key ^ mix64(index)), mix64(index + seed_key));
-        EmittedPhoton ph = emitter->sample(st.rng);
-        ray = ph.ray;
-        st.base = ph.weight * units_per_weight;
+        PhotonEmitter::AreaStart area;
+        Color weight;
+        const bool from_area = emitter->sample(st.rng, area, ray, weight);
+        st.base = weight * units_per_weight;
         st.throughput = Color{1.f};
         st.bounces = 0;
+        if (from_area) out.push(area.p, area.n, area.n, area.u1, area.u2, place);
+        return from_area;
+    }
+    /// An area photon's first ray, lane j of bounce8 over the starts: a direction that rounding
+    /// put at or below the emitter's plane (the rim of the lobe) still leaves, its origin offset
+    /// to the side it goes (bounce8 drops such directions for a bounce).
+    static trace::TRay emitted(const Bounces& b, std::size_t j, const trace::TRay& r, int32_t ok) {
+        if (ok) return r;
+        trace::TRay out = r;
+        out.o = trace::Tracer::offset_origin({b.px[j], b.py[j], b.pz[j]}, {b.gx[j], b.gy[j], b.gz[j]}, r.d);
+        return out;
     }
 
     /// Texel that receives the flux of `hit` (d: the direction of the ray that found it), or −1 when the path
@@ -262,6 +277,8 @@ struct Scratch {
     trace::RayBatch batch{true}, next_batch{true};  // a wave's rays as made, in Embree's records (and their hits)
     std::vector<PathState> states;
     std::vector<uint32_t> order, keys, counts;
+    std::vector<trace::TRay> others;  // first rays of photons not from area emitters
+    std::vector<uint8_t> from_area;
 };
 
 /// Orders a wave of rays so that neighbours in the order leave nearby points in nearby
@@ -352,7 +369,12 @@ uint64_t trace_item(const Context& cx, uint64_t item, bool wavefront, Scratch& s
         b.reserve(8);
         int32_t ok[8];
         for (std::size_t i = 0; i < n; ++i) {
-            cx.start(first + i, ray, st);
+            b.n = 0;
+            if (cx.start(first + i, st, b, 0, ray)) {
+                b.pad();
+                bounce8(b, 0, next, ok);
+                ray = Context::emitted(b, 0, next[0], ok[0]);
+            }
             for (;;) {
                 trace::Hit hit = cx.tracer->intersect(ray, false);
                 ++rays;
@@ -376,10 +398,27 @@ uint64_t trace_item(const Context& cx, uint64_t item, bool wavefront, Scratch& s
     batch->clear();
     sc.states.resize(n);
     sc.bounces.reserve(n);
-    for (std::size_t i = 0; i < n; ++i) {
-        trace::TRay ray;
-        cx.start(first + i, ray, sc.states[i]);
-        batch->push(ray);
+    sc.others.resize(n);
+    sc.from_area.resize(n);
+    {
+        // The photons' starts, then their first rays in photon order: area photons' eight at a
+        // time by bounce8, the others' as drawn.
+        Bounces& b = sc.bounces;
+        b.n = 0;
+        for (std::size_t i = 0; i < n; ++i) sc.from_area[i] = cx.start(first + i, sc.states[i], b, uint32_t(i), sc.others[i]);
+        b.pad();
+        trace::TRay next[8];
+        int32_t ok[8];
+        std::size_t j = 0;
+        for (std::size_t i = 0; i < n; ++i) {
+            if (!sc.from_area[i]) {
+                batch->push(sc.others[i]);
+                continue;
+            }
+            if (j % 8 == 0) bounce8(b, j, next, ok);
+            batch->push(Context::emitted(b, j, next[j % 8], ok[j % 8]));
+            ++j;
+        }
     }
     std::size_t active = n;
     for (int wave = 0; active > 0; ++wave) {

@@ -27,7 +27,15 @@ inline Vec3f uniform_sphere(float u1, float u2) {
 
 /// Index i with cdf[i−1] ≤ u < cdf[i] in a normalised running sum.
 template <class T> inline std::size_t pick(const T* cdf, std::size_t n, double u) {
-    std::size_t i = std::size_t(std::upper_bound(cdf, cdf + n, T(u)) - cdf);
+    const T v = T(u);
+    std::size_t i = 0;
+    if (n <= 16) {
+        // Few entries (an emitter's triangles, often two): the count of entries ≤ u, which is
+        // upper_bound's answer on a sorted array, without its unpredictable branches.
+        for (std::size_t k = 0; k < n; ++k) i += std::size_t(cdf[k] <= v);
+    } else {
+        i = std::size_t(std::upper_bound(cdf, cdf + n, v) - cdf);
+    }
     return std::min(i, n - 1);
 }
 
@@ -54,7 +62,7 @@ PhotonEmitter::PhotonEmitter(const scene::Scene& scene) {
             Vec3f c = cross(e1, e2);
             float len = length(c);
             const Vec3f n = len > 0.0f ? c / len : Vec3f{0.0f, 0.0f, 1.0f};
-            m_triangles.push_back({p0, e1, e2, n, Frame(n)});
+            m_triangles.push_back({p0, e1, e2, n});
             total += 0.5 * double(len);
             running.push_back(total);
         }
@@ -150,33 +158,35 @@ PhotonEmitter::PhotonEmitter(const scene::Scene& scene) {
     m_cdf.back() = 1.0;
 }
 
-EmittedPhoton PhotonEmitter::sample(Pcg32& rng) const {
-    EmittedPhoton ph;
-    if (m_sources.empty()) return ph;
+bool PhotonEmitter::sample(Pcg32& rng, AreaStart& area, trace::TRay& ray, Color& weight) const {
+    weight = Color{0.f};
+    ray = trace::TRay{};
+    if (m_sources.empty()) {
+        ray.d = {0.f, 0.f, 1.f};
+        return false;
+    }
     const Source& s = m_sources[pick(m_cdf.data(), m_cdf.size(), rng.next_double())];
     float u1 = rng.next_float(), u2 = rng.next_float(), u3 = rng.next_float(), u4 = rng.next_float();
-    ph.ray.tmin = 0.0f;
-    ph.ray.tmax = INFINITY;
+    weight = s.weight;
     switch (s.type) {
         case Type::Area: {
             // Triangle by area (u1 reused inside it, rescaled), point uniform, cosine direction on
-            // the front side: together uniform in area × projected solid angle, pdf = cos / (π A).
+            // the front side (made by the caller from u3, u4): together uniform in area ×
+            // projected solid angle, pdf = cos / (π A).
             std::size_t k = pick(m_tri_cdf.data() + s.first, s.count, u1);
             float lo = k == 0 ? 0.0f : m_tri_cdf[s.first + k - 1], hi = m_tri_cdf[s.first + k];
             float v = hi > lo ? std::clamp((u1 - lo) / (hi - lo), 0.0f, 1.0f) : 0.5f;
             const Triangle& t = m_triangles[s.first + k];
             float su = std::sqrt(v), b1 = 1.0f - su, b2 = u2 * su;  // uniform on the triangle
-            Vec3f p = t.p0 + t.e1 * b1 + t.e2 * b2;
-            Vec3f d = normalize(t.frame.to_world(cosine_hemisphere(u3, u4)));
-            ph.ray.o = trace::Tracer::offset_origin(p, t.n, d);
-            ph.ray.d = d;
-            ph.weight = s.weight;
-            break;
+            area.p = t.p0 + t.e1 * b1 + t.e2 * b2;
+            area.n = t.n;
+            area.u1 = u3;
+            area.u2 = u4;
+            return true;
         }
         case Type::Point: {
-            ph.ray.o = s.position;
-            ph.ray.d = uniform_sphere(u1, u2);
-            ph.weight = s.weight;
+            ray.o = s.position;
+            ray.d = uniform_sphere(u1, u2);
             break;
         }
         case Type::Spot: {
@@ -184,9 +194,9 @@ EmittedPhoton PhotonEmitter::sample(Pcg32& rng) const {
             double z = 1.0 - double(u1) * (1.0 - double(s.cos_cutoff));
             double r = std::sqrt(std::max(0.0, 1.0 - z * z)), phi = 2.0 * kPi * double(u2);
             Vec3d local{r * std::cos(phi), r * std::sin(phi), z};
-            ph.ray.o = s.position;
-            ph.ray.d = Vec3f(normalize(s.emitter->to_world.vector(local)));
-            ph.weight = s.weight * s.emitter->spot_factor(local);
+            ray.o = s.position;
+            ray.d = Vec3f(normalize(s.emitter->to_world.vector(local)));
+            weight = s.weight * s.emitter->spot_factor(local);
             break;
         }
         case Type::Constant: {
@@ -195,13 +205,12 @@ EmittedPhoton PhotonEmitter::sample(Pcg32& rng) const {
             Vec3f d = uniform_sphere(u1, u2);
             Frame f(d);
             float r = m_radius * std::sqrt(u3), phi = 2.0f * kPiF * u4;
-            ph.ray.o = m_centre - d * m_radius + f.s * (r * std::cos(phi)) + f.t * (r * std::sin(phi));
-            ph.ray.d = d;
-            ph.weight = s.weight;
+            ray.o = m_centre - d * m_radius + f.s * (r * std::cos(phi)) + f.t * (r * std::sin(phi));
+            ray.d = d;
             break;
         }
     }
-    return ph;
+    return false;
 }
 
 }  // namespace delight::light

@@ -24,8 +24,16 @@ public:
 
     /// True when nothing emits.
     bool empty() const { return m_sources.empty(); }
-    /// Draws one photon (consumes a fixed number of random numbers per emitter type).
-    EmittedPhoton sample(Pcg32& rng) const;
+    /// An area source's photon before its direction: the point on the emitter, its unit normal
+    /// and the two uniform numbers of the cosine-distributed direction about it (the light
+    /// tracer makes the directions and offset origins eight at a time, as for its bounces).
+    struct AreaStart {
+        Vec3f p, n;
+        float u1 = 0.5f, u2 = 0.5f;
+    };
+    /// Draws one photon (a fixed count of random numbers per emitter type): its weight always;
+    /// for an area source (returns true) its start in `area`, else its whole first ray in `ray`.
+    bool sample(Pcg32& rng, AreaStart& area, trace::TRay& ray, Color& weight) const;
     /// An upper bound of any component of EmittedPhoton::weight (for the fixed-point scale).
     double max_weight() const { return m_max_weight; }
     /// Total emitted power, per channel.
@@ -38,7 +46,6 @@ public:
 private:
     struct Triangle {
         Vec3f p0, e1, e2, n;  // vertex, edges, unit geometric normal
-        Frame frame;          // Frame(n), made once
     };
     struct Source {
         scene::Emitter::Type type = scene::Emitter::Type::Area;
