@@ -2,7 +2,8 @@
 // plain Embree tracing of rays of the same kind, from the same texels, in the same run:
 //   E_d:    shadow rays from every texel point to uniform points on the area lights (same tmax
 //           rule), traced with Tracer::occluded one by one and as streams (16 rays, or a texel's
-//           rays, coherent or not): the ratio is against the fastest;
+//           rays, coherent or not), and E_d's own rays, recorded, traced plain: the headline ratio
+//           is against the fastest of all, a second one against its own rays only;
 //   gather: cosine-distributed closest-hit rays from every texel point (Tracer::intersect with
 //           the cheap hit record, as the gather uses it).
 // Sample counts are fixed (min = max) so that both sides trace the same number of rays.
@@ -303,6 +304,12 @@ int main(int argc, char** argv) {
     const bench::Ratio edr = bench::ratio_per_round(ed, ed[0]);
     std::printf("E_d:    ratio delight / fastest plain (mostly: %s; Embree packets %s): %.3f (rounds %.3f–%.3f); CPU-time ratio %.3f\n",
                 edr.best.c_str(), tracer.packets() ? "on" : "off", edr.wall, edr.wall_min, edr.wall_max, edr.cpu);
+    {  // Against E_d's own rays only (the two last ways): what Embree does with exactly its rays.
+        const std::vector<bench::Variant> mine{ed[0], ed[ed.size() - 2], ed[ed.size() - 1]};
+        const bench::Ratio r = bench::ratio_per_round(mine, ed[0]);
+        std::printf("E_d:    ratio delight / its own rays traced plain (mostly: %s): %.3f (rounds %.3f–%.3f); CPU-time ratio %.3f\n",
+                    r.best.c_str(), r.wall, r.wall_min, r.wall_max, r.cpu);
+    }
     }
     if (only == "ed") return 0;
 
