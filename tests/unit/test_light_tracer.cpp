@@ -147,6 +147,54 @@ TEST(LightTracer, SameBytesAtAnyThreadCountAndPath) {
     EXPECT_FALSE(same_bytes(a.direct[0], e.direct[0]));
 }
 
+TEST(LightTracer, ManyDepositsATexelSameBytesOnEveryPath) {
+    // 8² texels and 600k photons: every texel takes thousands of deposits. The per-thread path
+    // (accumulators merged once) must give the bytes of the binned path (deposit lists added in
+    // order), at any thread count; and the sums must be the irradiance.
+    scene::Scene sc = plane_scene();
+    add_point_light(sc, {0.1, -0.2, 0.7}, Color{3.0f, 1.0f, 0.5f});
+    trace::Tracer tracer(sc);
+    constexpr int S = 8;
+    Targets t = make_targets(sc, S, {0.5f});
+    light::LightTracerOptions o;
+    o.photons = 600'000;
+    o.seed = 3;
+    const light::LightTracerResult a = light::trace_light(sc, tracer, t.targets, o);
+    light::LightTracerResult b;
+    {
+        ThreadLimit one(1);
+        b = light::trace_light(sc, tracer, t.targets, o);
+    }
+    o.memory_budget = 0;  // binned
+    const light::LightTracerResult c = light::trace_light(sc, tracer, t.targets, o);
+    EXPECT_TRUE(same_bytes(a.direct[0], b.direct[0]));
+    EXPECT_TRUE(same_bytes(a.direct[0], c.direct[0]));
+    EXPECT_TRUE(same_bytes(a.indirect[0], c.indirect[0]));
+    // And the sums are the irradiance: I cos / d² of the point light averaged over each texel's
+    // cell of the plane (midpoint rule), to the noise of ~3000 photons a texel (5 σ).
+    const double I[3] = {3.0, 1.0, 0.5}, half = 1.0 / S;  // the plane's side is 2
+    const atlas::TexelMap& m = *t.maps[0];
+    int checked = 0;
+    for (int y = 0; y < S; ++y)
+        for (int x = 0; x < S; ++x) {
+            const std::size_t i = m.index(x, y);
+            if (m.kind[i] != atlas::TexelKind::Inside) continue;
+            const Vec3f c0 = m.position[i];
+            double e = 0.0;
+            constexpr int G = 32;
+            for (int v = 0; v < G; ++v)
+                for (int u = 0; u < G; ++u) {
+                    const double px = c0.x + half * (2.0 * (u + 0.5) / G - 1.0), py = c0.y + half * (2.0 * (v + 0.5) / G - 1.0);
+                    const double dx = px - 0.1, dy = py + 0.2, d2 = dx * dx + dy * dy + 0.49;
+                    e += 0.7 / (std::sqrt(d2) * d2);
+                }
+            e /= double(G * G);
+            for (int ch = 0; ch < 3; ++ch) EXPECT_NEAR(a.direct[0].at(x, y, ch), I[ch] * e, 0.09 * I[ch] * e) << x << "," << y;
+            ++checked;
+        }
+    EXPECT_GT(checked, 30);
+}
+
 TEST(LightTracer, PointLightOverPlane) {
     scene::Scene sc = plane_scene();
     const double I = 2.0, h = 1.0;
