@@ -1,5 +1,4 @@
 #include "photon_emitter.h"
-#include "sampling.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,13 +10,6 @@ namespace {
 using Type = scene::Emitter::Type;
 
 inline float luminance(const Color& c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
-
-/// Cosine-weighted direction about +z (the concentric map of sampling.h).
-inline Vec3f cosine_hemisphere(float u1, float u2) {
-    Vec3f d;
-    detail::cosine_hemisphere(u1, u2, &d.x, &d.y, &d.z);
-    return d;
-}
 
 /// Uniform direction on the unit sphere.
 inline Vec3f uniform_sphere(float u1, float u2) {

@@ -11,12 +11,6 @@
 
 namespace delight::light {
 
-/// One emitted light path's first ray and its weight (emitted power / pdf of the sample, per channel).
-struct EmittedPhoton {
-    trace::TRay ray;    ///< unit direction, origin already offset off the emitting surface
-    Color weight{0.f};  ///< power / (selection pdf · position-direction pdf): the photon's flux × N
-};
-
 /// The scene's emitters as photon sources.
 class PhotonEmitter {
 public:
@@ -31,10 +25,12 @@ public:
         Vec3f p, n;
         float u1 = 0.5f, u2 = 0.5f;
     };
-    /// Draws one photon (a fixed count of random numbers per emitter type): its weight always;
-    /// for an area source (returns true) its start in `area`, else its whole first ray in `ray`.
+    /// Draws one photon (a fixed count of random numbers per emitter type): its weight always
+    /// (power / (selection pdf · position-direction pdf), per channel: the photon's flux × N);
+    /// for an area source (returns true) its start in `area`, else its whole first ray in `ray`
+    /// (unit direction, origin already offset off the emitting surface).
     bool sample(Pcg32& rng, AreaStart& area, trace::TRay& ray, Color& weight) const;
-    /// An upper bound of any component of EmittedPhoton::weight (for the fixed-point scale).
+    /// An upper bound of any component of a photon's weight (for the fixed-point scale).
     double max_weight() const { return m_max_weight; }
     /// Total emitted power, per channel.
     const Color& total_power() const { return m_total_power; }

@@ -37,8 +37,9 @@ struct Hit {
 
 /// Rays (and, after a closest-hit query, their hits) stored as Embree's own RTCRay / RTCRayHit
 /// records, which its streams read and write in place: no conversion on the way in or out
-/// (tracer.cpp checks the layout). Filled four lanes at a time from one origin; a lane pushed
-/// inactive is skipped by Embree (tnear > tfar) and reads back as "not visible, no hit".
+/// (tracer.cpp checks the layout). Filled one ray at a time, four lanes from one origin (a lane
+/// pushed inactive is skipped by Embree, tnear > tfar, and reads back as "not visible, no
+/// hit"), or the active lanes of eight, packed.
 /// Reused buffers: clear() keeps the memory.
 class RayBatch {
 public:
@@ -67,12 +68,6 @@ public:
             if (m_stride == 5) r[4] = bits(v4u{0u, 0u, ~0u, ~0u});  // v, primID, geomID, instID = invalid
         }
         m_n += 4;
-    }
-    /// Eight rays from o: lanes 0–3 then 4–7, as push4.
-    void push8(const Vec3f& o, simd::v8f dx, simd::v8f dy, simd::v8f dz, simd::v8f tmax, simd::v8i active) {
-        using namespace simd;
-        push4(o, lo(dx), lo(dy), lo(dz), lo(tmax), lo(active));
-        push4(o, hi(dx), hi(dy), hi(dz), hi(tmax), hi(active));
     }
     /// Appends only the active lanes of eight rays, in lane order (lane l leaving from
     /// `below[l] ? o_below : o`): no inactive rays for Embree to carry in its packets. Returns
@@ -127,19 +122,11 @@ public:
         if (m_stride == 5) r[4] = bits(v4u{0u, 0u, ~0u, ~0u});
         ++m_n;
     }
-    /// Moves ray k's origin to o (its direction and extent kept): for the few rays of a group
-    /// that leave on the other side of the surface.
-    void set_origin(std::size_t k, const Vec3f& o) {
-        simd::v4f& r = m_data[k * m_stride];
-        r[0] = o.x, r[1] = o.y, r[2] = o.z;
-    }
     /// Ray k's tfar: after Tracer::occluded, −∞ where something was in the way (inactive: −1);
     /// after Tracer::intersect, the hit distance.
     float t(std::size_t k) const { return field(k, 2)[0]; }
     /// After Tracer::occluded: rays k..k+3 that reached their tmax unoccluded (inactive: 0).
     simd::v4i visible4(std::size_t k) const { return simd::v4f{t(k), t(k + 1), t(k + 2), t(k + 3)} >= 0.0f; }
-    /// The same for rays k..k+7.
-    simd::v8i visible8(std::size_t k) const { return simd::join(visible4(k), visible4(k + 4)); }
     /// After Tracer::intersect: whether ray k hit anything, and what (shape, triangle and
     /// barycentrics, as in a cheap Hit record).
     bool hit(std::size_t k) const { return uint_at(k, 4, 2) != ~0u; }
