@@ -204,38 +204,56 @@ int main(int argc, char** argv) {
                     "%.1f, four at a time %.1f (checksums %.6g, %.6g)\n",
                     one, four, sum1, sum4);
     }
-    // Delight's E_d and the plain ways, each once a round (bench::run_rounds).
+    // Delight's E_d and the plain ways, each once a round (bench::run_rounds). A set of shadow
+    // rays in runs (run r: rays [start[r], start[r + 1])), each run traced as one stream.
+    struct Runs {
+        const std::vector<trace::TRay>* rays;
+        std::vector<uint8_t>* occ;
+        std::vector<std::size_t> start;
+        std::size_t grain;  // runs a task: about 4096 rays
+    };
+    auto runs_of = [](const std::vector<trace::TRay>& rays, std::vector<uint8_t>& occ, std::vector<std::size_t> start) {
+        const std::size_t n = std::max<std::size_t>(1, start.size() - 1);
+        return Runs{&rays, &occ, std::move(start), std::max<std::size_t>(1, 4096 * n / std::max<std::size_t>(1, rays.size()))};
+    };
+    auto every = [](std::size_t n, std::size_t k) {  // runs of k (the last one shorter)
+        std::vector<std::size_t> start;
+        for (std::size_t lo = 0; lo < n; lo += k) start.push_back(lo);
+        start.push_back(n);
+        return start;
+    };
+    auto streams = [&](Runs set, bool coherent) {
+        return [&tracer, set = std::move(set), coherent] {
+            parallel_for(set.start.size() - 1, set.grain, [&](std::size_t a, std::size_t b) {
+                for (std::size_t r = a; r < b; ++r) {
+                    const std::size_t lo = set.start[r], m = set.start[r + 1] - lo;
+                    tracer.occluded(std::span<const trace::TRay>(set.rays->data() + lo, m), std::span<uint8_t>(set.occ->data() + lo, m),
+                                    coherent);
+                }
+            });
+            return double(set.rays->size());
+        };
+    };
+    // Runs written straight into Embree's records (Tracer::occluded(RayBatch&)), the rays written
+    // into the batch inside the timing as the TRay streams convert theirs; flagged coherent as
+    // E_d flags its batches (Tracer::packets decides).
+    auto in_place = [&](Runs set) {
+        return [&tracer, set = std::move(set)] {
+            parallel_for(set.start.size() - 1, set.grain, [&](std::size_t a, std::size_t b) {
+                thread_local trace::RayBatch batch;
+                for (std::size_t r = a; r < b; ++r) {
+                    const std::size_t lo = set.start[r], m = set.start[r + 1] - lo;
+                    batch.clear();
+                    for (std::size_t i = 0; i < m; ++i) batch.push((*set.rays)[lo + i]);
+                    tracer.occluded(batch, trace::Order::OneOrigin);
+                    for (std::size_t i = 0; i < m; ++i) (*set.occ)[lo + i] = batch.t(i) < 0.0f;
+                }
+            });
+            return double(set.rays->size());
+        };
+    };
     std::vector<uint8_t> occ(shadow.size());
     const double n_shadow = double(shadow.size());
-    auto streams = [&](std::size_t k, bool coherent) {
-        return [&, k, coherent] {
-            parallel_for((shadow.size() + k - 1) / k, std::max<std::size_t>(1, 4096 / k), [&](std::size_t a, std::size_t b) {
-                for (std::size_t c = a; c < b; ++c) {
-                    const std::size_t lo = c * k, m = std::min(k, shadow.size() - lo);
-                    tracer.occluded(std::span<const trace::TRay>(shadow.data() + lo, m), std::span<uint8_t>(occ.data() + lo, m), coherent);
-                }
-            });
-            return n_shadow;
-        };
-    };
-    // Streams of k rays written straight into Embree's records (Tracer::occluded(RayBatch&)), the
-    // rays written into the batch inside the timing as the TRay streams convert theirs; flagged
-    // coherent as E_d flags its batches (Tracer::packets decides).
-    auto in_place = [&](std::size_t k) {
-        return [&, k] {
-            parallel_for((shadow.size() + k - 1) / k, std::max<std::size_t>(1, 4096 / k), [&](std::size_t a, std::size_t b) {
-                thread_local trace::RayBatch batch;
-                for (std::size_t c = a; c < b; ++c) {
-                    const std::size_t lo = c * k, m = std::min(k, shadow.size() - lo);
-                    batch.clear();
-                    for (std::size_t i = 0; i < m; ++i) batch.push(shadow[lo + i]);
-                    tracer.occluded(batch, trace::Order::OneOrigin);
-                    for (std::size_t i = 0; i < m; ++i) occ[lo + i] = batch.t(i) < 0.0f;
-                }
-            });
-            return n_shadow;
-        };
-    };
     const std::size_t k = std::size_t(samples);
     std::vector<bench::Variant> ed{
         {"delight", false, ed_delight, {}, {}},
@@ -245,14 +263,13 @@ int main(int argc, char** argv) {
              });
              return n_shadow;
          }, {}, {}},
-        {"streams of 16, coherent", true, streams(16, true), {}, {}},
-        {"streams of a texel's rays, coherent", true, streams(k, true), {}, {}},
-        {"streams of a texel's rays, incoherent", true, streams(k, false), {}, {}},
-        {"in place (RayBatch)", true, in_place(k), {}, {}},
+        {"streams of 16, coherent", true, streams(runs_of(shadow, occ, every(shadow.size(), 16)), true), {}, {}},
+        {"streams of a texel's rays, coherent", true, streams(runs_of(shadow, occ, every(shadow.size(), k)), true), {}, {}},
+        {"streams of a texel's rays, incoherent", true, streams(runs_of(shadow, occ, every(shadow.size(), k)), false), {}, {}},
+        {"in place (RayBatch)", true, in_place(runs_of(shadow, occ, every(shadow.size(), k))), {}, {}},
     };
     // --- E_d's own rays, recorded in a separate run (its active rays, each texel's trace call as
-    // one run, in the order traced), traced plain: one stream a run (coherent, as E_d flags its
-    // batches), and in place as E_d writes them.
+    // one run, in the order traced), traced plain the same two ways.
     std::vector<trace::TRay> own;
     std::vector<uint32_t> runs;
     {
@@ -264,36 +281,14 @@ int main(int argc, char** argv) {
     std::vector<std::size_t> run_start(runs.size() + 1, 0);
     for (std::size_t r = 0; r < runs.size(); ++r) run_start[r + 1] = run_start[r] + runs[r];
     std::vector<uint8_t> own_occ(own.size());
-    const double n_own = double(own.size());
     std::printf("E_d:    recorded E_d's own %zu rays in %zu runs (%.1f a run)\n", own.size(), runs.size(),
-                n_own / double(std::max<std::size_t>(1, runs.size())));
-    ed.push_back({"E_d's own rays, a run a stream, coherent", true, [&] {
-                      parallel_for(runs.size(), 16, [&](std::size_t a, std::size_t b) {
-                          for (std::size_t r = a; r < b; ++r) {
-                              const std::size_t lo = run_start[r], m = runs[r];
-                              tracer.occluded(std::span<const trace::TRay>(own.data() + lo, m),
-                                              std::span<uint8_t>(own_occ.data() + lo, m), true);
-                          }
-                      });
-                      return n_own;
-                  }, {}, {}});
-    ed.push_back({"E_d's own rays, in place (RayBatch)", true, [&] {
-                      parallel_for(runs.size(), 16, [&](std::size_t a, std::size_t b) {
-                          thread_local trace::RayBatch batch;
-                          for (std::size_t r = a; r < b; ++r) {
-                              const std::size_t lo = run_start[r], m = runs[r];
-                              batch.clear();
-                              for (std::size_t i = 0; i < m; ++i) batch.push(own[lo + i]);
-                              tracer.occluded(batch, trace::Order::OneOrigin);
-                              for (std::size_t i = 0; i < m; ++i) own_occ[lo + i] = batch.t(i) < 0.0f;
-                          }
-                      });
-                      return n_own;
-                  }, {}, {}});
+                double(own.size()) / double(std::max<std::size_t>(1, runs.size())));
+    ed.push_back({"E_d's own rays, a run a stream, coherent", true, streams(runs_of(own, own_occ, run_start), true), {}, {}});
+    ed.push_back({"E_d's own rays, in place (RayBatch)", true, in_place(runs_of(own, own_occ, run_start)), {}, {}});
     {  // Whether Embree's packets and its incoherent streams answer alike (they are different kernels).
-        streams(k, true)();
+        streams(runs_of(shadow, occ, every(shadow.size(), k)), true)();
         const std::vector<uint8_t> coh = occ;
-        streams(k, false)();
+        streams(runs_of(shadow, occ, every(shadow.size(), k)), false)();
         std::size_t differ = 0;
         for (std::size_t i = 0; i < occ.size(); ++i) differ += occ[i] != coh[i];
         std::printf("E_d:    coherent (packets) and incoherent streams disagree on %zu of %zu shadow rays\n", differ, occ.size());
