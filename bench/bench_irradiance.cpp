@@ -110,12 +110,15 @@ int main(int argc, char** argv) {
     Pcg32 rng(5);
     // --- E_d as delight computes it.
     if (only.rfind("gather", 0) != 0) {  // "ed", "ed-delight" or all
+    uint64_t ed_shared = 0;  // of delight's samples, those answered by a point or spot light's one ray (its last run)
     auto ed_delight = [&] {
         uint64_t n = 0;
+        ed_shared = 0;
         for (std::size_t s : shapes) {
             light::EstimatorStats st;
             light::direct_irradiance(sc, tracer, lights, s, maps[s], so, &st);
             n += st.rays;
+            ed_shared += st.shared;
         }
         return double(n);
     };
@@ -304,6 +307,25 @@ int main(int argc, char** argv) {
         const bench::Ratio r = bench::ratio_per_round(mine, ed[0]);
         std::printf("E_d:    ratio delight / its own rays traced plain (mostly: %s): %.3f (rounds %.3f–%.3f); CPU-time ratio %.3f\n",
                     r.best.c_str(), r.wall, r.wall_min, r.wall_max, r.cpu);
+    }
+    if (ed_shared > 0) {
+        // A point or spot light's samples from one texel are all one ray, which delight traces
+        // once: rays per second then undercount what it does. Per round: the time the fastest
+        // plain way needs for one ray per sample that takes one (E_d's own rays plus the shared
+        // samples), over delight's time for the whole estimate.
+        const double naive = double(own.size() + ed_shared);
+        std::vector<double> q;
+        for (std::size_t r = 0; r < ed[0].t.size(); ++r) {
+            double best = 0.0;
+            for (const bench::Variant& v : ed)
+                if (v.plain) best = std::max(best, v.rays[r] / v.t[r].wall);
+            q.push_back(naive / best / ed[0].t[r].wall);
+        }
+        std::sort(q.begin(), q.end());
+        std::printf("E_d:    %llu samples took a point or spot light's one ray a texel; ratio plain Embree tracing one ray per "
+                    "sample (%.0f rays at the fastest plain way's rate) / delight's whole estimate, in time: %.3f (rounds "
+                    "%.3f–%.3f)\n",
+                    (unsigned long long)ed_shared, naive, q[q.size() / 2], q.front(), q.back());
     }
     }
     if (only == "ed") return 0;

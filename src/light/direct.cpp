@@ -28,6 +28,7 @@ struct Pilot {
     float beta = 0.0f;              ///< the control variate's coefficient
     float var = 0.0f, mean = 0.0f;  ///< per-sample variance and mean of the luminance
     uint32_t rays = 0;
+    uint32_t shared = 0;            ///< of its samples, those that took a point or spot light's one ray
     bool dark = false;              ///< no light reaches the texel's hemisphere: E_d = 0, no samples
 };
 
@@ -86,6 +87,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
     // g·V (the pilot's visible share of it).
     struct Sums {
         std::array<Vec3d, R + 1> fv{}, g{}, gv{};
+        uint32_t shared = 0;  // samples answered by a point or spot light's one ray (EstimatorStats::shared)
     };
     // Traces points [j0, j1) of every replicate of texel tx, and first (with_pilot) the pilot's
     // kPilot points (replicate R), as one Embree stream written in place (rays leave p on the
@@ -108,6 +110,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
         struct Group {
             v8f fr, fg, fb;
             v8i analytic;
+            v8i seen;         // lanes of point and spot lights whose one ray got through (no ray of their own)
             uint32_t first;   // its rays' place in the batch (only its active lanes are there)
             uint16_t active;  // its lanes with a ray, as bits
             uint16_t slot;
@@ -128,6 +131,29 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
             scr_env[0] = Sobol3::join(seq_env.pack(0, 1, 2, 3), seq_env.pack(4, 5, 6, 7));
             scr_env[1] = Sobol3::join(seq_env.pack(R, R, R, R), seq_env.pack(R, R, R, R));
         }
+        // A point or spot light's samples from this texel are all one and the same ray (its
+        // direction and distance depend on the texel alone; `prepare` made the sample): traced
+        // once here, its answer shared by every lane that takes that light, which then needs no
+        // ray of its own. The ray is the one those lanes would have traced (the same float
+        // operations, eight lanes wide), so the estimate does not change, only the ray count.
+        thread_local std::vector<int32_t> delta_seen;  // per light: −1 where its ray got through
+        delta_seen.assign(lights.size(), 0);
+        if (has_lights && lights.has_delta())
+            for (std::size_t k = 0; k < lights.size(); ++k) {
+                const LightSample& s = local.delta[k];
+                if (!s.delta || !(s.pdf > 0.0f)) continue;
+                const v8f wx = v8f{} + s.wi.x, wy = v8f{} + s.wi.y, wz = v8f{} + s.wi.z, dist = v8f{} + s.dist;
+                const v8f cos_s = tx.ns.x * wx + tx.ns.y * wy + tx.ns.z * wz;
+                const v8f cos_g = tx.ng.x * wx + tx.ng.y * wy + tx.ng.z * wz;
+                if (!(cos_s[0] > 0.0f)) continue;  // below the shading hemisphere: no lane uses it
+                trace::TRay r;
+                r.o = cos_g[0] <= 0.0f ? tx.origin_below : tx.origin;
+                r.d = s.wi;
+                r.tmin = 0.0f;
+                r.tmax = (dist * (1.0f - 1e-5f))[0];
+                delta_seen[k] = tracer.occluded(r) ? 0 : -1;
+                ++rays;
+            }
         // One group: lane l is point idx[l] of the slot's lane l.
         auto group = [&](v8u idx, int slot) {
             if (has_lights) {
@@ -147,13 +173,20 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                 if (any(ok)) {
                     const v8f tmax = select(ls.delta, ls.dist * (1.0f - 1e-5f), ls.dist * (1.0f - 1e-4f));
                     const v8f w = cos_s / select(ok, ls.pdf, v8f{} + 1.0f);
-                    // Only the lanes with a ray go to Embree; those below the geometric
+                    // Only the lanes with a ray of their own go to Embree (not those of point
+                    // and spot lights: their answer is delta_seen's); those below the geometric
                     // plane leave from the other side.
+                    const v8i own = ok & ~ls.delta;
+                    v8i seen{};
+                    if (const uint32_t shared = mask_bits(ok & ls.delta)) {
+                        for (int l = 0; l < 8; ++l) seen[l] = (shared >> l) & 1u ? delta_seen[std::size_t(ls.light[l])] : 0;
+                        sums.shared += uint32_t(__builtin_popcount(shared));
+                    }
                     const uint32_t first = uint32_t(batch.size());
-                    rays += batch.push8_packed(tx.origin, tx.origin_below, ls.wx, ls.wy, ls.wz, tmax, ok, cos_g <= 0.0f);
+                    rays += batch.push8_packed(tx.origin, tx.origin_below, ls.wx, ls.wy, ls.wz, tmax, own, cos_g <= 0.0f);
                     // Unused lanes weigh exactly 0 (whatever their other fields hold).
                     groups.push_back({select(ok, ls.vr * w, v8f{}), select(ok, ls.vg * w, v8f{}), select(ok, ls.vb * w, v8f{}),
-                                      ls.analytic, first, uint16_t(mask_bits(ok)), uint16_t(slot)});
+                                      ls.analytic, seen, first, uint16_t(mask_bits(own)), uint16_t(slot)});
                 }
             }
             if (has_env) {
@@ -169,8 +202,8 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                 rays += batch.push8_packed(tx.origin, tx.origin_below, dx, dy, dz, v8f{} + INFINITY, live,
                                            dx * tx.ng.x + dy * tx.ng.y + dz * tx.ng.z <= 0.0f);
                 const v8f pi_env = select(live, v8f{} + 1.0f, v8f{}) * float(kPi);
-                groups.push_back({pi_env * env.x, pi_env * env.y, pi_env * env.z, v8i{} - 1, first, uint16_t(mask_bits(live)),
-                                  uint16_t(slot)});
+                groups.push_back({pi_env * env.x, pi_env * env.y, pi_env * env.z, v8i{} - 1, v8i{}, first,
+                                  uint16_t(mask_bits(live)), uint16_t(slot)});
             }
         };
         if (with_pilot) group(v8u{0, 1, 2, 3, 4, 5, 6, 7}, 1);
@@ -185,7 +218,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
             v8f acc[2][3][3] = {};  // [slot][f·V, g, g·V][channel]
             for (std::size_t k = k0; k < std::min(groups.size(), k0 + kFlush); ++k) {
                 const Group& gr = groups[k];
-                const v8i vis = batch.visible8_packed(gr.first, gr.active);
+                const v8i vis = batch.visible8_packed(gr.first, gr.active) | gr.seen;
                 const v8f f[3] = {gr.fr, gr.fg, gr.fb};
                 v8f(&a)[3][3] = acc[gr.slot];
                 for (int c = 0; c < 3; ++c) {
@@ -231,6 +264,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
         }
         Sums sums;
         pl.rays += uint32_t(trace_points(tx, local, lum(A) > 0.0, 0, min_per, sums));
+        pl.shared = sums.shared;
         const double all = lum(sums.g[R]), seen = lum(sums.gv[R]);  // the pilot's total and visible luminance of g
         const double beta = all > 0.0 ? std::clamp(seen / all, 0.0, 1.0) : 0.0;
         detail::ReplicateMeans bm;
@@ -262,7 +296,7 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
         const double fl = floor ? double(image::luminance(floor->rgb(x, y))) : 0.0;
         const double target = double(o.target_noise) * (noise_scale ? double((*noise_scale)[i]) : 1.0);
         const uint32_t need = detail::points_needed(np.var, target * std::max(np.mean, fl), min_per, max_per);
-        uint64_t rays = pl.rays;
+        uint64_t rays = pl.rays, shared = pl.shared;
         Vec3d sum = pl.sum;
         if (need > min_per) {
             const Texel tx = texel(i);
@@ -271,12 +305,13 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
             const double beta = pl.beta;
             Sums more;
             rays += trace_points(tx, local, false, min_per, need, more);
+            shared += more.shared;
             for (std::size_t r = 0; r < std::size_t(R); ++r) sum += more.fv[r] - more.g[r] * beta;
             sum += Vec3d(pl.A) * (beta * double(need - min_per) * R);
         }
         const uint64_t k = uint64_t(need) * R + (lum(Vec3d(pl.A)) > 0.0 ? kPilot : 0);
         out.set_rgb(x, y, Color(sum / (double(need) * R)));
-        tally.add(rays, k, 1, need >= max_per ? 1 : 0);
+        tally.add(rays, k, 1, need >= max_per ? 1 : 0, shared);
     });
     counters.write(stats, t0);
     return out;

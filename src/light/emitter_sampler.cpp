@@ -175,8 +175,10 @@ EmitterSampler::EmitterSampler(const scene::Scene& scene) : m_mesh_light(scene.m
         }
     }
     m_select_pdf = m_lights.empty() ? 0.0f : 1.0f / float(m_lights.size());
-    for (const Light& l : m_lights)
+    for (const Light& l : m_lights) {
         if (l.type == Type::Area && l.count > kAnalyticTriangles) m_all_analytic = false;
+        if (l.type != Type::Area) m_has_delta = true;
+    }
 }
 
 EmitterSampler::Strategy EmitterSampler::strategy(const Triangle& t, const Vec3d& p) {
@@ -205,7 +207,11 @@ double EmitterSampler::select_pdf(const Light& light, uint32_t i, const Vec3d& p
 
 void EmitterSampler::prepare_light(std::size_t k, Local& local) const {
     const Light& light = m_lights[k];
-    if (light.type != scene::Emitter::Type::Area || light.count > kSmallLight) return;
+    if (light.type != scene::Emitter::Type::Area) {
+        local.delta[k] = delta_sample(light, local.p);
+        return;
+    }
+    if (light.count > kSmallLight) return;
     const Vec3d P(local.p);
     double total = 0.0;
     for (uint32_t j = 0; j < light.count; ++j) {
@@ -250,6 +256,7 @@ void EmitterSampler::size_local(Local& local) const {
     for (auto* v : {&local.cum, &local.inv_select, &local.pdf}) v->resize(m_local_triangles);
     local.sph.resize(m_local_triangles);
     local.lanes.resize(m_lights.size());
+    local.delta.assign(m_lights.size(), LightSample{});  // an area light's entry stays "no sample" (a Local may have served another sampler)
 }
 
 void EmitterSampler::prepare(const Vec3f& p, Local& local) const {
@@ -367,6 +374,11 @@ LightSample EmitterSampler::sample(const Local& local, float u0, float u1, float
         s.analytic = light.count <= kAnalyticTriangles;
         return s;
     }
+    return delta_sample(light, p);
+}
+
+LightSample EmitterSampler::delta_sample(const Light& light, const Vec3f& p) const {
+    LightSample s;
     s.delta = true;
     s.q = light.position;
     Vec3f d = s.q - p;
@@ -403,15 +415,62 @@ void EmitterSampler::sample_lanes(const Local& local, typename simd::Lanes<N>::f
     using vf = typename Lanes<N>::f;
     using vi = typename Lanes<N>::i;
     if (m_lights.empty()) {
-        out = SampleN<N>{vf{}, vf{}, vf{}, vf{}, vf{}, vf{}, vf{}, vf{}, vi{}, vi{}};
+        out = SampleN<N>{vf{}, vf{}, vf{}, vf{}, vf{}, vf{}, vf{}, vf{}, vi{}, vi{}, vi{}};
         return;
     }
+    // Lanes taken light by light (the light of the first lane left, then the next): the first
+    // light's lanes are written straight to `out`, later lights' lanes merged in by mask.
     const std::size_t n = m_lights.size();
-    std::size_t k = std::min(n - 1, std::size_t(u0[0] * float(n)));
-    bool together = k < local.by_area.size() && local.by_area[k] && local.total[k] > 0.0;
-    for (int l = 1; l < N && together && n > 1; ++l) together = std::min(n - 1, std::size_t(u0[l] * float(n))) == k;
+    std::size_t light_of[N];
+    for (int l = 0; l < N; ++l) light_of[l] = std::min(n - 1, std::size_t(u0[l] * float(n)));
+    uint32_t left = (1u << N) - 1;
+    bool first = true;
+    while (left) {
+        const std::size_t k = light_of[__builtin_ctz(left)];
+        uint32_t lanes = 0;
+        for (int l = 0; l < N; ++l)
+            if (((left >> l) & 1u) && light_of[l] == k) lanes |= 1u << l;
+        left &= ~lanes;
+        SampleN<N> g;
+        light_lanes<N>(local, k, lanes, u0, u1, u2, g);
+        if (first) {
+            out = g;
+            first = false;
+            continue;
+        }
+        vi m{};
+        for (int l = 0; l < N; ++l) m[l] = ((lanes >> l) & 1u) ? -1 : 0;
+        out.wx = select(m, g.wx, out.wx), out.wy = select(m, g.wy, out.wy), out.wz = select(m, g.wz, out.wz);
+        out.dist = select(m, g.dist, out.dist), out.pdf = select(m, g.pdf, out.pdf);
+        out.vr = select(m, g.vr, out.vr), out.vg = select(m, g.vg, out.vg), out.vb = select(m, g.vb, out.vb);
+        out.delta = select(m, g.delta, out.delta), out.analytic = select(m, g.analytic, out.analytic);
+        out.light = select(m, g.light, out.light);
+    }
+}
+
+template <int N>
+void EmitterSampler::light_lanes(const Local& local, std::size_t k, uint32_t lanes, typename simd::Lanes<N>::f u0,
+                                 typename simd::Lanes<N>::f u1, typename simd::Lanes<N>::f u2, SampleN<N>& out) const {
+    using namespace simd;
+    using vf = typename Lanes<N>::f;
+    using vi = typename Lanes<N>::i;
+    const Light& light = m_lights[k];
+    if (light.type != scene::Emitter::Type::Area && k < local.delta.size()) {
+        // A point or spot light: its one sample from p, made by `prepare`, in every lane.
+        const LightSample& s = local.delta[k];
+        out.wx = vf{} + s.wi.x, out.wy = vf{} + s.wi.y, out.wz = vf{} + s.wi.z;
+        out.dist = vf{} + s.dist, out.pdf = vf{} + s.pdf;
+        out.vr = vf{} + s.value.x, out.vg = vf{} + s.value.y, out.vb = vf{} + s.value.z;
+        out.delta = vi{} + (s.delta ? -1 : 0);
+        out.analytic = vi{} + (s.analytic ? -1 : 0);
+        out.light = vi{} + int(k);
+        return;
+    }
+    const bool together = k < local.by_area.size() && local.by_area[k] && local.total[k] > 0.0;
     if (!together) {
+        out = SampleN<N>{vf{}, vf{}, vf{}, vf{}, vf{}, vf{}, vf{}, vf{}, vi{}, vi{}, vi{}};
         for (int l = 0; l < N; ++l) {
+            if (!((lanes >> l) & 1u)) continue;
             const LightSample s = sample(local, u0[l], u1[l], u2[l]);
             out.wx[l] = s.wi.x, out.wy[l] = s.wi.y, out.wz[l] = s.wi.z;
             out.dist[l] = s.dist, out.pdf[l] = s.pdf;
@@ -419,10 +478,10 @@ void EmitterSampler::sample_lanes(const Local& local, typename simd::Lanes<N>::f
             out.delta[l] = s.delta ? -1 : 0;
             out.analytic[l] = s.analytic ? -1 : 0;
         }
+        out.light = vi{} + int(k);
         return;
     }
     // The small-light area path of `sample`, all lanes at once (same operations, same order).
-    const Light& light = m_lights[k];
     const float* cum = local.cum.data() + light.local;
     vi tri = vi{} + 0;
     for (uint32_t t = 0; t + 1 < light.count; ++t) tri -= (vf{} + cum[t]) <= u1;  // the first cum > u1
@@ -463,6 +522,7 @@ void EmitterSampler::sample_lanes(const Local& local, typename simd::Lanes<N>::f
     out.vr = vf{} + light.radiance.x, out.vg = vf{} + light.radiance.y, out.vb = vf{} + light.radiance.z;
     out.delta = vi{};
     out.analytic = vi{} + (light.count <= kAnalyticTriangles ? -1 : 0);
+    out.light = vi{} + int(k);
 }
 
 Color EmitterSampler::unoccluded(const Local& local, const Vec3f& ns) const {

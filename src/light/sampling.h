@@ -114,18 +114,23 @@ struct Counters {
     /// One range's counts, added to the run's once at the range's end (atomic adds per texel,
     /// on one cache line shared by the threads, cost a few ns per ray).
     struct Tally {
-        uint64_t rays = 0, samples = 0, texels = 0, capped = 0;
-        void add(uint64_t r, uint64_t s, uint64_t t, uint64_t c) { rays += r; samples += s; texels += t; capped += c; }
+        uint64_t rays = 0, samples = 0, texels = 0, capped = 0, shared = 0;
+        void add(uint64_t r, uint64_t s, uint64_t t, uint64_t c, uint64_t sh = 0) {
+            rays += r; samples += s; texels += t; capped += c; shared += sh;
+        }
     };
-    std::atomic<uint64_t> rays{0}, samples{0}, texels{0}, capped{0};
-    void add(uint64_t r, uint64_t s, uint64_t t, uint64_t c) { rays += r; samples += s; texels += t; capped += c; }
-    void add(const Tally& t) { add(t.rays, t.samples, t.texels, t.capped); }
+    std::atomic<uint64_t> rays{0}, samples{0}, texels{0}, capped{0}, shared{0};
+    void add(uint64_t r, uint64_t s, uint64_t t, uint64_t c, uint64_t sh = 0) {
+        rays += r; samples += s; texels += t; capped += c; shared += sh;
+    }
+    void add(const Tally& t) { add(t.rays, t.samples, t.texels, t.capped, t.shared); }
     void write(EstimatorStats* out, std::chrono::steady_clock::time_point t0) const {
         if (!out) return;
         out->rays = rays;
         out->samples = samples;
         out->texels = texels;
         out->capped = capped;
+        out->shared = shared;
         out->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     }
 };

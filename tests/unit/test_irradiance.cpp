@@ -78,6 +78,63 @@ TEST(Irradiance, PointLightOverAPlaneIsICosOverR2) {
     EXPECT_GT(checked, 500);
 }
 
+TEST(Irradiance, PointLightSamplesShareOneRayATexel) {
+    // Every sample of a point light from one texel is the same ray: E_d traces it once a texel
+    // and pass and shares its answer. Under a point light and a blocker (a strip at z 0.4) each
+    // texel must be exactly V · I cos / r² (all samples alike: the control variate makes the
+    // estimate exact), with V the ray traced alone; at most one ray a texel and pass; every
+    // sample counted as shared. With an area light beside it the point light's lanes still
+    // share and the area light's trace their own (more rays than texels), and E_d stays the
+    // sum of the two estimates within the noise target.
+    const Vec3f lp{0.3f, -0.2f, 0.8f};
+    auto blocker = [](scene::Scene& sc) {
+        sc.meshes.push_back(make_quad({-0.2f, -0.6f, 0.4f}, {0.25f, 0.0f, 0.0f}, {0.0f, 1.2f, 0.0f}, "strip"));
+        sc.meshes.back().bsdf = add_diffuse(sc, Color{0.5f});
+    };
+    Plane p = plane_with([&](scene::Scene& sc) {
+        add_point_light(sc, Vec3d(lp), Color{2.0f});
+        blocker(sc);
+    });
+    trace::Tracer tr(p.sc);
+    light::EmitterSampler lights(p.sc);
+    light::EstimatorStats st;
+    const image::Image e = light::direct_irradiance(p.sc, tr, lights, 0, p.tm, light::SamplingOptions{}, &st);
+    int lit = 0, dark = 0;
+    for (std::size_t i = 0; i < p.tm.kind.size(); ++i) {
+        if (p.tm.kind[i] != atlas::TexelKind::Inside) continue;
+        const Vec3f q = p.tm.position[i], d = lp - q;
+        const float r2 = dot(d, d), expected = 2.0f * (d.z / std::sqrt(r2)) / r2;
+        trace::TRay ray;
+        ray.o = trace::Tracer::offset_origin(q, {0, 0, 1}, {0, 0, 1});
+        ray.d = d / std::sqrt(r2);
+        ray.tmin = 0.0f;
+        ray.tmax = std::sqrt(r2) * (1.0f - 1e-5f);
+        const bool seen = !tr.occluded(ray);
+        (seen ? lit : dark)++;
+        EXPECT_NEAR(e.at(int(i % 32), int(i / 32), 0), seen ? expected : 0.0f, 1e-4f * expected) << q.x << " " << q.y;
+    }
+    EXPECT_GT(lit, 200);
+    EXPECT_GT(dark, 50);
+    EXPECT_LE(st.rays, 2 * st.texels) << "more than one ray a texel and pass";
+    EXPECT_GE(st.rays, st.texels);
+    EXPECT_EQ(st.shared, st.samples) << "every sample takes the point light's one ray";
+
+    Plane both = plane_with([&](scene::Scene& sc) {
+        add_point_light(sc, Vec3d(lp), Color{2.0f});
+        blocker(sc);
+        sc.meshes.push_back(make_square_z({-0.3f, 0.3f, 1.0f}, 0.2f, false, "light"));
+        make_area_light(sc, sc.meshes.size() - 1, Color{3.0f});
+    });
+    trace::Tracer tr2(both.sc);
+    light::EmitterSampler lights2(both.sc);
+    light::EstimatorStats st2;
+    light::direct_irradiance(both.sc, tr2, lights2, 0, both.tm, light::SamplingOptions{}, &st2);
+    EXPECT_GT(st2.shared, st2.samples / 4) << "half the samples choose the point light";
+    EXPECT_LT(st2.shared, st2.samples);
+    EXPECT_GT(st2.rays, 2 * st2.texels) << "the area light's samples trace their own rays";
+    EXPECT_LT(st2.rays, st2.samples - st2.shared + 2 * st2.texels + 1) << st2.samples << " " << st2.shared << " " << st2.texels << " " << st2.rays;
+}
+
 TEST(Irradiance, TexelsNoLightFacesCostNoSamples) {
     // Texels whose hemispheres no light reaches (the closed form is 0) are 0 without sampling;
     // the others are not touched. A square light above the plane emitting upwards: all dark.
@@ -209,8 +266,11 @@ TEST(Irradiance, UnoccludedIsTheIntegralTheSamplesEstimate) {
 TEST(Irradiance, FourLightSamplesAtOnceEqualOneByOne) {
     // sample4 computes the small-light area path four lanes at once; every lane must be what
     // sample gives: one quad light alone (all lanes together; near it, spherical sampling one by
-    // one), and three lights (a quad, a far triangle, a point light) where lanes choose apart.
-    for (int scene_kind = 0; scene_kind < 2; ++scene_kind) {
+    // one), three lights (a quad, a far triangle, a point light) where lanes choose apart, and
+    // five (those and a spot light, whose cone leaves some points dark, and a second quad) where
+    // the lanes are taken light by light: area lanes together, point and spot lanes from the
+    // sample `prepare` made.
+    for (int scene_kind = 0; scene_kind < 3; ++scene_kind) {
         scene::Scene sc;
         sc.meshes.push_back(make_quad({-0.5f, -0.4f, 0.6f}, {1.0f, 0.0f, 0.3f}, {0.0f, 0.8f, 0.0f}, "quad"));
         sc.meshes[0].triangles = {{0, 2, 1}, {0, 3, 2}};  // emits downwards
@@ -221,9 +281,21 @@ TEST(Irradiance, FourLightSamplesAtOnceEqualOneByOne) {
             make_area_light(sc, 1, Color{5.0f});
             add_point_light(sc, {-0.3, 0.2, 0.9}, Color{0.7f});
         }
+        if (scene_kind == 2) {
+            scene::Emitter spot;
+            spot.type = scene::Emitter::Type::Spot;
+            spot.intensity = Color{4.0f, 3.0f, 2.0f};
+            spot.cutoff_angle = 30.0;
+            spot.beam_width = 20.0;
+            spot.to_world = Transform::look_at({0.4, -0.3, 1.2}, {0.2, 0.1, -1.0}, {0, 1, 0});
+            sc.emitters.push_back(spot);
+            sc.meshes.push_back(make_quad({-1.5f, 1.0f, 1.4f}, {0.6f, 0.0f, 0.0f}, {0.0f, 0.5f, 0.0f}, "quad2"));
+            sc.meshes.back().triangles = {{0, 2, 1}, {0, 3, 2}};
+            make_area_light(sc, sc.meshes.size() - 1, Color{1.5f});
+        }
         light::EmitterSampler lights(sc);
         Pcg32 rng(99);
-        int together = 0, compared = 0;
+        int together = 0, compared = 0, delta = 0, mixed = 0;
         for (int n = 0; n < 400; ++n) {
             const Vec3f p{4.0f * rng.next_float() - 2.0f, 4.0f * rng.next_float() - 2.0f, 0.6f - 3.0f * rng.next_float()};
             light::EmitterSampler::Local local;
@@ -239,15 +311,23 @@ TEST(Irradiance, FourLightSamplesAtOnceEqualOneByOne) {
             light::EmitterSampler::Sample8 s8;
             auto v8 = [](const float* a) { return simd::join(simd::load4(a), simd::load4(a + 4)); };
             lights.sample8(local, v8(u[0]), v8(u[1]), v8(u[2]), s8);
+            bool two_kinds[2] = {false, false};
             for (int l = 0; l < 8; ++l) {
                 const light::LightSample s = lights.sample(local, u[0][l], u[1][l], u[2][l]);
                 ASSERT_FLOAT_EQ(s8.pdf[l], s.pdf) << "eight lanes: point " << n << " lane " << l;
+                EXPECT_EQ(s8.delta[l] != 0, s.delta) << "eight lanes: point " << n << " lane " << l;
+                EXPECT_EQ(std::size_t(s8.light[l]), std::min(lights.size() - 1, std::size_t(u[0][l] * float(lights.size()))));
+                two_kinds[s.delta ? 1 : 0] = true;
                 if (s.pdf > 0.0f) {
                     EXPECT_FLOAT_EQ(s8.wx[l], s.wi.x);
+                    EXPECT_FLOAT_EQ(s8.wy[l], s.wi.y);
                     EXPECT_FLOAT_EQ(s8.wz[l], s.wi.z);
                     EXPECT_FLOAT_EQ(s8.dist[l], s.dist);
+                    EXPECT_EQ(s8.vr[l], s.value.x);
                     EXPECT_EQ(s8.vg[l], s.value.y);
+                    EXPECT_EQ(s8.vb[l], s.value.z);
                     EXPECT_EQ(s8.analytic[l] != 0, s.analytic);
+                    delta += s.delta;
                 }
                 if (l >= 4) continue;
                 ASSERT_FLOAT_EQ(s4.pdf[l], s.pdf) << "point " << n << " lane " << l;
@@ -262,9 +342,14 @@ TEST(Irradiance, FourLightSamplesAtOnceEqualOneByOne) {
                 EXPECT_EQ(s4.delta[l] != 0, s.delta);
                 EXPECT_EQ(s4.analytic[l] != 0, s.analytic);
             }
+            mixed += two_kinds[0] && two_kinds[1];
         }
         EXPECT_GT(together, 100) << "the four-lane path was not exercised";
         EXPECT_GT(compared, 400);
+        if (scene_kind > 0) {
+            EXPECT_GT(delta, 100) << "no lane took a point or spot light";
+            EXPECT_GT(mixed, 50) << "no group mixed area and delta lights";
+        }
     }
 }
 

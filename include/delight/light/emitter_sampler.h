@@ -46,6 +46,10 @@ public:
         /// Per light: for a small area light, its triangles' cum[t − 1] (0 for the first),
         /// inv_select and pdf, triangle t in lane t (what `sample8` picks lane by lane).
         std::vector<std::array<simd::v8f, 3>> lanes;
+        /// Per light: for a point or spot light, its sample from p (it depends on p alone, not
+        /// on the sample's numbers), which `sample4` / `sample8` copy into every lane that
+        /// chooses it.
+        std::vector<LightSample> delta;
     };
     /// Four light samples as structure of arrays: lane l is one LightSample (wi, dist, pdf,
     /// value, and the delta / analytic flags as masks: −1 set, 0 not); pdf = 0: useless (its
@@ -53,6 +57,7 @@ public:
     template <int N> struct SampleN {
         typename simd::Lanes<N>::f wx, wy, wz, dist, pdf, vr, vg, vb;
         typename simd::Lanes<N>::i delta, analytic;
+        typename simd::Lanes<N>::i light;  ///< the light each lane chose (its index, 0 … size() − 1)
     };
     using Sample4 = SampleN<4>;
     using Sample8 = SampleN<8>;
@@ -69,9 +74,10 @@ public:
     void prepare(const Vec3f& p, Local& local) const;
     LightSample sample(const Local& local, float u0, float u1, float u2) const;
     /// Four samples at once from a prepared point: lane l equals sample(local, u0[l], u1[l],
-    /// u2[l]) (its wi, dist, pdf, value and flags). Where all four choose one small area light
-    /// sampled by area from local.p, they are computed together, in the same float arithmetic;
-    /// other lanes one by one.
+    /// u2[l]) (its wi, dist, pdf, value and flags). The lanes are taken light by light: those
+    /// that choose a small area light sampled by area from local.p together, in the same float
+    /// arithmetic; those that choose a point or spot light get its sample from p, made once by
+    /// `prepare`; the others one by one.
     void sample4(const Local& local, simd::v4f u0, simd::v4f u1, simd::v4f u2, Sample4& out) const;
     /// The same, eight lanes at once (lane l equals sample4's, and sample's).
     void sample8(const Local& local, simd::v8f u0, simd::v8f u1, simd::v8f u2, Sample8& out) const;
@@ -100,11 +106,17 @@ public:
     /// True when `unoccluded` integrates every light `sample` draws from (each sample is marked
     /// `analytic`): where it is 0, every sample is worth 0 too.
     bool all_analytic() const { return m_all_analytic; }
+    /// True when some light is a point or spot light (its samples from a point are all one ray).
+    bool has_delta() const { return m_has_delta; }
 
 private:
     template <int N>
     void sample_lanes(const Local& local, typename simd::Lanes<N>::f u0, typename simd::Lanes<N>::f u1,
                       typename simd::Lanes<N>::f u2, SampleN<N>& out) const;
+    /// The lanes in `lanes` (bits) of sample_lanes that choose light k (other lanes: anything).
+    template <int N>
+    void light_lanes(const Local& local, std::size_t k, uint32_t lanes, typename simd::Lanes<N>::f u0,
+                     typename simd::Lanes<N>::f u1, typename simd::Lanes<N>::f u2, SampleN<N>& out) const;
     struct Triangle {
         Vec3f p0, e1, e2, n;  // vertex, edges, unit geometric normal
         float area = 0;
@@ -131,7 +143,10 @@ private:
         double weight = 0.0, omega = 0.0;
     };
     static Strategy strategy(const Triangle& t, const Vec3d& p);
-    /// Fills local's entries of light k (a small area light; others need nothing) for local.p.
+    /// The sample of point or spot light `light` from p (it needs no random numbers).
+    LightSample delta_sample(const Light& light, const Vec3f& p) const;
+    /// Fills local's entries of light k (a small area light, or a point or spot light's sample)
+    /// for local.p.
     void prepare_light(std::size_t k, Local& local) const;
     /// Sizes local's arrays for this sampler.
     void size_local(Local& local) const;
@@ -150,6 +165,7 @@ private:
     Color m_environment{0.f};
     bool m_has_environment = false;
     bool m_all_analytic = true;
+    bool m_has_delta = false;
 };
 
 }  // namespace delight::light

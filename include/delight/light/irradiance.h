@@ -32,6 +32,9 @@ struct SamplingOptions {
 /// Counters of one estimator run.
 struct EstimatorStats {
     uint64_t rays = 0, samples = 0, texels = 0, capped = 0;  ///< capped: texels that hit max_samples
+    /// E_d: samples answered by a ray shared with the texel's other samples of the same point or
+    /// spot light (traced once a texel and pass, counted once in `rays`).
+    uint64_t shared = 0;
     double seconds = 0.0;
 };
 
