@@ -128,6 +128,16 @@ int main(int argc, char** argv) {
         w.photons = std::min<uint64_t>(photons, 200'000);
         light::trace_light(sc, tracer, targets, w);
     }
+    // The wavefront runs' time by phase (LightTracerResult::phases), as shares of their sum.
+    light::LightTracerPhases phases;
+    auto print_phases = [&] {
+        const double t = phases.total();
+        if (!(t > 0.0)) return;
+        std::printf("wavefront time by phase (thread-seconds of all its runs): Embree %.1f %%, hit loop %.1f %%, starts and "
+                    "first rays %.1f %%, bounces and compaction %.1f %%, sort %.1f %%\n",
+                    100 * phases.trace / t, 100 * phases.hits / t, 100 * phases.start / t, 100 * phases.bounce / t,
+                    100 * phases.sort / t);
+    };
     if (only_wavefront) {  // profiling: the wavefront light tracer alone
         o.wavefront = true;
         std::vector<double> rs;
@@ -135,9 +145,11 @@ int main(int argc, char** argv) {
         for (int r = 0; r < repeat; ++r) {
             res = light::trace_light(sc, tracer, targets, o);
             rs.push_back(double(res.rays) / res.seconds);
+            phases += res.phases;
         }
         std::printf("light tracer wavefront: %llu photons, %llu rays: %.2f Mrays/s (median of %d)\n", (unsigned long long)photons,
                     (unsigned long long)res.rays, median(rs) * 1e-6, repeat);
+        print_phases();
         return 0;
     }
     // The light tracer's rays, recorded in a separate run (recording costs time and memory).
@@ -172,7 +184,9 @@ int main(int argc, char** argv) {
         return [&, wavefront] {
             light::LightTracerOptions w = o;
             w.wavefront = wavefront;
-            return double(light::trace_light(sc, tracer, targets, w).rays);
+            const light::LightTracerResult res = light::trace_light(sc, tracer, targets, w);
+            phases += res.phases;
+            return double(res.rays);
         };
     };
     std::vector<bench::Variant> v{
@@ -202,5 +216,6 @@ int main(int argc, char** argv) {
     std::printf("ratio light tracer / fastest plain (mostly: %s): wavefront %.3f (rounds %.3f–%.3f), one by one %.3f; "
                 "CPU-time ratios %.3f, %.3f\n",
                 wf.best.c_str(), wf.wall, wf.wall_min, wf.wall_max, one.wall, wf.cpu, one.cpu);
+    print_phases();
     return 0;
 }

@@ -279,6 +279,17 @@ struct Scratch {
     std::vector<uint32_t> order, keys, counts;
     std::vector<trace::TRay> others;  // first rays of photons not from area emitters
     std::vector<uint8_t> from_area;
+    LightTracerPhases phases;  // this thread's time by phase, over its work items
+};
+
+/// Adds the time since the last call to one phase (a steady clock read per call).
+struct PhaseClock {
+    std::chrono::steady_clock::time_point last = std::chrono::steady_clock::now();
+    void to(double& phase) {
+        const auto now = std::chrono::steady_clock::now();
+        phase += std::chrono::duration<double>(now - last).count();
+        last = now;
+    }
 };
 
 /// Orders a wave of rays so that neighbours in the order leave nearby points in nearby
@@ -393,6 +404,7 @@ uint64_t trace_item(const Context& cx, uint64_t item, bool wavefront, Scratch& s
     // Wavefront: all live paths' next rays in one batch, stored as made and given to Embree in
     // sorted order (RaySorter: by pointer, nothing moves); then each hit's deposit in the order
     // made, the new rays of the paths that go on, and those paths compacted into the next wave.
+    PhaseClock clock;
     trace::RayBatch* batch = &sc.batch;
     trace::RayBatch* next_batch = &sc.next_batch;
     batch->clear();
@@ -420,6 +432,7 @@ uint64_t trace_item(const Context& cx, uint64_t item, bool wavefront, Scratch& s
             ++j;
         }
     }
+    clock.to(sc.phases.start);
     std::size_t active = n;
     for (int wave = 0; active > 0; ++wave) {
         const bool indirect = wave > 0;  // the paths of a wave have all bounced `wave` times
@@ -427,7 +440,9 @@ uint64_t trace_item(const Context& cx, uint64_t item, bool wavefront, Scratch& s
         if (record)
             for (std::size_t k = 0; k < active; ++k) record->push_back(b_.ray(k));
         cx.sorter->sort(b_, active, sc);
+        clock.to(sc.phases.sort);
         cx.tracer->intersect(*batch, std::span<const uint32_t>(sc.order.data(), active), trace::Order::Sorted);
+        clock.to(sc.phases.trace);
         rays += active;
         // Cheap hit record of ray k (as Tracer::intersect(ray, false) gives it).
         auto hit_at = [&](std::size_t k) {
@@ -457,6 +472,7 @@ uint64_t trace_item(const Context& cx, uint64_t item, bool wavefront, Scratch& s
             cx.interact(hit, texel, b_.dir(i), sc.states[i], sink, b, uint32_t(i));
         }
         b.pad();
+        clock.to(sc.phases.hits);
         // The new rays eight at a time, straight into the next wave's batch; the states compacted
         // in place (bounce j's path is at place index[j] ≥ j ≥ live).
         next_batch->clear();
@@ -476,6 +492,7 @@ uint64_t trace_item(const Context& cx, uint64_t item, bool wavefront, Scratch& s
         }
         std::swap(batch, next_batch);
         active = live;
+        clock.to(sc.phases.bounce);
     }
     return rays;
 }
@@ -596,6 +613,7 @@ LightTracerResult trace_light(const scene::Scene& scene, const trace::Tracer& tr
         }
     }
     for (uint64_t r : item_rays) result.rays += r;
+    for (const Scratch& sc : scratch) result.phases += sc.phases;
     if (options.record_rays) {
         options.record_rays->clear();
         options.record_rays->reserve(result.rays);

@@ -28,11 +28,25 @@ struct LightTracerOptions {
 };
 
 /// Irradiance per texel (flux / texel area), the first hits apart from the later ones.
+/// Where the wavefront path's time went, in seconds summed over the worker threads (a steady
+/// clock read a few times a wave; zero on the one-by-one path): the photons' starts and first
+/// rays, the sort of each wave, Embree, the hit loop (texel, deposit, albedo, roulette, hit
+/// point) and the bounces' new rays with the paths' compaction.
+struct LightTracerPhases {
+    double start = 0.0, sort = 0.0, trace = 0.0, hits = 0.0, bounce = 0.0;
+    double total() const { return start + sort + trace + hits + bounce; }
+    LightTracerPhases& operator+=(const LightTracerPhases& o) {
+        start += o.start, sort += o.sort, trace += o.trace, hits += o.hits, bounce += o.bounce;
+        return *this;
+    }
+};
+
 struct LightTracerResult {
     std::vector<image::Image> direct;    ///< per shape, RGB size × size (empty image where no target)
     std::vector<image::Image> indirect;  ///< per shape: after at least one diffuse bounce = E_i(ρ)
     uint64_t photons = 0, rays = 0;
     double seconds = 0.0;
+    LightTracerPhases phases;  ///< the wavefront path's time by phase (profiling; bench_light prints it)
 };
 
 /// Traces `options.photons` light paths (emitters chosen in proportion to their power;
