@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <span>
 
 #include "delight/core/parallel.h"
 #include "delight/image/filters.h"
@@ -20,25 +21,38 @@ PixelOwners pixel_owners(const scene::Scene& scene, const trace::Tracer& tracer,
     const auto& cam = scene.sensors[sensor].camera;
     const int w = scene.sensors[sensor].width(), h = scene.sensors[sensor].height();
     struct Probe { int32_t shape; Vec3f ng; };
-    auto probe = [&](double x, double y) {
-        scene::Ray r = cam.ray({x, y});
-        trace::TRay tr{Vec3f(r.o), Vec3f(r.d), float(r.tmin), float(r.tmax)};
-        trace::Hit hit = tracer.intersect(tr);
-        return hit.valid ? Probe{int32_t(hit.shape), hit.ng} : Probe{-2, Vec3f{0, 0, 0}};
+    // One row of probes (x = x0, x0 + 1, …, count of them, at height y) as one Embree stream
+    // flagged coherent: a row of a camera's rays is what packets are made for (cheap hit
+    // records: the shape and the geometric normal are all a probe keeps).
+    auto probe_row = [&](double x0, double y, int count, Probe* out) {
+        thread_local std::vector<trace::TRay> rays;
+        thread_local std::vector<trace::Hit> hits;
+        rays.resize(std::size_t(count));
+        hits.resize(std::size_t(count));
+        for (int x = 0; x < count; ++x) {
+            scene::Ray r = cam.ray({x0 + x, y});
+            rays[std::size_t(x)] = trace::TRay{Vec3f(r.o), Vec3f(r.d), float(r.tmin), float(r.tmax)};
+        }
+        tracer.intersect(std::span<const trace::TRay>(rays), std::span<trace::Hit>(hits), false, true);
+        for (int x = 0; x < count; ++x) {
+            const trace::Hit& hit = hits[std::size_t(x)];
+            out[x] = hit.valid ? Probe{int32_t(hit.shape), hit.ng} : Probe{-2, Vec3f{0, 0, 0}};
+        }
     };
     std::vector<Probe> corners(std::size_t(w + 1) * (h + 1));
     parallel_for(std::size_t(h + 1), 8, [&](std::size_t y0, std::size_t y1) {
-        for (std::size_t y = y0; y < y1; ++y)
-            for (int x = 0; x <= w; ++x) corners[y * (w + 1) + x] = probe(x, double(y));
+        for (std::size_t y = y0; y < y1; ++y) probe_row(0.0, double(y), w + 1, &corners[y * (w + 1)]);
     });
     PixelOwners out;
     out.width = w;
     out.height = h;
     out.shape.assign(std::size_t(w) * h, -2);
     parallel_for(std::size_t(h), 8, [&](std::size_t y0, std::size_t y1) {
-        for (std::size_t y = y0; y < y1; ++y)
+        std::vector<Probe> centre(static_cast<std::size_t>(w));
+        for (std::size_t y = y0; y < y1; ++y) {
+            probe_row(0.5, double(y) + 0.5, w, centre.data());
             for (int x = 0; x < w; ++x) {
-                Probe c = probe(x + 0.5, y + 0.5);
+                const Probe& c = centre[std::size_t(x)];
                 int32_t owner = c.shape;
                 for (int k = 0; k < 4 && owner >= 0; ++k) {
                     const Probe& p = corners[(y + (k >> 1)) * (w + 1) + x + (k & 1)];
@@ -46,6 +60,7 @@ PixelOwners pixel_owners(const scene::Scene& scene, const trace::Tracer& tracer,
                 }
                 out.shape[y * w + x] = owner;
             }
+        }
     });
     // A sliver of another shape (a corner of a bright emitter) can poke into a pixel between its
     // probes; the neighbouring pixel it comes from is mixed, so mixed pixels grow by `dilation`.
@@ -145,11 +160,36 @@ RadianceMap bake_radiance(const scene::Scene& scene, const trace::Tracer& tracer
     map.state.assign(std::size_t(n) * n, TexelState::Empty);
 
     std::vector<BakeStats> row_stats(static_cast<std::size_t>(n));
+    // A row at a time: every usable sub-point of every texel and camera first (its pixel value
+    // and its ray back to the camera), then all the row's rays as one Embree stream ordered by
+    // camera and flagged coherent (rays from neighbouring texels converging on one camera are
+    // what packets are made for), then the sums per texel and camera in the order made.
+    struct Cell {      // one texel and camera
+        Vec3d sum{0, 0, 0};
+        int used = 0, tried = 0;
+        float weight = 0.0f;
+        uint32_t texel = 0;  // x in the row
+    };
+    struct Candidate {  // one sub-point whose pixel is usable: counts if its ray reaches the camera
+        Vec3d value;
+        uint32_t cell;
+    };
     parallel_for(std::size_t(n), 1, [&](std::size_t y0, std::size_t y1) {
         std::vector<Sample> samples;
+        std::vector<Cell> cells;
+        std::vector<Candidate> cands;
+        std::vector<uint32_t> cand_camera, camera_start, slot_of;
+        std::vector<trace::TRay> cand_rays, rays;
+        std::vector<uint8_t> hidden;
+        std::vector<uint32_t> first_cell(std::size_t(n) + 1);
         for (std::size_t y = y0; y < y1; ++y) {
             BakeStats& st = row_stats[y];
+            cells.clear();
+            cands.clear();
+            cand_camera.clear();
+            cand_rays.clear();
             for (int x = 0; x < n; ++x) {
+                first_cell[std::size_t(x)] = uint32_t(cells.size());
                 std::size_t i = texels.index(x, int(y));
                 atlas::TexelKind kind = texels.kind[i];
                 if (kind == atlas::TexelKind::Gutter) map.state[i] = TexelState::Gutter;
@@ -161,7 +201,6 @@ RadianceMap bake_radiance(const scene::Scene& scene, const trace::Tracer& tracer
                 Vec3f ns = texels.normal[i];
                 Vec3f p = texels.position[i];
                 float side_len = std::sqrt(std::max(texels.area[i], 0.0f));
-                samples.clear();
                 for (std::size_t c = 0; c < captures.size(); ++c) {
                     const Capture& cap = captures[c];
                     const auto& cam = scene.sensors[cap.sensor].camera;
@@ -176,11 +215,14 @@ RadianceMap bake_radiance(const scene::Scene& scene, const trace::Tracer& tracer
                     // Sub-points so that no pixel the texel covers is skipped (no aliasing).
                     double footprint = dist * cam.pixel_angle();
                     int k = std::clamp(int(std::ceil(side_len / footprint)), 1, o.max_supersample);
-                    Vec3d sum{0, 0, 0};
-                    int used = 0, tried = 0;
+                    Cell cell;
+                    cell.texel = uint32_t(x);
+                    // Weight: viewing cosine × sharpness of the pixel footprint on the surface.
+                    cell.weight = cos_g * cos_g / float(footprint * footprint);
+                    const uint32_t cell_index = uint32_t(cells.size());
                     for (int sy = 0; sy < k; ++sy)
                         for (int sx = 0; sx < k; ++sx) {
-                            ++tried;
+                            ++cell.tried;
                             Vec3f q = p;
                             if (k > 1) {
                                 Vec2f b = texel_point_bary(atlas, tri, n, x + (sx + 0.5) / k, double(y) + (sy + 0.5) / k);
@@ -204,10 +246,10 @@ RadianceMap bake_radiance(const scene::Scene& scene, const trace::Tracer& tracer
                                 continue;
                             }
                             double fx = px.x - 0.5, fy = px.y - 0.5;
-                            int x0 = int(std::floor(fx)), y0 = int(std::floor(fy));
-                            double wx = fx - x0, wy = fy - y0;
+                            int x0 = int(std::floor(fx)), y0i = int(std::floor(fy));
+                            double wx = fx - x0, wy = fy - y0i;
                             int xa = std::clamp(x0, 0, iw - 1), xb = std::clamp(x0 + 1, 0, iw - 1);
-                            int ya = std::clamp(y0, 0, ih - 1), yb = std::clamp(y0 + 1, 0, ih - 1);
+                            int ya = std::clamp(y0i, 0, ih - 1), yb = std::clamp(y0i + 1, 0, ih - 1);
                             Vec3d value;
                             if (usable(xa, ya) && usable(xb, ya) && usable(xa, yb) && usable(xb, yb)) {
                                 value = (Vec3d(cap.image.rgb(xa, ya)) * (1 - wx) + Vec3d(cap.image.rgb(xb, ya)) * wx) * (1 - wy) +
@@ -218,16 +260,42 @@ RadianceMap bake_radiance(const scene::Scene& scene, const trace::Tracer& tracer
                             Vec3f qd = o_cam - q;
                             float qdist = length(qd);
                             Vec3f dir = qd / qdist;
-                            trace::TRay ray{trace::Tracer::offset_origin(q, ng, dir), dir, 0.0f, qdist * (1.0f - 1e-4f)};
-                            if (tracer.occluded(ray)) { ++st.occluded; continue; }
-                            sum += value;
-                            ++used;
+                            cands.push_back({value, cell_index});
+                            cand_camera.push_back(uint32_t(c));
+                            cand_rays.push_back({trace::Tracer::offset_origin(q, ng, dir), dir, 0.0f, qdist * (1.0f - 1e-4f)});
                         }
+                    cells.push_back(cell);
+                }
+            }
+            first_cell[std::size_t(n)] = uint32_t(cells.size());
+            // The row's rays camera by camera (a counting sort, stable), traced as one stream.
+            camera_start.assign(captures.size() + 1, 0);
+            for (uint32_t c : cand_camera) ++camera_start[c + 1];
+            for (std::size_t c = 1; c < camera_start.size(); ++c) camera_start[c] += camera_start[c - 1];
+            slot_of.resize(cands.size());
+            rays.resize(cands.size());
+            for (std::size_t j = 0; j < cands.size(); ++j) {
+                slot_of[j] = camera_start[cand_camera[j]]++;
+                rays[slot_of[j]] = cand_rays[j];
+            }
+            hidden.resize(cands.size());
+            tracer.occluded(std::span<const trace::TRay>(rays), std::span<uint8_t>(hidden), true);
+            for (std::size_t j = 0; j < cands.size(); ++j) {
+                if (hidden[slot_of[j]]) { ++st.occluded; continue; }
+                Cell& cell = cells[cands[j].cell];
+                cell.sum += cands[j].value;
+                ++cell.used;
+            }
+            for (int x = 0; x < n; ++x) {
+                std::size_t i = texels.index(x, int(y));
+                atlas::TexelKind kind = texels.kind[i];
+                if (kind != atlas::TexelKind::Inside && kind != atlas::TexelKind::Border) continue;
+                samples.clear();
+                for (uint32_t ci = first_cell[std::size_t(x)]; ci < first_cell[std::size_t(x) + 1]; ++ci) {
+                    const Cell& cell = cells[ci];
                     // A camera counts when at least half of the texel's sub-points were usable there.
-                    if (used == 0 || 2 * used < tried) continue;
-                    // Weight: viewing cosine × sharpness of the pixel footprint on the surface.
-                    float weight = cos_g * cos_g / float(footprint * footprint);
-                    samples.push_back({Color(sum / double(used)), weight});
+                    if (cell.used == 0 || 2 * cell.used < cell.tried) continue;
+                    samples.push_back({Color(cell.sum / double(cell.used)), cell.weight});
                     ++st.samples;
                 }
                 if (samples.empty()) { ++st.holes; continue; }
