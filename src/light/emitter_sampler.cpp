@@ -421,25 +421,31 @@ void EmitterSampler::sample_lanes(const Local& local, typename simd::Lanes<N>::f
     // Lanes taken light by light (the light of the first lane left, then the next): the first
     // light's lanes are written straight to `out`, later lights' lanes merged in by mask.
     const std::size_t n = m_lights.size();
-    std::size_t light_of[N];
-    for (int l = 0; l < N; ++l) light_of[l] = std::min(n - 1, std::size_t(u0[l] * float(n)));
+    const vi last = vi{} + int(n - 1), chosen = to_int(u0 * float(n));  // u0 ∈ [0, 1): the index sample takes
+    const vi light_of = select(chosen > last, last, chosen);
+    auto bits = [](vi m) {
+        if constexpr (N == 8) {
+            return uint32_t(mask_bits(m));
+        } else {
+            uint32_t b = 0;
+            for (int l = 0; l < N; ++l) b |= uint32_t(m[l] != 0) << l;
+            return b;
+        }
+    };
     uint32_t left = (1u << N) - 1;
     bool first = true;
     while (left) {
-        const std::size_t k = light_of[__builtin_ctz(left)];
-        uint32_t lanes = 0;
-        for (int l = 0; l < N; ++l)
-            if (((left >> l) & 1u) && light_of[l] == k) lanes |= 1u << l;
+        const int k = light_of[__builtin_ctz(left)];
+        const vi m = light_of == k;  // every lane of light k is left still: each light comes once
+        const uint32_t lanes = bits(m);
         left &= ~lanes;
         SampleN<N> g;
-        light_lanes<N>(local, k, lanes, u0, u1, u2, g);
+        light_lanes<N>(local, std::size_t(k), lanes, u0, u1, u2, g);
         if (first) {
             out = g;
             first = false;
             continue;
         }
-        vi m{};
-        for (int l = 0; l < N; ++l) m[l] = ((lanes >> l) & 1u) ? -1 : 0;
         out.wx = select(m, g.wx, out.wx), out.wy = select(m, g.wy, out.wy), out.wz = select(m, g.wz, out.wz);
         out.dist = select(m, g.dist, out.dist), out.pdf = select(m, g.pdf, out.pdf);
         out.vr = select(m, g.vr, out.vr), out.vg = select(m, g.vg, out.vg), out.vb = select(m, g.vb, out.vb);
