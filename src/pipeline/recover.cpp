@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <set>
 
 #include <fmt/format.h>
@@ -227,34 +228,39 @@ RecoverResult recover(const RecoverOptions& o) {
     // Outputs.
     t0 = Clock::now();
     fs::path out(o.out);
-    // One shape's files per task (each written atomically; EXR compression dominates).
+    // One file per task (each written atomically; EXR compression dominates), so that one big
+    // shape's seven images and mesh are written side by side too.
     std::vector<exporter::ExportedShape> exported(shapes.size());
     std::vector<std::vector<std::string>> files(shapes.size());  // per shape, what it wrote (relative to OUT)
-    parallel_for(shapes.size(), 1, [&](std::size_t k0, std::size_t k1) {
-        for (std::size_t k = k0; k < k1; ++k) {
-            const solve::ShapeData& sd = shapes[k];
-            const scene::Mesh& m = sc.meshes[sd.shape];
-            const std::string stem = file_stem(m.id);
-            auto put = [&](const image::Image& img, const std::string& rel) {
-                image::write(img, (out / rel).string());
+    std::vector<std::function<void()>> tasks;
+    for (std::size_t k = 0; k < shapes.size(); ++k) {
+        const solve::ShapeData& sd = shapes[k];
+        const scene::Mesh& m = sc.meshes[sd.shape];
+        const std::string stem = file_stem(m.id);
+        const std::string mesh_rel = "meshes/" + stem + ".obj";
+        tasks.push_back([&out, &m, &sd, mesh_rel] { exporter::write_obj((out / mesh_rel).string(), m, sd.atlas); });
+        files[k].push_back(mesh_rel);
+        exporter::ExportedShape es{sd.shape, mesh_rel, ""};
+        if (sd.solved) {
+            es.texture_file = "textures/" + stem + ".exr";
+            auto put = [&](const image::Image* img, const std::string& rel) {
+                tasks.push_back([&out, img, rel] { image::write(*img, (out / rel).string()); });
                 files[k].push_back(rel);
             };
-            std::string mesh_rel = "meshes/" + stem + ".obj";
-            exporter::write_obj((out / mesh_rel).string(), m, sd.atlas);
-            files[k].push_back(mesh_rel);
-            exporter::ExportedShape es{sd.shape, mesh_rel, ""};
-            if (sd.solved) {
-                es.texture_file = "textures/" + stem + ".exr";
-                put(sd.albedo, es.texture_file);
-                put(sd.albedo, "textures/" + stem + ".png");
-                put(sd.observed.radiance, "maps/" + stem + "_radiance.exr");
-                put(sd.direct, "maps/" + stem + "_direct.exr");
-                put(sd.indirect, "maps/" + stem + "_indirect.exr");
-                put(sd.error, "maps/" + stem + "_error.exr");
-                put(coverage_image(sd.observed), "maps/" + stem + "_coverage.exr");
-            }
-            exported[k] = es;
+            put(&sd.albedo, es.texture_file);
+            put(&sd.albedo, "textures/" + stem + ".png");
+            put(&sd.observed.radiance, "maps/" + stem + "_radiance.exr");
+            put(&sd.direct, "maps/" + stem + "_direct.exr");
+            put(&sd.indirect, "maps/" + stem + "_indirect.exr");
+            put(&sd.error, "maps/" + stem + "_error.exr");
+            const std::string cov = "maps/" + stem + "_coverage.exr";
+            tasks.push_back([&out, &sd, cov] { image::write(coverage_image(sd.observed), (out / cov).string()); });
+            files[k].push_back(cov);
         }
+        exported[k] = es;
+    }
+    parallel_for(tasks.size(), 1, [&](std::size_t t0_, std::size_t t1_) {
+        for (std::size_t t = t0_; t < t1_; ++t) tasks[t]();
     });
     exporter::write_atomically((out / "scene.xml").string(), exporter::mitsuba_scene_xml(sc, exported));
     if (o.force) {
