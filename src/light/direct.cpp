@@ -136,15 +136,21 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
         // once here, its answer shared by every lane that takes that light, which then needs no
         // ray of its own. The ray is the one those lanes would have traced (the same float
         // operations, eight lanes wide), so the estimate does not change, only the ray count.
+        // The cosines of eight directions with the shading and the geometric normal (one
+        // function for the lanes and for the point and spot lights' rays: the same operations).
+        auto cosines = [&](v8f wx, v8f wy, v8f wz, v8f* cos_s, v8f* cos_g) {
+            *cos_s = tx.ns.x * wx + tx.ns.y * wy + tx.ns.z * wz;
+            *cos_g = tx.ng.x * wx + tx.ng.y * wy + tx.ng.z * wz;
+        };
         thread_local std::vector<int32_t> delta_seen;  // per light: −1 where its ray got through
         delta_seen.assign(lights.size(), 0);
         if (has_lights && lights.has_delta())
             for (std::size_t k = 0; k < lights.size(); ++k) {
                 const LightSample& s = local.delta[k];
                 if (!s.delta || !(s.pdf > 0.0f)) continue;
-                const v8f wx = v8f{} + s.wi.x, wy = v8f{} + s.wi.y, wz = v8f{} + s.wi.z, dist = v8f{} + s.dist;
-                const v8f cos_s = tx.ns.x * wx + tx.ns.y * wy + tx.ns.z * wz;
-                const v8f cos_g = tx.ng.x * wx + tx.ng.y * wy + tx.ng.z * wz;
+                const v8f dist = v8f{} + s.dist;
+                v8f cos_s, cos_g;
+                cosines(v8f{} + s.wi.x, v8f{} + s.wi.y, v8f{} + s.wi.z, &cos_s, &cos_g);
                 if (!(cos_s[0] > 0.0f)) continue;  // below the shading hemisphere: no lane uses it
                 trace::TRay r;
                 r.o = cos_g[0] <= 0.0f ? tx.origin_below : tx.origin;
@@ -167,8 +173,8 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
                 }
                 EmitterSampler::Sample8 ls;
                 lights.sample8(local, u[0], u[1], u[2], ls);
-                const v8f cos_s = tx.ns.x * ls.wx + tx.ns.y * ls.wy + tx.ns.z * ls.wz;
-                const v8f cos_g = tx.ng.x * ls.wx + tx.ng.y * ls.wy + tx.ng.z * ls.wz;
+                v8f cos_s, cos_g;
+                cosines(ls.wx, ls.wy, ls.wz, &cos_s, &cos_g);
                 const v8i ok = (ls.pdf > 0.0f) & (cos_s > 0.0f);
                 if (any(ok)) {
                     const v8f tmax = select(ls.delta, ls.dist * (1.0f - 1e-5f), ls.dist * (1.0f - 1e-4f));
