@@ -549,8 +549,8 @@ Color EmitterSampler::unoccluded(const Local& local, const Vec3f& ns) const {
             sum += Vec3d(light.radiance) * total;
             continue;
         }
-        // Point and spot: exactly what a sample of this light is worth (sample's own arithmetic).
-        LightSample s = sample(local, (float(k) + 0.5f) / float(m_lights.size()), 0.5f, 0.5f);
+        // Point and spot: exactly what a sample of this light is worth (the one `prepare` made).
+        const LightSample& s = local.delta[k];
         const float cos_s = dot(ns, s.wi);
         if (s.pdf > 0.0f && cos_s > 0.0f) sum += Vec3d(s.value) * double(cos_s);
     }
