@@ -418,6 +418,15 @@ int main(int argc, char** argv) {
              });
              return n_rays;
          }, {}, {}, true},
+        {"sorted by direction, incoherent", true, [&] {
+             parallel_for(sorted_start.size() - 1, 8, [&](std::size_t a, std::size_t b) {
+                 for (std::size_t c = a; c < b; ++c) {
+                     const std::size_t lo = sorted_start[c], m = sorted_start[c + 1] - lo;
+                     tracer.intersect(std::span<const trace::TRay>(sorted.data() + lo, m), std::span<trace::Hit>(hits.data() + lo, m), false, false);
+                 }
+             });
+             return n_rays;
+         }, {}, {}, true},
     };
     {
         gstreams(256, true)();

@@ -173,7 +173,11 @@ Tracer::Tracer(const scene::Scene& scene) : m_impl(std::make_unique<Impl>()), m_
     im.check("rtcCommitScene");
     m_face_normals = im.face_normals.data();
 
-    m_packets = rtcGetDeviceProperty(im.device, RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED) != 0;
+    // Packets for one-origin batches where Embree traces 16-wide packets natively, or where the
+    // scene is small (Tracer::packets).
+    std::size_t triangles = 0;
+    for (const auto& mesh : m_scene.meshes) triangles += mesh.triangles.size();
+    m_packets = rtcGetDeviceProperty(im.device, RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED) != 0 || triangles <= kPacketTriangles;
     if (const char* env = std::getenv("DELIGHT_EMBREE_PACKETS"); env && *env) m_packets = m_sorted_packets = std::strcmp(env, "0") != 0;
 }
 

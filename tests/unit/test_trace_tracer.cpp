@@ -4,6 +4,7 @@
 #include <array>
 #include <bit>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <string>
 #include <vector>
@@ -361,6 +362,31 @@ TEST(TraceTracer, CoherentBatchesAsPacketsAnswerAsStreams) {
         EXPECT_GT(blocked, 20);  // the sphere or the floor in the way of most
         EXPECT_GT(open, 20);     // those cut short past the sphere's edge reach nothing
     }
+    if (before) setenv("DELIGHT_EMBREE_PACKETS", saved.c_str(), 1);
+    else unsetenv("DELIGHT_EMBREE_PACKETS");
+}
+
+TEST(TraceTracer, SmallScenesTraceOneOriginBatchesAsPackets) {
+    // Tracer::packets: one-origin batches go as packets on every CPU where the scene has at most
+    // kPacketTriangles triangles (and wherever Embree has native 16-wide packets); the variable
+    // forces either way.
+    const char* before = std::getenv("DELIGHT_EMBREE_PACKETS");
+    const std::string saved = before ? before : "";
+    unsetenv("DELIGHT_EMBREE_PACKETS");
+    const scene::Scene small = sphere_over_floor();
+    std::size_t triangles = 0;
+    for (const auto& m : small.meshes) triangles += m.triangles.size();
+    ASSERT_LE(triangles, trace::Tracer::kPacketTriangles);
+    EXPECT_TRUE(trace::Tracer(small).packets());
+    scene::Scene big;
+    big.meshes.push_back(make_sphere({0, 0, 0}, 1.0f, 128));
+    ASSERT_GT(big.meshes[0].triangles.size(), trace::Tracer::kPacketTriangles);
+    const bool big_packets = trace::Tracer(big).packets();  // the CPU's rule: native 16-wide packets
+    setenv("DELIGHT_EMBREE_PACKETS", "0", 1);
+    EXPECT_FALSE(trace::Tracer(small).packets());
+    setenv("DELIGHT_EMBREE_PACKETS", "1", 1);
+    EXPECT_TRUE(trace::Tracer(big).packets());
+    std::printf("one-origin packets in a %zu-triangle scene: %s\n", big.meshes[0].triangles.size(), big_packets ? "yes" : "no");
     if (before) setenv("DELIGHT_EMBREE_PACKETS", saved.c_str(), 1);
     else unsetenv("DELIGHT_EMBREE_PACKETS");
 }

@@ -225,16 +225,26 @@ public:
     /// sorted for coherence without moving them.
     void intersect(RayBatch& batch, std::span<const uint32_t> sequence, Order order) const;
     /// Whether Order::OneOrigin batches go to Embree as packets. Which is faster depends on the
-    /// CPU: with 16-wide packets (AVX-512) a texel's shadow rays ran 2× faster as packets than as
-    /// an incoherent stream (Xeon Skylake-SP); with 8-wide ones (AVX2, EPYC) the stream was 12 %
-    /// faster. So: packets where Embree traces 16-wide packets natively, unless
-    /// DELIGHT_EMBREE_PACKETS=0 or 1 says otherwise. A fixed rule rather than a timing, so that
-    /// one machine always traces the same way. Sorted batches (the gather's: rays of neighbouring
-    /// texels in cells of nearly one direction) ran faster as packets with either width on cbox
-    /// (Xeon, AVX-512: 1.49× the fastest plain way on unsorted rays; Embree held to AVX2 there:
-    /// 7.9 as 8-wide packets against 4.9 Mrays/s as a stream) and even on an open 250k-triangle
-    /// terrain (6.8 against 7.1), so only DELIGHT_EMBREE_PACKETS=0 turns them off.
+    /// CPU and the scene: with 16-wide packets (AVX-512) a texel's shadow rays ran 2× faster as
+    /// packets than as an incoherent stream (Xeon Skylake-SP, cbox). With 8-wide ones (AVX2,
+    /// EPYC; E_d's own batches, old and new binary in turn, `bench_irradiance --only ed-delight`
+    /// and recover's report.json) packets paid in small scenes and lost in big ones: cbox
+    /// (32 triangles) +22 % and its recover's direct stage 2.85–3.22 → 2.37–2.56 s, a
+    /// 300-triangle terrain +2 %, 2 500 triangles +22 %, room-lights (67k) 0 to +25 %, 25k −7 %,
+    /// 250k −11 to +8 %, and scale.py's 1M terrain's direct stage 4.39 → 5.89 s. So: packets
+    /// where Embree traces 16-wide packets natively or the scene has at most kPacketTriangles
+    /// triangles, unless DELIGHT_EMBREE_PACKETS=0 or 1 says otherwise. A fixed rule rather than
+    /// a timing, so that one machine always traces a scene the same way. Sorted batches (the
+    /// gather's: rays of neighbouring texels in cells of nearly one direction) ran faster as
+    /// packets with either width on cbox (Xeon, AVX-512: 1.49× the fastest plain way on
+    /// unsorted rays; Embree held to AVX2 there: 7.9 as 8-wide packets against 4.9 Mrays/s as a
+    /// stream), and on the EPYC (AVX2) in delight's own gather on 300- and 2 500-triangle
+    /// terrains (+28 to +32 %, +7 to +30 %), against room-lights (−13 to +13 %) and a 250k terrain
+    /// (−23 %), so only DELIGHT_EMBREE_PACKETS=0 turns them off.
     bool packets() const { return m_packets; }
+    /// The most triangles a scene may have for one-origin batches to go as packets on CPUs without
+    /// native 16-wide packets (packets(): between the 2 500 that gained and the 25k that lost).
+    static constexpr std::size_t kPacketTriangles = 8192;
 
     /// Fills shading normal, uv and position of a hit from (shape, triangle, b1, b2).
     void complete(Hit& hit) const;
