@@ -2,7 +2,9 @@
 #include "delight/trace/tracer.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
+#include <cstdio>
 #include <cstdlib>
 #include <bit>
 #include <cstring>
@@ -173,15 +175,35 @@ Tracer::Tracer(const scene::Scene& scene) : m_impl(std::make_unique<Impl>()), m_
     im.check("rtcCommitScene");
     m_face_normals = im.face_normals.data();
 
-    // Packets for one-origin batches where Embree traces 16-wide packets natively, or where the
-    // scene is small (Tracer::packets).
-    std::size_t triangles = 0;
-    for (const auto& mesh : m_scene.meshes) triangles += mesh.triangles.size();
-    m_packets = rtcGetDeviceProperty(im.device, RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED) != 0 || triangles <= kPacketTriangles;
-    if (const char* env = std::getenv("DELIGHT_EMBREE_PACKETS"); env && *env) m_packets = m_sorted_packets = std::strcmp(env, "0") != 0;
+    // Packets where Embree traces 16-wide packets natively, or where fine geometry covers little
+    // of the scene (Tracer::packets).
+    m_fine_share = fine_share(m_scene);
+    m_native16 = rtcGetDeviceProperty(im.device, RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED) != 0;
+    m_packets = m_native16 || m_fine_share < kFineShare;
+    if (const char* env = std::getenv("DELIGHT_EMBREE_PACKETS"); env && *env) m_packets = std::strcmp(env, "0") != 0;
 }
 
 Tracer::~Tracer() = default;
+
+double Tracer::fine_share(const scene::Scene& scene) {
+    Bounds3 b;
+    for (const auto& mesh : scene.meshes)
+        for (const auto& p : mesh.positions) b.expand(p);
+    if (!b.valid()) return 0.0;
+    const Vec3f e = b.extent();
+    const double diag2 = double(e.x) * e.x + double(e.y) * e.y + double(e.z) * e.z;
+    const double fine = diag2 * kFineArea;
+    double total = 0.0, small = 0.0;
+    for (const auto& mesh : scene.meshes)
+        for (const auto& t : mesh.triangles) {
+            const Vec3f& p0 = mesh.positions[t[0]];
+            const double a = 0.5 * double(length(cross(mesh.positions[t[1]] - p0, mesh.positions[t[2]] - p0)));
+            if (!std::isfinite(a)) continue;
+            total += a;
+            if (a < fine) small += a;
+        }
+    return total > 0.0 ? small / total : 0.0;
+}
 
 void Tracer::complete(Hit& hit) const {
     hit.ng = m_impl->face_normals[hit.shape][hit.triangle];

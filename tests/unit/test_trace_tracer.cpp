@@ -366,27 +366,40 @@ TEST(TraceTracer, CoherentBatchesAsPacketsAnswerAsStreams) {
     else unsetenv("DELIGHT_EMBREE_PACKETS");
 }
 
-TEST(TraceTracer, SmallScenesTraceOneOriginBatchesAsPackets) {
-    // Tracer::packets: one-origin batches go as packets on every CPU where the scene has at most
-    // kPacketTriangles triangles (and wherever Embree has native 16-wide packets); the variable
-    // forces either way.
+TEST(TraceTracer, FineGeometrySpreadOverTheSceneTurnsPacketsOff) {
+    // Tracer::packets: coherent batches go as packets on every CPU unless fine triangles cover
+    // kFineShare or more of the scene's area (then only where Embree has native 16-wide
+    // packets); DELIGHT_EMBREE_PACKETS forces either way.
     const char* before = std::getenv("DELIGHT_EMBREE_PACKETS");
     const std::string saved = before ? before : "";
     unsetenv("DELIGHT_EMBREE_PACKETS");
-    const scene::Scene small = sphere_over_floor();
-    std::size_t triangles = 0;
-    for (const auto& m : small.meshes) triangles += m.triangles.size();
-    ASSERT_LE(triangles, trace::Tracer::kPacketTriangles);
-    EXPECT_TRUE(trace::Tracer(small).packets());
-    scene::Scene big;
-    big.meshes.push_back(make_sphere({0, 0, 0}, 1.0f, 128));
-    ASSERT_GT(big.meshes[0].triangles.size(), trace::Tracer::kPacketTriangles);
-    const bool big_packets = trace::Tracer(big).packets();  // the CPU's rule: native 16-wide packets
+    // A fine sphere (16k triangles of ~1/16000 of its area) over a big floor: coarse overall.
+    scene::Scene coarse;
+    coarse.meshes.push_back(make_sphere({0, 0, 0}, 0.5f, 128));
+    coarse.meshes.push_back(make_square_z({0, 0, -1.5f}, 8, true));
+    const double coarse_share = trace::Tracer::fine_share(coarse);
+    const double sphere = 4.0 * 3.14159265 * 0.25, floor = 16.0 * 16.0;  // make_square_z: half-size 8
+    EXPECT_NEAR(coarse_share, sphere / (sphere + floor), 0.01 * sphere / (sphere + floor));
+    EXPECT_LT(coarse_share, trace::Tracer::kFineShare);
+    EXPECT_TRUE(trace::Tracer(coarse).packets());
+    // A finer sphere alone (65k triangles): each under 1/128² of its bounds' squared diagonal
+    // (the largest, at the equator, ~7.5e-5 against 3 / 16384 = 1.8e-4): all fine.
+    scene::Scene fine;
+    fine.meshes.push_back(make_sphere({0, 0, 0}, 0.5f, 256));
+    EXPECT_GT(trace::Tracer::fine_share(fine), 0.99);
+    const trace::Tracer fine_tracer(fine);
+    EXPECT_EQ(fine_tracer.packets(), fine_tracer.native_packets());
+    const bool fine_packets = fine_tracer.packets();
+    // Coarse triangles only (two squares): nothing fine.
+    scene::Scene squares;
+    squares.meshes.push_back(make_square_z({0, 0, 0}, 1, true));
+    squares.meshes.push_back(make_square_z({0, 0, 1}, 1, true));
+    EXPECT_EQ(trace::Tracer::fine_share(squares), 0.0);
     setenv("DELIGHT_EMBREE_PACKETS", "0", 1);
-    EXPECT_FALSE(trace::Tracer(small).packets());
+    EXPECT_FALSE(trace::Tracer(coarse).packets());
     setenv("DELIGHT_EMBREE_PACKETS", "1", 1);
-    EXPECT_TRUE(trace::Tracer(big).packets());
-    std::printf("one-origin packets in a %zu-triangle scene: %s\n", big.meshes[0].triangles.size(), big_packets ? "yes" : "no");
+    EXPECT_TRUE(trace::Tracer(fine).packets());
+    std::printf("coherent batches as packets where fine triangles cover all of the scene: %s\n", fine_packets ? "yes" : "no");
     if (before) setenv("DELIGHT_EMBREE_PACKETS", saved.c_str(), 1);
     else unsetenv("DELIGHT_EMBREE_PACKETS");
 }

@@ -190,7 +190,7 @@ private:
 enum class Order {
     None,       ///< no order: an incoherent stream
     OneOrigin,  ///< one origin, directions spread (a texel's shadow rays): packets where Tracer::packets() says they pay
-    Sorted,     ///< runs of rays from nearly one origin in nearly one direction: packets (unless DELIGHT_EMBREE_PACKETS=0)
+    Sorted,     ///< runs of rays from nearly one origin in nearly one direction: packets where Tracer::packets() says they pay
 };
 
 /// Built once from a scene; holds no reference to the scene's vertex arrays after construction
@@ -216,35 +216,47 @@ public:
 
     /// Batched occlusion of a RayBatch in place (one Embree stream, no copy): afterwards
     /// batch.visible4 tells which rays were unoccluded. `order`: how the caller's rays go
-    /// together; Order::OneOrigin batches are traced as packets where packets() says they pay,
-    /// Order::Sorted ones always (Embree's coherent flag).
+    /// together; Order::OneOrigin and Order::Sorted batches are traced as packets (Embree's
+    /// coherent flag) where packets() says they pay.
     void occluded(RayBatch& batch, Order order = Order::None) const;
     /// Batched closest hits of a RayBatch made with hits = true, in place (`order` as above).
     void intersect(RayBatch& batch, Order order = Order::None) const;
     /// The same, Embree given the rays in the order `sequence` lists them (each once): rays
     /// sorted for coherence without moving them.
     void intersect(RayBatch& batch, std::span<const uint32_t> sequence, Order order) const;
-    /// Whether Order::OneOrigin batches go to Embree as packets. Which is faster depends on the
-    /// CPU and the scene: with 16-wide packets (AVX-512) a texel's shadow rays ran 2× faster as
-    /// packets than as an incoherent stream (Xeon Skylake-SP, cbox). With 8-wide ones (AVX2,
-    /// EPYC; E_d's own batches, old and new binary in turn, `bench_irradiance --only ed-delight`
-    /// and recover's report.json) packets paid in small scenes and lost in big ones: cbox
-    /// (32 triangles) +22 % and its recover's direct stage 2.85–3.22 → 2.37–2.56 s, a
-    /// 300-triangle terrain +2 %, 2 500 triangles +22 %, room-lights (67k) 0 to +25 %, 25k −7 %,
-    /// 250k −11 to +8 %, and scale.py's 1M terrain's direct stage 4.39 → 5.89 s. So: packets
-    /// where Embree traces 16-wide packets natively or the scene has at most kPacketTriangles
-    /// triangles, unless DELIGHT_EMBREE_PACKETS=0 or 1 says otherwise. A fixed rule rather than
-    /// a timing, so that one machine always traces a scene the same way. Sorted batches (the
-    /// gather's: rays of neighbouring texels in cells of nearly one direction) ran faster as
-    /// packets with either width on cbox (Xeon, AVX-512: 1.49× the fastest plain way on
-    /// unsorted rays; Embree held to AVX2 there: 7.9 as 8-wide packets against 4.9 Mrays/s as a
-    /// stream), and on the EPYC (AVX2) in delight's own gather on 300- and 2 500-triangle
-    /// terrains (+28 to +32 %, +7 to +30 %), against room-lights (−13 to +13 %) and a 250k terrain
-    /// (−23 %), so only DELIGHT_EMBREE_PACKETS=0 turns them off.
+    /// Whether Order::OneOrigin and Order::Sorted batches go to Embree as packets (its coherent
+    /// flag) rather than as incoherent streams. Which is faster depends on the CPU and the scene.
+    /// With 16-wide packets (AVX-512, Xeon Skylake-SP) packets won on cbox: a texel's shadow rays
+    /// 2× faster, the gather's sorted rays 1.49× the fastest plain way on unsorted rays (Embree
+    /// held to AVX2 there: 7.9 as 8-wide packets against 4.9 Mrays/s as a stream). With 8-wide
+    /// ones (AVX2, EPYC; delight's own E_d and gather, `bench_irradiance --only ed-delight` and
+    /// `--only gather-delight` with DELIGHT_EMBREE_PACKETS=1 and 0 in turn, and recover's
+    /// report.json) they won where the scene's fine triangles cover little of it and lost where a
+    /// fine mesh spreads over much of it (fine_share: the share of the surface area in triangles
+    /// under kFineArea × the squared diagonal of the scene's bounds):
+    ///   scene (fine share)           E_d           gather
+    ///   cbox (0)                     +22 %         packets ~1.6× (`bench_irradiance`, both ways)
+    ///   terrain, 300 triangles (0)   +2 %          +28 to +32 %
+    ///   terrain, 2 500 (0)           +22 %         +7 to +30 %
+    ///   room-lights, 67k (0.056)     0 to +25 %    +7 to +26 %
+    ///   terrain, 25k (0.273)         −7 %          −1 to −20 %
+    ///   terrain, 250k (0.273)        −11 to +8 %   0 to −28 %
+    ///   terrain, 1M (0.273)          recover's direct stage 4.39 s as streams, 5.89 as packets
+    /// (terrains: bench/scale.py's height field inside four walls). So: packets where Embree
+    /// traces 16-wide packets natively or the fine share is under kFineShare, unless
+    /// DELIGHT_EMBREE_PACKETS=0 or 1 says otherwise. A fixed rule of the geometry rather than a
+    /// timing, so that one machine always traces a scene the same way.
     bool packets() const { return m_packets; }
-    /// The most triangles a scene may have for one-origin batches to go as packets on CPUs without
-    /// native 16-wide packets (packets(): between the 2 500 that gained and the 25k that lost).
-    static constexpr std::size_t kPacketTriangles = 8192;
+    /// The share of the scene's surface area in fine triangles, those of less than kFineArea ×
+    /// the squared diagonal of the scene's bounds.
+    static double fine_share(const scene::Scene& scene);
+    double fine_share() const { return m_fine_share; }
+    /// Whether Embree traces 16-wide packets natively on this CPU (AVX-512).
+    bool native_packets() const { return m_native16; }
+    static constexpr double kFineArea = 1.0 / (128.0 * 128.0);
+    /// Between room-lights' 0.056 (packets won) and the terrains' 0.273 (they lost), about their
+    /// geometric mean.
+    static constexpr double kFineShare = 0.125;
 
     /// Fills shading normal, uv and position of a hit from (shape, triangle, b1, b2).
     void complete(Hit& hit) const;
@@ -301,14 +313,15 @@ public:
 
 private:
     bool packets_for(Order order) const {
-        return (order == Order::OneOrigin && m_packets) || (order == Order::Sorted && m_sorted_packets);
+        return order != Order::None && m_packets;
     }
     struct Impl;
     std::unique_ptr<Impl> m_impl;
     const scene::Scene& m_scene;
     bool m_packets = false;
+    double m_fine_share = 0.0;
+    bool m_native16 = false;
     const std::vector<Vec3f>* m_face_normals = nullptr;  // m_impl's, per shape, for inline face_normal()
-    bool m_sorted_packets = true;  // Order::Sorted as packets (false only with DELIGHT_EMBREE_PACKETS=0)
 };
 
 }  // namespace delight::trace
