@@ -311,8 +311,8 @@ TEST(TraceTracer, PackedGroupsHoldOnlyTheirActiveLanes) {
 }
 
 TEST(TraceTracer, CoherentBatchesAsPacketsAnswerAsStreams) {
-    // A batch of Order::OneOrigin goes to Embree as packets where Tracer::packets() says so, one
-    // of Order::Sorted always (both forced here both ways through DELIGHT_EMBREE_PACKETS): the
+    // Batches of Order::OneOrigin and Order::Sorted go to Embree as packets where
+    // Tracer::packets() says so (forced here both ways through DELIGHT_EMBREE_PACKETS): the
     // same visibility and hits as single rays, inactive lanes still skipped (tnear > tfar
     // inside a packet).
     const scene::Scene sc = sphere_over_floor();
