@@ -209,6 +209,8 @@ RecoverResult recover(const RecoverOptions& o) {
     t0 = Clock::now();
     trace::Tracer tracer(sc);
     result.timings["bvh"] = since(t0);
+    log::debug("Embree: coherent ray batches as {} ({:.1f} % of the area in fine triangles{})", tracer.packets() ? "packets" : "streams",
+               100.0 * tracer.fine_share(), tracer.native_packets() ? ", native 16-wide packets" : "");
 
     t0 = Clock::now();
     double atlas_seconds = 0;
