@@ -75,6 +75,10 @@ delight_module(bake SOURCES src/bake/captures.cpp src/bake/bake.cpp PUBLIC delig
 delight_module(solve SOURCES src/solve/solve.cpp PUBLIC delight_light delight_bake)
 delight_module(export SOURCES src/export/obj.cpp src/export/mitsuba_xml.cpp PUBLIC delight_atlas)
 delight_module(light SOURCES src/light/emitter_sampler.cpp src/light/light_tracer.cpp src/light/photon_emitter.cpp src/light/direct.cpp src/light/gather.cpp src/light/smooth.cpp PUBLIC delight_atlas delight_trace)
+# The light samplers' scalar and vector paths are the same float operations in the same order
+# (tests compare their lanes bit for bit); without contraction the compiler cannot fuse a
+# multiply-add in one path and not the other (it did in the sanitizer build: 20-50 ULPs).
+set_source_files_properties(src/light/emitter_sampler.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 find_package(nlohmann_json REQUIRED)
 delight_module(report SOURCES src/report/report.cpp src/report/picture.cpp src/report/svg.cpp
                PUBLIC delight_image PRIVATE delight_export nlohmann_json::nlohmann_json ${OpenCV_LIBS})
