@@ -398,6 +398,19 @@ int main(int argc, char** argv) {
             return double(rays.size() / k * k);
         };
     };
+    // Each texel's rays sorted by direction, one stream a texel.
+    auto gsorted = [&](bool coherent) {
+        return [&, coherent] {
+            parallel_for(sorted_start.size() - 1, 8, [&](std::size_t a, std::size_t b) {
+                for (std::size_t c = a; c < b; ++c) {
+                    const std::size_t lo = sorted_start[c], m = sorted_start[c + 1] - lo;
+                    tracer.intersect(std::span<const trace::TRay>(sorted.data() + lo, m), std::span<trace::Hit>(hits.data() + lo, m),
+                                     false, coherent);
+                }
+            });
+            return n_rays;
+        };
+    };
     std::vector<bench::Variant> g{
         {"delight", false, g_delight, {}, {}},
         {"one by one", true, [&] {
@@ -409,24 +422,8 @@ int main(int argc, char** argv) {
         {"streams of 256", true, gstreams(256, false), {}, {}},
         {"streams of 16, coherent", true, gstreams(16, true), {}, {}},
         {"streams of 256, coherent", true, gstreams(256, true), {}, {}},
-        {"sorted by direction, coherent", true, [&] {
-             parallel_for(sorted_start.size() - 1, 8, [&](std::size_t a, std::size_t b) {
-                 for (std::size_t c = a; c < b; ++c) {
-                     const std::size_t lo = sorted_start[c], m = sorted_start[c + 1] - lo;
-                     tracer.intersect(std::span<const trace::TRay>(sorted.data() + lo, m), std::span<trace::Hit>(hits.data() + lo, m), false, true);
-                 }
-             });
-             return n_rays;
-         }, {}, {}, true},
-        {"sorted by direction, incoherent", true, [&] {
-             parallel_for(sorted_start.size() - 1, 8, [&](std::size_t a, std::size_t b) {
-                 for (std::size_t c = a; c < b; ++c) {
-                     const std::size_t lo = sorted_start[c], m = sorted_start[c + 1] - lo;
-                     tracer.intersect(std::span<const trace::TRay>(sorted.data() + lo, m), std::span<trace::Hit>(hits.data() + lo, m), false, false);
-                 }
-             });
-             return n_rays;
-         }, {}, {}, true},
+        {"sorted by direction, coherent", true, gsorted(true), {}, {}, true},
+        {"sorted by direction, incoherent", true, gsorted(false), {}, {}, true},
     };
     {
         gstreams(256, true)();

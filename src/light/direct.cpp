@@ -94,8 +94,8 @@ image::Image direct_irradiance(const scene::Scene& scene, const trace::Tracer& t
     // side of ng their direction is on, so they share one of two origins: as in Mitsuba 3, the
     // shading normal alone decides whether a direction counts, and one below the geometric
     // plane leaves through the surface; flagged coherent, so traced as Embree packets where
-    // Tracer::packets says they pay: with AVX-512 always, with AVX2 in scenes of at most
-    // Tracer::kPacketTriangles triangles; its comment has the measurements), and adds the samples
+    // Tracer::packets says they pay: with AVX-512 always, with AVX2 unless fine triangles cover
+    // much of the scene; its comment has the measurements), and adds the samples
     // into `sums`. Samples are made eight at a time (the eight replicates of one point index, or
     // the pilot's eight points) and keep their lanes: only lanes with a ray go into the stream
     // (packed; lanes that carry nothing, below the horizon or no light, weigh 0), and each

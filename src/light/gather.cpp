@@ -121,8 +121,8 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
     // order, about 16 rays a cell), which the concentric map keeps together as narrow cones of
     // directions; the texels of a group are neighbours in one row of the atlas (a few hundred
     // rays in all), so a cell's rays leave from nearly one point in nearly one direction: packets
-    // (where Tracer::packets says they pay) that Embree traces faster than the same rays in sample order (`bench_irradiance --size 96`,
-    // cbox, Xeon Skylake-SP: 8.7 against 6.1 Mrays/s for the fastest plain way at 128 rays a
+    // (where Tracer::packets says they pay) that Embree traces faster than the same rays in
+    // sample order (`bench_irradiance --size 96`, cbox, Xeon Skylake-SP: 8.7 against 6.1 Mrays/s for the fastest plain way at 128 rays a
     // texel, 7.8 against 5.8 at 32; cbox's gather stage 10.9–11.3 → 7.8–8.0 s). The results do not
     // depend on the order but for the rounding of the float sums; which texels go together
     // depends only on their row, never on the thread.

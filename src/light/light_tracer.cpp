@@ -293,8 +293,8 @@ struct PhaseClock {
 };
 
 /// Orders a wave of rays so that neighbours in the order leave nearby points in nearby
-/// directions, which lets Embree trace them as packets (where Tracer::packets says they pay): a counting sort on the top bits of a 6D
-/// Morton code of the origin (3 bits an axis, in the scene's bounds) and the unit direction (3
+/// directions, which lets Embree trace them as packets (where Tracer::packets says they pay): a
+/// counting sort on the top bits of a 6D Morton code of the origin (3 bits an axis, in the scene's bounds) and the unit direction (3
 /// bits a component). About 16 rays a cell, at most 2^12 cells. The order changes nothing but
 /// speed: each path keeps its own RNG and the deposits are integers, summed in any order to the
 /// same bytes. (cbox, 12.4M light-tracer rays in waves of 16384: Embree ran them 1.5-2x faster
