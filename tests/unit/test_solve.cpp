@@ -77,6 +77,16 @@ const BoxCase& box_case() {
 
 struct Errors {
     double mean_abs = 0, bias = 0;  // relative, luminance-weighted per channel average
+    // The same over the texels whose surface point is within `Disk::radius` of `Disk::centre`
+    // (when one was asked for).
+    double near_mean_abs = 0, near_bias = 0;
+    std::size_t near_count = 0;
+};
+
+/// A region of the surface to measure apart (recover_and_measure).
+struct Disk {
+    Vec3f centre{0.0f};
+    float radius = 0.0f;  // 0: none
 };
 
 /// A sphere resting on a floor, lit from above by a square light and seen by four cameras from
@@ -104,7 +114,7 @@ const BoxCase& sphere_on_floor_case() {
 /// Recovers the case with `options` and measures the albedo of observed texels (of shape `only`,
 /// or all) against the truth.
 Errors recover_and_measure(solve::SolveOptions options, solve::SolveReport* report = nullptr, const BoxCase& bc = box_case(),
-                           int only = -1, int texture = 32) {
+                           int only = -1, int texture = 32, Disk near = {}) {
     const scene::Scene& sc = bc.scene;
     trace::Tracer tr(sc);
     std::vector<bake::PixelOwners> owners;
@@ -126,8 +136,8 @@ Errors recover_and_measure(solve::SolveOptions options, solve::SolveReport* repo
         fprintf(stderr, "%s it %d: L err mean %.4f max %.4f, rho change %.5f, %.2f s\n", solve::solver_name(options.solver),
                 it.iteration, it.mean_rel_error, it.max_rel_error, it.rho_change, it.seconds);
 
-    double sum_abs = 0, sum_signed = 0;
-    std::size_t n = 0;
+    double sum_abs = 0, sum_signed = 0, near_abs = 0, near_signed = 0;
+    std::size_t n = 0, near_n = 0;
     for (const auto& sd : shapes) {
         if (only >= 0 && sd.shape != std::size_t(only)) continue;
         const scene::Mesh& m = sc.meshes[sd.shape];
@@ -141,15 +151,29 @@ Errors recover_and_measure(solve::SolveOptions options, solve::SolveReport* repo
             Vec2f fu{uv.x * 4 - std::floor(uv.x * 4), uv.y * 4 - std::floor(uv.y * 4)};
             if (truth.is_bitmap && (std::min(fu.x, 1 - fu.x) < 0.05f || std::min(fu.y, 1 - fu.y) < 0.05f)) continue;
             Color rho = truth.eval(uv), got = sd.albedo.rgb(int(i % std::size_t(texture)), int(i / std::size_t(texture)));
+            const bool in_disk = near.radius > 0.0f && length(sd.texels.position[i] - near.centre) < near.radius;
             for (int c = 0; c < 3; ++c) {
                 sum_abs += std::abs(got[c] - rho[c]) / rho[c];
                 sum_signed += (got[c] - rho[c]) / rho[c];
                 ++n;
+                if (in_disk) {
+                    near_abs += std::abs(got[c] - rho[c]) / rho[c];
+                    near_signed += (got[c] - rho[c]) / rho[c];
+                    ++near_n;
+                }
             }
         }
     }
     fprintf(stderr, "%s: mean abs %.4f bias %.4f over %zu\n", solve::solver_name(options.solver), sum_abs / double(n), sum_signed / double(n), n);
-    return {sum_abs / double(n), sum_signed / double(n)};
+    Errors e{sum_abs / double(n), sum_signed / double(n)};
+    if (near_n > 0) {
+        e.near_mean_abs = near_abs / double(near_n);
+        e.near_bias = near_signed / double(near_n);
+        e.near_count = near_n / 3;
+        fprintf(stderr, "  within %.3g of (%.3g, %.3g, %.3g): mean abs %.4f bias %.4f over %zu texels\n", double(near.radius),
+                double(near.centre.x), double(near.centre.y), double(near.centre.z), e.near_mean_abs, e.near_bias, e.near_count);
+    }
+    return e;
 }
 
 }  // namespace
@@ -177,9 +201,10 @@ TEST(Solve, GatherModelsTheRadianceOfWhatNoCameraSaw) {
     solve::SolveOptions o;
     o.solver = solve::Solver::Gather;
     o.model_unseen = false;
-    const Errors one = recover_and_measure(o, nullptr, c, 0, 64);
+    const Disk foot{{0.0f, 0.0f, 0.0f}, 0.5f};  // within one radius of the sphere's foot
+    const Errors one = recover_and_measure(o, nullptr, c, 0, 64, foot);
     o.model_unseen = true;
-    const Errors two = recover_and_measure(o, nullptr, c, 0, 64);
+    const Errors two = recover_and_measure(o, nullptr, c, 0, 64, foot);
     fprintf(stderr, "floor: one pass bias %+.4f mean %.4f; two passes bias %+.4f mean %.4f\n", one.bias, one.mean_abs, two.bias, two.mean_abs);
     // Measured (64² textures, 96² views): one pass bias −6.9 %, mean |error| 8.4 % (−82 % on the
     // texels at the foot, −47 % within one radius of it); two passes +2.2 %, 4.35 % (+17 % at the
@@ -189,7 +214,16 @@ TEST(Solve, GatherModelsTheRadianceOfWhatNoCameraSaw) {
     // worse at the foot (+21 %, +27 %), so there is one. With a point light instead of this
     // square one, one pass −6.6 %, two +3.5 %: the hard shadow's edge adds its own texel aliasing.
     // On Mitsuba's renders of a like scene (tests/conformance/test_unseen.py) +1.0 %.
-    EXPECT_LT(one.bias, -0.04);
+    // How wrong one pass is depends on the radiance inpainted on the sphere's underside, and so on
+    // the build (its floats give xatlas another layout of the sphere): within one radius of the
+    // foot −48.9 % here (release) and −29.0 % in the sanitizer build (RelWithDebInfo, ASan), the
+    // whole floor −6.9 % and −3.7 %; two passes +9.6 % and +5.1 % at the foot, +2.1 % and +1.6 %
+    // on the floor. So the precondition (one pass is wrong) is checked at the foot, where the
+    // effect is, and the correction both at the foot and over the floor.
+    EXPECT_GT(one.near_count, 100u);
+    EXPECT_LT(one.near_bias, -0.15);
+    EXPECT_LT(std::abs(two.near_bias), 0.5 * std::abs(one.near_bias));
+    EXPECT_LT(two.near_mean_abs, 0.7 * one.near_mean_abs);
     EXPECT_LT(std::abs(two.bias), 0.6 * std::abs(one.bias));
     EXPECT_LT(two.mean_abs, 0.7 * one.mean_abs);
 }
