@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <cstdio>
 #include <charconv>
@@ -152,6 +153,33 @@ bool has_exr_ext(const std::string& p) {
     return e == ".exr";
 }
 
+/// An output folder that did not exist before the run: removed again, with what the run wrote
+/// into it, when the run fails (no half-written result is left; nothing else was in it).
+class FreshOutput {
+public:
+    explicit FreshOutput(const std::string& out) : m_out(out) {
+        std::error_code ec;
+        m_fresh = !fs::exists(fs::symlink_status(out, ec)) && !out.empty();
+    }
+    ~FreshOutput() {
+        if (!m_fresh || m_kept) return;
+        std::error_code ec;
+        if (fs::is_directory(fs::symlink_status(m_out, ec))) fs::remove_all(m_out, ec);
+    }
+    void keep() const { m_kept = true; }
+    FreshOutput(const FreshOutput&) = delete;
+    FreshOutput& operator=(const FreshOutput&) = delete;
+
+private:
+    std::string m_out;
+    bool m_fresh = false;
+    mutable bool m_kept = false;
+};
+
+/// CLI11 check: a path given must not be the empty string.
+const CLI::Validator kNonEmptyPath(
+    [](std::string& v) { return v.empty() ? std::string("an empty path") : std::string(); }, "PATH", "non-empty path");
+
 int cmd_render(const RenderArgs& a, const Common& c) {
     if (a.spp_option && a.spp_option->count() > 0 && a.spp < 1)
         throw Error(ErrorKind::Usage, fmt::format("--spp must be at least 1, got {}", a.spp));
@@ -164,6 +192,44 @@ int cmd_render(const RenderArgs& a, const Common& c) {
     else if (single_file) which.push_back(0);
     else for (std::size_t i = 0; i < s.sensors.size(); ++i) which.push_back(i);
     for (std::size_t idx : which) render::check_film_size(s.sensors[idx]);  // before any output
+    // Every file this run writes, before any is: none may be a file the scene was read from, and
+    // no two sensors may write the same file (a sensor without an id is named by its index).
+    auto out_of = [&](std::size_t idx) {
+        const auto& se = s.sensors[idx];
+        std::string name = se.id.empty() ? std::to_string(idx) : se.id;
+        return single_file ? a.out : (fs::path(a.out) / (file_stem(name) + ".exr")).string();
+    };
+    auto variance_of = [](const std::string& out) {
+        fs::path p(out);
+        return (p.parent_path() / (p.stem().string() + "_variance.exr")).string();
+    };
+    {
+        auto canon = [](const std::string& f) {
+            std::error_code ec;
+            fs::path c = fs::weakly_canonical(fs::absolute(f), ec);
+            return ec ? fs::path(f).lexically_normal() : c;
+        };
+        std::vector<fs::path> inputs;
+        for (const std::string& f : s.files) inputs.push_back(canon(f));
+        std::map<fs::path, std::string> writers;  // output file → the sensor that writes it
+        for (std::size_t idx : which) {
+            const std::string who = s.sensors[idx].id.empty() ? "#" + std::to_string(idx) : "'" + s.sensors[idx].id + "'";
+            std::vector<std::string> outs{out_of(idx)};
+            if (a.variance) outs.push_back(variance_of(outs[0]));
+            for (const std::string& f : outs) {
+                const fs::path c = canon(f);
+                for (std::size_t k = 0; k < inputs.size(); ++k)
+                    if (c == inputs[k])
+                        throw Error(ErrorKind::Usage, fmt::format("render would write {} over {}, which the scene reads; choose another -o",
+                                                                  f, s.files[k]));
+                auto [it, fresh] = writers.emplace(c, who);
+                if (!fresh)
+                    throw Error(ErrorKind::Usage, fmt::format("sensors {} and {} would both be written to {}; give them distinct ids",
+                                                              it->second, who, f));
+            }
+        }
+    }
+    const FreshOutput fresh(single_file ? std::string() : a.out);  // removed again if the run fails
     if (!single_file) {
         std::error_code ec;
         fs::create_directories(a.out, ec);
@@ -179,17 +245,15 @@ int cmd_render(const RenderArgs& a, const Common& c) {
     for (std::size_t idx : which) {
         const auto& se = s.sensors[idx];
         std::string name = se.id.empty() ? std::to_string(idx) : se.id;
-        std::string out = single_file ? a.out : (fs::path(a.out) / (file_stem(name) + ".exr")).string();
+        const std::string out = out_of(idx);
         ProgressScope scope("render " + s.sensors[idx].id, "rows");
         render::RenderResult r = render::render_view(s, tracer, idx, ro);
         image::write(r.mean, out);
-        if (a.variance) {
-            fs::path p(out);
-            image::write(r.variance, (p.parent_path() / (p.stem().string() + "_variance.exr")).string());
-        }
+        if (a.variance) image::write(r.variance, variance_of(out));
         log::info("sensor {}: {}x{} in {:.2f} s, {:.1f} Mrays/s -> {}", name, se.width(), se.height(), r.seconds,
                   r.seconds > 0 ? double(r.rays) / r.seconds * 1e-6 : 0.0, out);
     }
+    fresh.keep();
     return 0;
 }
 
@@ -206,12 +270,18 @@ struct JobArgs {
 
 void add_job_options(CLI::App* cmd, JobArgs& a, bool solving) {
     auto& o = a.o;
-    cmd->add_option("scene", o.scene, "Mitsuba 3 scene file")->required();
+    cmd->add_option("scene", o.scene, "Mitsuba 3 scene file")->required()->check(kNonEmptyPath);
     cmd->add_option("--images", o.images, "Folder with <sensor id>.<exr|hdr|pfm|png|jpg> (or <index>.<ext>)");
     cmd->add_option("--image", a.image_overrides, "Add or override one image: ID=FILE")->type_name("ID=FILE");
-    cmd->add_option("-o,--output", o.out, "Output folder")->required();
+    cmd->add_option("-o,--output", o.out, "Output folder")->required()->check(kNonEmptyPath);
     cmd->add_option("--max-memory", o.max_memory_gb, "Refuse to start when the images need more than this many GB (default: what is available)")
-        ->check(CLI::PositiveNumber);
+        ->check(CLI::Validator(
+            [](std::string& v) {
+                double x = 0.0;
+                try { x = std::stod(v); } catch (const std::exception&) { return std::string("not a number: ") + v; }
+                return x > 0.0 && std::isfinite(x) ? std::string() : "must be a positive number of GB, got " + v;
+            },
+            "GB"));
     cmd->add_flag("--force", o.force, "Write into an existing, non-empty output folder");
     cmd->add_option("--texture-size", o.atlas.texture_size, "Fix every texture's side length (default: adaptive, METHOD step 2)");
     cmd->add_option("--texture-range", a.texture_range, "Clamp of the adaptive size, MIN:MAX (default 256:4096)");
@@ -256,6 +326,7 @@ void finish_job_options(JobArgs& a, const Common& c) {
     for (const std::string& kv : a.image_overrides) {
         auto eq = kv.find('=');
         if (eq == std::string::npos || eq == 0) throw Error(ErrorKind::Usage, fmt::format("--image expects ID=FILE, got '{}'", kv));
+        if (eq + 1 == kv.size()) throw Error(ErrorKind::Usage, fmt::format("--image {}: no file after '='", kv));
         o.image_overrides.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
     }
     if (!a.texture_range.empty()) {
@@ -264,11 +335,13 @@ void finish_job_options(JobArgs& a, const Common& c) {
             if (colon == std::string::npos) throw std::invalid_argument("no colon");
             o.atlas.min_size = std::stoi(a.texture_range.substr(0, colon));
             o.atlas.max_size = std::stoi(a.texture_range.substr(colon + 1));
+        } catch (const std::out_of_range&) {
+            throw Error(ErrorKind::Usage, fmt::format("--texture-range {}: need 8 <= MIN <= MAX <= 32768", a.texture_range));
         } catch (const std::exception&) {
             throw Error(ErrorKind::Usage, fmt::format("--texture-range expects MIN:MAX, got '{}'", a.texture_range));
         }
-        if (o.atlas.min_size < 8 || o.atlas.max_size < o.atlas.min_size)
-            throw Error(ErrorKind::Usage, fmt::format("--texture-range {}: need 8 <= MIN <= MAX", a.texture_range));
+        if (o.atlas.min_size < 8 || o.atlas.max_size < o.atlas.min_size || o.atlas.max_size > 32768)
+            throw Error(ErrorKind::Usage, fmt::format("--texture-range {}: need 8 <= MIN <= MAX <= 32768", a.texture_range));
     }
     if (a.fusion == "mean") o.bake.fusion = bake::Fusion::WeightedMean;
     else if (a.fusion == "median") o.bake.fusion = bake::Fusion::Median;
@@ -335,31 +408,6 @@ int cmd_evaluate(EvaluateArgs& a, const Common& c) {
 
 }  // namespace
 
-/// An output folder that did not exist before the run: removed again when the run fails before
-/// writing any file into it (no empty textures/, maps/, meshes/ left behind).
-class FreshOutput {
-public:
-    explicit FreshOutput(const std::string& out) : m_out(out) {
-        std::error_code ec;
-        m_fresh = !fs::exists(out, ec);
-    }
-    ~FreshOutput() {
-        if (!m_fresh || m_kept) return;
-        std::error_code ec;
-        if (!fs::is_directory(m_out, ec)) return;
-        for (auto it = fs::recursive_directory_iterator(m_out, ec); !ec && it != fs::recursive_directory_iterator(); it.increment(ec))
-            if (!it->is_directory(ec)) return;  // something was written: keep it all
-        if (!ec) fs::remove_all(m_out, ec);
-    }
-    void keep() const { m_kept = true; }
-    FreshOutput(const FreshOutput&) = delete;
-    FreshOutput& operator=(const FreshOutput&) = delete;
-
-private:
-    std::string m_out;
-    bool m_fresh = false;
-    mutable bool m_kept = false;
-};
 
 int main(int argc, char** argv) {
     CLI::App app{"delight: recover lighting-free albedo textures from HDR images of diffuse scenes"};
@@ -379,7 +427,7 @@ int main(int argc, char** argv) {
     RenderArgs ra;
     auto* rend = app.add_subcommand("render", "Render views of a diffuse scene (Mitsuba 3's path integrator)");
     rend->add_option("scene", ra.scene, "Mitsuba 3 scene file")->required();
-    rend->add_option("-o,--output", ra.out, "OUT.exr (one sensor) or a folder (one EXR per sensor)")->required();
+    rend->add_option("-o,--output", ra.out, "OUT.exr (one sensor) or a folder (one EXR per sensor)")->required()->check(kNonEmptyPath);
     rend->add_option("--sensor", ra.sensor, "Sensor id or 0-based index (default: all, or 0 for a .exr output)");
     ra.spp_option = rend->add_option("--spp", ra.spp, "Samples per pixel (default: the scene's sampler)");
     rend->add_option("--max-depth", ra.max_depth, "Longest path, Mitsuba's meaning (default: the scene's integrator)")
@@ -409,7 +457,7 @@ int main(int argc, char** argv) {
                 "  delight recover scene.xml --images views -o out --solver paper --photons 1e7 --iterations 5");
     EvaluateArgs ea;
     auto* ev = app.add_subcommand("evaluate", "Measure a recovered scene: albedo against the truth, re-renders against the inputs");
-    ev->add_option("out", ea.o.out, "Output folder of `delight recover`")->required();
+    ev->add_option("out", ea.o.out, "Output folder of `delight recover`")->required()->check(kNonEmptyPath);
     ev->add_option("--truth", ea.o.truth, "The scene with the true reflectances (same shape ids); without it no albedo part");
     ev->add_option("--images", ea.o.images, "Input image folder (default: the images OUT/report.json records)");
     ev->add_option("--spp", ea.o.spp, "Re-render samples per pixel (default 32)");
@@ -424,7 +472,7 @@ int main(int argc, char** argv) {
                "Example:\n  delight evaluate out/cbox --truth datasets/cbox/truth.xml --views");
     std::string report_out;
     auto* rpt = app.add_subcommand("report", "Write OUT/report.html again from what OUT holds (recover writes it too)");
-    rpt->add_option("out", report_out, "Output folder of delight recover")->required();
+    rpt->add_option("out", report_out, "Output folder of delight recover")->required()->check(kNonEmptyPath);
     add_common(rpt, common);
     rpt->footer("Reads OUT/report.json (required), OUT/evaluation.json, the maps, meshes and images; writes one self-contained\n"
                 "HTML file (images embedded, no scripts, no network).\nExample:\n  delight report out/recovered");
@@ -480,6 +528,12 @@ int main(int argc, char** argv) {
     } catch (const Error& e) {
         std::fprintf(stderr, "%s\n", e.what());
         return e.exit_code();
+    } catch (const fs::filesystem_error& e) {
+        // A folder or file the run could not look at (a symbolic link loop, a folder nobody may
+        // search): an I/O failure, said in one line with the path.
+        const std::string path = !e.path1().empty() ? e.path1().string() : e.path2().string();
+        std::fprintf(stderr, "%s: %s\n", path.empty() ? "delight" : path.c_str(), e.code().message().c_str());
+        return static_cast<int>(ErrorKind::IO);
     } catch (const std::bad_alloc&) {
         std::fprintf(stderr, "delight: out of memory (try a smaller --texture-size or --texture-range, or fewer --threads)\n");
         return 4;

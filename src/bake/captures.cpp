@@ -29,6 +29,11 @@ bool is_ldr_ext(const std::string& e) { return e == ".png" || e == ".jpg" || e =
 
 std::string sensor_name(const scene::Scene& s, std::size_t i) { return s.sensors[i].id.empty() ? std::to_string(i) : s.sensors[i].id; }
 
+/// The largest pixel value read as radiance: 10^30, eight orders of magnitude below float's
+/// largest (3.4·10^38), so that sums over thousands of pixels and views, and their weights, stay
+/// finite (recover on 32² views of 10^38 wrote NaN maps and black textures).
+constexpr float kMaxRadiance = 1e30f;
+
 Capture read_capture(const scene::Scene& scene, std::size_t sensor, const std::string& file) {
     Capture c;
     c.sensor = sensor;
@@ -54,7 +59,9 @@ Capture read_capture(const scene::Scene& scene, std::size_t sensor, const std::s
     for (int y = 0; y < raw.height(); ++y)
         for (int x = 0; x < raw.width(); ++x) {
             Color v = raw.rgb(x, y);
-            bool ok = all_finite(v) && v.x >= 0 && v.y >= 0 && v.z >= 0;
+            // Above kMaxRadiance a value is no radiance but damage (or a sentinel): sums of such
+            // values over pixels and views would overflow float to Inf and NaN.
+            bool ok = all_finite(v) && v.x >= 0 && v.y >= 0 && v.z >= 0 && max_component(v) <= kMaxRadiance;
             if (!ok) {
                 c.valid[std::size_t(y) * raw.width() + x] = 0;
                 ++c.masked;
@@ -63,7 +70,7 @@ Capture read_capture(const scene::Scene& scene, std::size_t sensor, const std::s
             c.image.set_rgb(x, y, v);
         }
     if (c.masked)
-        log::warn("{}: {} pixel(s) with NaN, Inf or negative values are not used", file, c.masked);
+        log::warn("{}: {} pixel(s) with NaN, Inf, negative or huge (> {:g}) values are not used", file, c.masked, kMaxRadiance);
     return c;
 }
 
@@ -184,6 +191,13 @@ std::vector<Capture> load_captures(const scene::Scene& scene, const CaptureOptio
         }
         out.push_back(read_capture(scene, i, it->second));
     }
+    // Images that hold no usable pixel at all (every one NaN, Inf, negative or huge) leave nothing
+    // to recover from: every texture would be a guess.
+    std::size_t usable = 0;
+    for (const Capture& c : out) usable += c.valid.size() - c.masked;
+    if (!out.empty() && usable == 0)
+        throw Error(ErrorKind::Input, Location{o.dir.empty() ? out.front().file : o.dir},
+                    fmt::format("none of the {} images has a usable pixel (NaN, Inf, negative or huge values only)", out.size()));
     return out;
 }
 

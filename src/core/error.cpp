@@ -11,9 +11,18 @@ std::string Location::str() const {
 
 static std::string with_location(const Location& loc, const std::string& what) {
     std::string where = loc.str();
-    std::string msg = where.empty() ? what : where + ": " + what;
-    for (char& c : msg)  // the message is one line, whatever the input contained
-        if (c == '\n' || c == '\r') c = ' ';
+    const std::string raw = where.empty() ? what : where + ": " + what;
+    // The message is one line of text, whatever the input contained: line breaks become spaces,
+    // other control bytes (a NUL would end the printed message there) \xNN.
+    std::string msg;
+    msg.reserve(raw.size());
+    for (char c : raw) {
+        const unsigned char u = static_cast<unsigned char>(c);
+        if (c == '\n' || c == '\r') msg += ' ';
+        else if (u < 0x20 && c != '\t') msg += fmt::format("\\x{:02X}", unsigned(u));
+        else if (u == 0x7f) msg += "\\x7F";
+        else msg += c;
+    }
     return msg;
 }
 

@@ -496,7 +496,7 @@ EvaluationResult evaluate_unchecked(const EvaluateOptions& o) {
         for (const RegionResult& r : res.regions) j["regions"].push_back(region_json(r));
     }
     j["seconds"] = res.seconds;
-    res.json = j.dump(2) + "\n";
+    res.json = j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
     exporter::write_atomically((out / "evaluation.json").string(), res.json);
     return res;
 }

@@ -60,7 +60,7 @@ std::string png_structure_error(const std::string& path) {
 
 Image read(const std::string& path, ImageInfo* info) {
     std::error_code ec;
-    if (!fs::exists(path, ec)) throw Error(ErrorKind::IO, Location{path}, "file not found");
+    if (!fs::exists(path, ec)) throw Error(ErrorKind::Input, Location{path}, "file not found");  // as a missing scene, mesh or bitmap
     // Opening a named pipe blocks until someone writes to it (TERM cannot end that): read files only.
     if (!fs::is_regular_file(path, ec)) throw Error(ErrorKind::IO, Location{path}, "not a file (a folder, a pipe or a device)");
     // A PNG cut short makes libpng print its own line on stderr before OIIO reports it: walk the

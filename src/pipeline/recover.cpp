@@ -138,13 +138,15 @@ std::vector<solve::ShapeData> bake_shapes(const Inputs& in, const trace::Tracer&
 
 }  // namespace
 
-/// Refuses an output folder where an input would be overwritten: the scene, a mesh, a bitmap or an
-/// image lying in OUT or in the folders recover writes into (--force or not).
+/// Refuses an output folder where an input would be overwritten: any file the scene was read from
+/// (its XML files and includes, meshes, bitmaps of BSDFs and emitters) or an image lying in OUT or
+/// in the folders recover writes into (--force or not).
 void check_inputs_outside(const std::string& out, const Inputs& in) {
     std::error_code ec;
     const fs::path o = fs::weakly_canonical(fs::absolute(out), ec);
     if (ec) return;
     std::vector<std::string> files = {in.scene.path};
+    files.insert(files.end(), in.scene.files.begin(), in.scene.files.end());
     for (const auto& m : in.scene.meshes)
         if (!m.filename.empty()) files.push_back(m.filename);
     for (const auto& b : in.scene.bsdfs)
@@ -179,6 +181,27 @@ void warn_stale(const fs::path& out, const std::set<std::string>& written) {
               names, stale.size() > 3 ? ", …" : "");
 }
 
+/// The albedo is the observed radiance over the known irradiance: a scene with no light (no
+/// emitter, or each one dark) or with no shape to recover has none to give.
+void require_light_and_shapes(const scene::Scene& sc) {
+    bool lit = false;
+    for (const scene::Emitter& e : sc.emitters) {
+        const bool radiant = e.type == scene::Emitter::Type::Area || e.type == scene::Emitter::Type::Constant;
+        const Color c = radiant ? e.radiance : e.intensity;
+        const bool has_area = e.type != scene::Emitter::Type::Area ||
+                              (e.shape >= 0 && std::size_t(e.shape) < sc.meshes.size() && !sc.meshes[std::size_t(e.shape)].triangles.empty());
+        if (max_component(c) > 0.0f && std::isfinite(max_component(c)) && has_area) lit = true;
+    }
+    if (!lit)
+        throw Error(ErrorKind::Input, Location{sc.path},
+                    sc.emitters.empty() ? "the scene has no emitter: recover needs the light sources that lit the images"
+                                        : "every emitter of the scene is dark (zero radiance or intensity): recover needs the light "
+                                          "sources that lit the images");
+    bool any = false;
+    for (const scene::Mesh& m : sc.meshes) any |= m.emitter < 0 && !m.triangles.empty();
+    if (!any) throw Error(ErrorKind::Input, Location{sc.path}, "the scene has no shape to recover (every shape emits, or there is none)");
+}
+
 void prepare_output(const std::string& out, bool force, const Inputs& in) {
     if (fs::exists(out) && !fs::is_directory(out)) throw Error(ErrorKind::IO, Location{out}, "output exists and is not a folder");
     check_inputs_outside(out, in);
@@ -203,6 +226,7 @@ RecoverResult recover(const RecoverOptions& o) {
     auto t0 = Clock::now();
     Inputs in = load_inputs(o);
     const scene::Scene& sc = in.scene;
+    require_light_and_shapes(sc);
     prepare_output(o.out, o.force, in);
     result.timings["load"] = since(t0);
 
@@ -301,7 +325,7 @@ RecoverResult recover(const RecoverOptions& o) {
     rep["rays"] = result.report.rays + result.report.direct_rays;
     rep["direct_rays"] = result.report.direct_rays;
     rep["timings"] = result.timings;
-    exporter::write_atomically((out / "report.json").string(), rep.dump(2) + "\n");
+    exporter::write_atomically((out / "report.json").string(), rep.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
 
     // Last, so that whatever goes wrong here leaves every other output complete.
     try {

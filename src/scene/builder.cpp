@@ -30,6 +30,7 @@ public:
     }
 
     Scene build() {
+        m_scene.files = m_doc.files;
         Props scene(m_doc.root, m_doc, "the scene");
         std::vector<const Record*> top_area;
         for (const Record& c : m_doc.root.children) {
@@ -67,10 +68,27 @@ public:
         scene.check();
         for (const Record* a : top_area)
             if (!m_used_area.count(a)) input_error(a->loc, "an area emitter must be attached to a shape");
+        // A shape without an id is named type_index; where that is another shape's id (ids in the
+        // file are unique already), it takes the first free type_index_k: one file per shape.
+        std::set<std::string> taken;
+        for (const Mesh& m : m_scene.meshes)
+            if (m.has_id) taken.insert(m.id);
+        for (Mesh& m : m_scene.meshes) {
+            if (m.has_id) continue;
+            const std::string base = m.id;
+            for (int k = 2; taken.count(m.id); ++k) m.id = base + "_" + std::to_string(k);
+            taken.insert(m.id);
+        }
         return std::move(m_scene);
     }
 
 private:
+    /// A file the scene refers to (xml::resolve_file), recorded in Scene::files.
+    std::string resolve(const std::string& filename, const Location& loc) {
+        std::string path = xml::resolve_file(m_doc, filename, loc);
+        if (std::find(m_scene.files.begin(), m_scene.files.end(), path) == m_scene.files.end()) m_scene.files.push_back(path);
+        return path;
+    }
     // --- textures and BSDFs ------------------------------------------------------------------
     /// A texture referenced from several places is read once.
     Texture build_texture(const Record& r) {
@@ -89,7 +107,7 @@ private:
         t.loc = r.loc;
         auto filename = p.opt_string("filename");
         if (!filename) input_error(r.loc, "bitmap texture needs a 'filename'");
-        t.filename = xml::resolve_file(m_doc, *filename, p.find("filename")->site->loc);
+        t.filename = resolve(*filename, p.find("filename")->site->loc);
         std::string filter = p.get_choice("filter_type", "bilinear", {"bilinear", "nearest"});
         t.filter = filter == "nearest" ? FilterType::Nearest : FilterType::Bilinear;
         std::string wrap = p.get_choice("wrap_mode", "repeat", {"repeat", "mirror", "clamp"});
@@ -223,7 +241,7 @@ private:
         if (r.type == "obj" || r.type == "ply") {
             auto filename = p.opt_string("filename");
             if (!filename) input_error(r.loc, "{} needs a 'filename'", what);
-            std::string path = xml::resolve_file(m_doc, *filename, p.find("filename")->site->loc);
+            std::string path = resolve(*filename, p.find("filename")->site->loc);
             face_normals = p.get_bool("face_normals", false);
             bool flip_tc = p.get_bool("flip_tex_coords", r.type == "obj");
             mesh = r.type == "obj" ? shapes::load_obj(path, flip_tc, face_normals, r.loc)
@@ -233,7 +251,7 @@ private:
         } else if (r.type == "serialized") {
             auto filename = p.opt_string("filename");
             if (!filename) input_error(r.loc, "{} needs a 'filename'", what);
-            std::string path = xml::resolve_file(m_doc, *filename, p.find("filename")->site->loc);
+            std::string path = resolve(*filename, p.find("filename")->site->loc);
             face_normals = p.get_bool("face_normals", false);
             const int index = p.get_int_range("shape_index", 0, 0, 2147483647);
             mesh = shapes::load_serialized(path, index, face_normals, r.loc);

@@ -238,7 +238,10 @@ Mesh load_obj(const std::string& path, bool flip_tex_coords, bool face_normals, 
     config.triangulate = false;  // fan-triangulated below, as Mitsuba does
     config.vertex_color = false;
     config.mtl_search_path = "";
-    const std::string text = read_mesh_file(path, loc);
+    std::string text = read_mesh_file(path, loc);
+    // A UTF-8 byte order mark (some Windows editors write one): tinyobjloader would read "\xEF\xBB\xBFv"
+    // as an unknown keyword and drop the first line's vertex, shifting every index after it.
+    if (text.size() >= 3 && text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);
     check_obj_text(text, path, loc);
     tinyobj::ObjReader reader;
     if (!reader.ParseFromString(text, "", config)) {

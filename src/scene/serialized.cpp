@@ -109,7 +109,7 @@ Mesh load_serialized(const std::string& path, int shape_index, bool face_normals
         const unsigned char* nx = at + entry;
         end = version == 4 ? little<uint64_t>(nx) : little<uint32_t>(nx);
     }
-    if (offset + 4 > end || end > table) bad(fmt::format("mesh {} lies outside the file (offset {})", shape_index, offset));
+    if (offset > end || end - offset < 4 || end > table) bad(fmt::format("mesh {} lies outside the file (offset {})", shape_index, offset));
     if (little<uint16_t>(bytes + offset) != kFormat || little<uint16_t>(bytes + offset + 2) != version)
         bad(fmt::format("mesh {} has no 0x041C header at offset {}", shape_index, offset));
 

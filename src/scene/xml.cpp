@@ -1,6 +1,7 @@
 #include "xml.h"
 
 #include <algorithm>
+#include <cstring>
 #include <cctype>
 #include <filesystem>
 #include <fstream>
@@ -69,6 +70,29 @@ private:
     std::vector<std::size_t> m_starts;
 };
 
+/// Offset of the first byte of `text` that is not part of well-formed UTF-8 (overlong forms,
+/// surrogates and code points above U+10FFFF included), or npos.
+std::size_t invalid_utf8(const std::string& text) {
+    const auto* t = reinterpret_cast<const unsigned char*>(text.data());
+    const std::size_t n = text.size();
+    for (std::size_t i = 0; i < n;) {
+        const unsigned c = t[i];
+        if (c < 0x80) { ++i; continue; }
+        std::size_t len;
+        unsigned lo = 0x80, hi = 0xBF;  // the range of the second byte
+        if (c >= 0xC2 && c <= 0xDF) len = 2;
+        else if (c >= 0xE0 && c <= 0xEF) { len = 3; if (c == 0xE0) lo = 0xA0; if (c == 0xED) hi = 0x9F; }
+        else if (c >= 0xF0 && c <= 0xF4) { len = 4; if (c == 0xF0) lo = 0x90; if (c == 0xF4) hi = 0x8F; }
+        else return i;
+        if (i + len > n) return i;
+        if (t[i + 1] < lo || t[i + 1] > hi) return i;
+        for (std::size_t k = 2; k < len; ++k)
+            if (t[i + k] < 0x80 || t[i + k] > 0xBF) return i;
+        i += len;
+    }
+    return std::string::npos;
+}
+
 bool is_ident_start(char c) { return std::isalpha(static_cast<unsigned char>(c)) || c == '_'; }
 bool is_ident_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }
 
@@ -107,12 +131,21 @@ private:
             input_error(from, "'{}' includes itself (directly or through other files)", path);
         if (m_stack.size() > 64) input_error(from, "includes nested too deeply");
 
+        m_doc->files.push_back(path);
         std::ifstream in(path, std::ios::binary);
         std::stringstream ss;
         ss << in.rdbuf();
         if (!in && !in.eof()) input_error(top ? Location{path} : from, "cannot read '{}'", path);
         std::string text = ss.str();
         LineIndex lines(text);
+        // XML is Unicode text: a byte that is not part of valid UTF-8 (a file saved in Latin-1, or
+        // damaged) would pass pugixml and end up in ids and file names.
+        if (const std::size_t bad = invalid_utf8(text); bad != std::string::npos) {
+            auto [l, c] = lines.line_col(std::ptrdiff_t(bad));
+            throw Error(ErrorKind::Input, Location{path, l, c},
+                        fmt::format("malformed XML: byte 0x{:02X} is not valid UTF-8 (save the file as UTF-8)",
+                                    unsigned(static_cast<unsigned char>(text[bad]))));
+        }
 
         pugi::xml_document xdoc;
         pugi::xml_parse_result res = xdoc.load_buffer(text.data(), text.size(), pugi::parse_default, pugi::encoding_utf8);
@@ -209,6 +242,8 @@ private:
         for (pugi::xml_attribute a : n.attributes()) {
             std::string key = a.name();
             if (!allowed->second.count(key)) input_error(r.loc, "unexpected attribute '{}' in <{}>", key, r.tag);
+            for (pugi::xml_attribute b = a.next_attribute(); b; b = b.next_attribute())
+                if (key == b.name()) input_error(r.loc, "attribute '{}' given twice in <{}>", key, r.tag);
             std::string value = substitute(a.value(), r.loc);
             if (key == "type") r.type = value;
             if (key == "name") r.name = value;
@@ -276,8 +311,12 @@ private:
 
     void check_attributes(const pugi::xml_node& n, const Location& loc) {
         const auto& allowed = allowed_attributes().at(n.name());
-        for (pugi::xml_attribute a : n.attributes())
+        for (pugi::xml_attribute a : n.attributes()) {
             if (!allowed.count(a.name())) input_error(loc, "unexpected attribute '{}' in <{}>", a.name(), n.name());
+            // XML forbids an attribute twice in one element; pugixml keeps both and reads the first.
+            for (pugi::xml_attribute b = a.next_attribute(); b; b = b.next_attribute())
+                if (std::strcmp(a.name(), b.name()) == 0) input_error(loc, "attribute '{}' given twice in <{}>", a.name(), n.name());
+        }
     }
 
     /// Handles the directives (default, include, path) in document order; other elements are converted.

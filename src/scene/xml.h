@@ -30,6 +30,7 @@ struct Document {
     std::string scene_dir;                    ///< directory of the top-level file
     std::vector<std::string> search_paths;    ///< `<path value>` folders, resolved
     std::map<std::string, const Record*> ids; ///< every element that declared an `id`
+    std::vector<std::string> files;           ///< every XML file read: the top-level one, then its includes
 };
 
 /// Parses `path` (and its includes). `defines` override `<default>` values. Throws Error(Input).

@@ -54,3 +54,6 @@ if __name__ == "__main__":
     huge = struct.pack("<HH", 0x041C, 4) + zlib.compress(struct.pack("<I", SINGLE) + b"big\0" + struct.pack("<QQ", 10**11, 10**11))
     Path(b / "huge_count.serialized").write_bytes(huge + struct.pack("<QI", 0, 1))
     write(b / "nan_vertex.serialized", 3, [dict(tetra, pos=[(0, 0, 0), (1, float("nan"), 0), (0, 1, 0), (0, 0, 1)])])
+    # A valid mesh whose table entry says it starts at 2^64 - 3: offset + 4 wrapped past the
+    # end check, and the header was read 3 bytes before the file's buffer.
+    Path(b / "offset_wrap.serialized").write_bytes(mesh_bytes(4, **quad) + struct.pack("<QI", 2**64 - 3, 1))

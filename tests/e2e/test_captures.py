@@ -150,7 +150,7 @@ class Captures(unittest.TestCase):
         d = self.folder({"cam_a.exr": img, "cam_b.exr": self.image})
         proc, _ = self.bake(d)
         self.assertEqual(proc.returncode, 0, proc.stderr)
-        self.assertIn("3 pixel(s) with NaN, Inf or negative values", proc.stderr)
+        self.assertIn("3 pixel(s) with NaN, Inf, negative or huge (> 1e+30) values", proc.stderr)
 
     def test_override_names_an_unknown_sensor(self):
         proc, _ = self.bake(self.views, "--image", "nope=" + str(self.views / "cam_a.exr"))

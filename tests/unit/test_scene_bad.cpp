@@ -1,5 +1,6 @@
 // One test per bad input in tests/data/bad: the error is Input, one line, "file:line:col: what".
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 
 #include <gtest/gtest.h>
@@ -94,6 +95,13 @@ BAD_CASE(degenerate_lookat, 4, 13, "parallel to the viewing direction")
 BAD_CASE(crop_outside, 7, 13, "out of range")
 BAD_CASE(not_scene_root, 1, 1, "root element must be a single <scene>")
 
+// A bad-input sweep (2026-12-21) found these accepted: a Latin-1 byte (it reached ids, file
+// names and report.json, whose writer then threw), an attribute given twice (the first won), and
+// a serialized table offset near 2^64 (offset + 4 wrapped; the header was read before the buffer).
+BAD_CASE(invalid_utf8, 3, 33, "byte 0xE9 is not valid UTF-8")
+BAD_CASE(duplicate_attribute, 3, 9, "attribute 'value' given twice in <float>")
+BAD_CASE(ser_offset_wrap, 3, 5, "mesh 0 lies outside the file (offset 18446744073709551613)")
+
 // An error inside an included file names that file, not the includer.
 TEST(SceneBad, include_error) {
     expect_error("include_error.xml", "fragments/bad_fragment.xml", 4, 9, "sphere radius must be positive");
@@ -161,4 +169,82 @@ TEST(SceneBad, RunawayNestingIsAnErrorNotAStackOverflow) {
         EXPECT_EQ(what.find('\n'), std::string::npos);
     }
     std::remove(path.c_str());
+}
+
+namespace {
+std::string write_temp(const std::string& name, const std::string& bytes) {
+    const std::string path = ::testing::TempDir() + name;
+    std::ofstream(path, std::ios::binary) << bytes;
+    return path;
+}
+}  // namespace
+
+TEST(SceneBad, ObjWithAByteOrderMarkKeepsItsFirstVertex) {
+    // tinyobjloader read "\xEF\xBB\xBFv 0 0 0" as an unknown keyword: the first vertex was dropped
+    // and every index after it shifted (this triangle came out twice as large).
+    const std::string obj = write_temp("delight_bom.obj", "\xEF\xBB\xBFv 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 2 0\nf 1 2 3\n");
+    const std::string xml = write_temp("delight_bom.xml", "<scene version=\"3.0.0\"><shape type=\"obj\" id=\"t\"><string name=\"filename\" "
+                                                          "value=\"delight_bom.obj\"/></shape></scene>\n");
+    const Scene s = load_scene(xml);
+    ASSERT_EQ(s.meshes.size(), 1u);
+    EXPECT_NEAR(s.meshes[0].area(), 0.5, 1e-6);
+    std::remove(obj.c_str());
+    std::remove(xml.c_str());
+}
+
+TEST(SceneBad, ControlBytesInAMessageAreWrittenOut) {
+    // A NUL in an OBJ number ended the printed message there ("line 2: '0" and nothing after).
+    const std::string obj = write_temp("delight_nul.obj", std::string("v 0 0 0\nv 1 0 0") + '\0' + "\nv 0 1 0\nf 1 2 3\n");
+    const std::string xml = write_temp("delight_nul.xml", "<scene version=\"3.0.0\"><shape type=\"obj\"><string name=\"filename\" "
+                                                          "value=\"delight_nul.obj\"/></shape></scene>\n");
+    try {
+        (void)load_scene(xml);
+        FAIL() << "loaded without an error";
+    } catch (const Error& e) {
+        const std::string what = e.what();
+        EXPECT_EQ(std::strlen(e.what()), what.size()) << "a NUL is left in the message";
+        EXPECT_NE(what.find("'0\\x00' is not a finite number"), std::string::npos) << what;
+    }
+    std::remove(obj.c_str());
+    std::remove(xml.c_str());
+}
+
+TEST(SceneBad, EveryFileTheSceneReadsIsListed) {
+    // What writes output refuses to write over these (recover, render): the included file and a
+    // spot light's texture were missing from the old list and were overwritten.
+    const std::string tex = ::testing::TempDir() + "delight_files_tex.pfm";
+    {
+        std::ofstream f(tex, std::ios::binary);
+        f << "PF\n1 1\n-1.0\n";
+        const float px[3] = {1.0f, 1.0f, 1.0f};
+        f.write(reinterpret_cast<const char*>(px), sizeof px);
+    }
+    const std::string part = write_temp("delight_files_part.xml",
+                                        "<scene version=\"3.0.0\"><emitter type=\"spot\"><texture type=\"bitmap\" name=\"texture\">"
+                                        "<string name=\"filename\" value=\"delight_files_tex.pfm\"/></texture></emitter></scene>\n");
+    const std::string top = write_temp("delight_files_top.xml", "<scene version=\"3.0.0\"><include filename=\"delight_files_part.xml\"/>"
+                                                                "<shape type=\"sphere\"/></scene>\n");
+    const Scene s = load_scene(top);
+    auto listed = [&](const std::string& f) {
+        for (const std::string& g : s.files)
+            if (g == f || (g.size() >= f.size() && g.compare(g.size() - f.size(), f.size(), f) == 0)) return true;
+        return false;
+    };
+    EXPECT_TRUE(listed("delight_files_top.xml"));
+    EXPECT_TRUE(listed("delight_files_part.xml"));
+    EXPECT_TRUE(listed("delight_files_tex.pfm"));
+    for (const std::string& f : {tex, part, top}) std::remove(f.c_str());
+}
+
+TEST(SceneBad, AShapeWithoutIdNeverTakesAnotherShapesId) {
+    // An unnamed rectangle is named rectangle_0; a second rectangle with id="rectangle_0" made two
+    // shapes write the same mesh and texture files (one lost) and an output scene with that id twice.
+    const std::string xml = write_temp("delight_auto_id.xml", "<scene version=\"3.0.0\"><shape type=\"rectangle\"/>"
+                                                              "<shape type=\"rectangle\" id=\"rectangle_0\"/><shape type=\"rectangle\"/></scene>\n");
+    const Scene s = load_scene(xml);
+    ASSERT_EQ(s.meshes.size(), 3u);
+    EXPECT_EQ(s.meshes[0].id, "rectangle_0_2");
+    EXPECT_EQ(s.meshes[1].id, "rectangle_0");
+    EXPECT_EQ(s.meshes[2].id, "rectangle_2");
+    std::remove(xml.c_str());
 }

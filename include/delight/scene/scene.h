@@ -103,6 +103,9 @@ struct IntegratorSettings {
 /// A loaded scene.
 struct Scene {
     std::string path;                     ///< the scene file
+    /// Every file the scene was read from: its XML files (the scene and its includes), meshes and
+    /// bitmaps (of BSDFs and emitters). What writes output refuses to write over any of them.
+    std::vector<std::string> files;
     std::vector<Mesh> meshes;
     std::vector<Bsdf> bsdfs;
     std::vector<Emitter> emitters;

@@ -1,0 +1,216 @@
+"""Inputs are never written over, a failed run leaves no half-written output, and what a sweep of
+bad inputs (2026-12-21) found accepted or crashing is refused in one line with the right exit code.
+Small generated scenes (a floor, a box and a ceiling light, two 24x24 views rendered by delight)."""
+import hashlib
+import os
+import shutil
+import struct
+import subprocess
+import sys
+import tempfile
+import unittest
+from pathlib import Path
+
+FAST = ["--texture-size", "32", "--gather-samples", "16", "--direct-samples", "16", "-q"]
+
+SENSOR = """  <sensor type="perspective"{id}>
+    <float name="fov" value="60"/>
+    <transform name="to_world"><lookat origin="{o}" target="0, 0, 0" up="0, 1, 0"/></transform>
+    <sampler type="independent"><integer name="sample_count" value="1"/></sampler>
+    <film type="hdrfilm"><integer name="width" value="24"/><integer name="height" value="24"/><rfilter type="box"/></film>
+  </sensor>
+"""
+SHAPES = """  <bsdf type="diffuse" id="grey">{reflectance}</bsdf>
+  <shape type="rectangle" id="floor">
+    <transform name="to_world"><rotate x="1" angle="-90"/><scale value="2"/></transform><ref id="grey"/>
+  </shape>
+  <shape type="cube" id="box">
+    <transform name="to_world"><scale value="0.4"/><translate y="0.4"/></transform><ref id="grey"/>
+  </shape>
+"""
+LIGHT = """  <shape type="rectangle" id="light">
+    <transform name="to_world"><rotate x="1" angle="90"/><scale value="0.5"/><translate y="2"/></transform>
+    <emitter type="area"><rgb name="radiance" value="{radiance}"/></emitter>
+  </shape>
+"""
+
+
+def scene_xml(sensors=('id="cam_a"', 'id="cam_b"'), reflectance='<rgb name="reflectance" value="0.5"/>', radiance="8",
+              extra="", light=True):
+    origins = ["0, 3, 3", "3, 2.5, -1", "-3, 2.5, -1"]
+    body = "".join(SENSOR.format(id=(" " + s) if s else "", o=origins[i % 3]) for i, s in enumerate(sensors))
+    body += SHAPES.format(reflectance=reflectance) + (LIGHT.format(radiance=radiance) if light else "") + extra
+    return '<scene version="3.0.0">\n' + body + "</scene>\n"
+
+
+def digest(path):
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+class InputsKept(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.bin = os.environ["DELIGHT_BIN"]
+        cls.tmp = Path(tempfile.mkdtemp(prefix="delight-inputs-kept-", dir=os.environ.get("DELIGHT_WORK") or None))
+        # Views of the plain scene, shared by the cases that only need images.
+        cls.base = cls.tmp / "base"
+        cls.base.mkdir()
+        (cls.base / "scene.xml").write_text(scene_xml())
+        proc = cls.run_delight("render", str(cls.base / "scene.xml"), "-o", str(cls.base / "views"), "--spp", "1", "-q")
+        assert proc.returncode == 0, proc.stderr
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.tmp, ignore_errors=True)
+
+    @classmethod
+    def run_delight(cls, *args):
+        return subprocess.run([cls.bin, *args], capture_output=True, text=True, timeout=300)
+
+    def case(self, name):
+        d = self.tmp / name
+        d.mkdir()
+        return d
+
+    def assert_one_line(self, proc, code, *substrings):
+        self.assertEqual(proc.returncode, code, proc.stderr)
+        lines = proc.stderr.strip().splitlines()
+        self.assertEqual(len(lines), 1, f"expected one line on stderr, got {lines!r}")
+        for s in substrings:
+            self.assertIn(s, lines[0])
+        self.assertNotIn("internal error", lines[0])
+
+    def test_recover_refuses_to_write_over_an_included_file(self):
+        # The shapes lived in OUT/part.xml, included by top.xml: recover -o OUT --force replaced
+        # that input with its own scene.xml (the check listed scene, meshes, BSDF bitmaps, images).
+        d = self.case("include")
+        (d / "out").mkdir()
+        (d / "out" / "scene.xml").write_text('<scene version="3.0.0">\n' + SHAPES.format(
+            reflectance='<rgb name="reflectance" value="0.5"/>') + LIGHT.format(radiance="8") + "</scene>\n")
+        top = scene_xml(extra="").replace(SHAPES.format(reflectance='<rgb name="reflectance" value="0.5"/>'), "")
+        top = top.replace(LIGHT.format(radiance="8"), '  <include filename="out/scene.xml"/>\n')
+        (d / "top.xml").write_text(top)
+        before = digest(d / "out" / "scene.xml")
+        proc = self.run_delight("recover", str(d / "top.xml"), "--images", str(self.base / "views"), "-o", str(d / "out"),
+                                "--force", *FAST)
+        self.assert_one_line(proc, 1, "out/scene.xml", "choose another -o")
+        self.assertEqual(digest(d / "out" / "scene.xml"), before)
+
+    def test_recover_refuses_to_write_over_a_spot_lights_texture(self):
+        d = self.case("spot")
+        (d / "out" / "textures").mkdir(parents=True)
+        shutil.copy(self.base / "views" / "cam_a.exr", d / "out" / "textures" / "floor.exr")
+        spot = ('  <emitter type="spot"><point name="position" value="0, 1.9, 0"/><rgb name="intensity" value="1"/>'
+                '<texture type="bitmap" name="texture"><string name="filename" value="out/textures/floor.exr"/></texture></emitter>\n')
+        (d / "scene.xml").write_text(scene_xml(extra=spot))
+        before = digest(d / "out" / "textures" / "floor.exr")
+        proc = self.run_delight("recover", str(d / "scene.xml"), "--images", str(self.base / "views"), "-o", str(d / "out"),
+                                "--force", *FAST)
+        self.assert_one_line(proc, 1, "floor.exr", "choose another -o")
+        self.assertEqual(digest(d / "out" / "textures" / "floor.exr"), before)
+
+    def test_render_refuses_to_write_over_a_texture_of_the_scene(self):
+        d = self.case("render-texture")
+        shutil.copy(self.base / "views" / "cam_a.exr", d / "tex.exr")
+        (d / "scene.xml").write_text(scene_xml(
+            reflectance='<texture type="bitmap" name="reflectance"><string name="filename" value="tex.exr"/></texture>'))
+        before = digest(d / "tex.exr")
+        proc = self.run_delight("render", str(d / "scene.xml"), "-o", str(d / "tex.exr"), "--spp", "1")
+        self.assert_one_line(proc, 1, "tex.exr", "which the scene reads")
+        self.assertEqual(digest(d / "tex.exr"), before)
+        # The same through a folder: sensor 'tex' would be written to DIR/tex.exr.
+        (d / "scene2.xml").write_text(scene_xml(sensors=('id="tex"',),
+            reflectance='<texture type="bitmap" name="reflectance"><string name="filename" value="tex.exr"/></texture>'))
+        proc = self.run_delight("render", str(d / "scene2.xml"), "-o", str(d), "--spp", "1")
+        self.assert_one_line(proc, 1, "which the scene reads")
+        self.assertEqual(digest(d / "tex.exr"), before)
+
+    def test_render_refuses_two_sensors_writing_one_file(self):
+        # A sensor without an id is named by its index: sensor 0 and a sensor with id="0" both
+        # wrote 0.exr; a sensor 'cam_a_variance' and cam_a's --variance file likewise.
+        d = self.case("collide")
+        for name, sensors, extra in (("index", ("", 'id="0"'), []),
+                                     ("variance", ('id="cam_a"', 'id="cam_a_variance"'), ["--variance"])):
+            with self.subTest(name=name):
+                (d / f"{name}.xml").write_text(scene_xml(sensors=sensors))
+                out = d / f"{name}-views"
+                proc = self.run_delight("render", str(d / f"{name}.xml"), "-o", str(out), "--spp", "1", *extra)
+                self.assert_one_line(proc, 1, "would both be written to")
+                self.assertFalse(out.exists(), f"{out} was created")
+
+    def test_recover_needs_a_light(self):
+        d = self.case("dark")
+        for name, xml, what in (("none", scene_xml(light=False), "has no emitter"),
+                                ("zero", scene_xml(radiance="0"), "dark (zero radiance or intensity)")):
+            with self.subTest(name=name):
+                (d / f"{name}.xml").write_text(xml)
+                out = d / f"{name}-out"
+                proc = self.run_delight("recover", str(d / f"{name}.xml"), "--images", str(self.base / "views"), "-o", str(out), *FAST)
+                self.assert_one_line(proc, 2, f"{name}.xml", what)
+                self.assertFalse(out.exists(), f"{out} was created")
+
+    def test_paths_that_cannot_be_output(self):
+        d = self.case("paths")
+        os.symlink("loop", d / "loop")  # a link to itself
+        scene, views = str(self.base / "scene.xml"), str(self.base / "views")
+        for name, args, code, what in (
+                ("empty", ["recover", scene, "--images", views, "-o", "", *FAST], 1, "--output"),
+                ("empty render", ["render", scene, "-o", "", "--spp", "1"], 1, "--output"),
+                ("link loop", ["recover", scene, "--images", views, "-o", str(d / "loop"), *FAST], 3, str(d / "loop")),
+                ("link loop images", ["recover", scene, "--images", str(d / "loop"), "-o", str(d / "out"), *FAST], 3,
+                 str(d / "loop"))):
+            with self.subTest(name=name):
+                proc = self.run_delight(*args)
+                self.assert_one_line(proc, code, what)
+        self.assertFalse((d / "out").exists())
+
+    def test_huge_pixel_values_are_not_radiance(self):
+        # 32² views of 1e38 (finite) made NaN maps and black textures, exit 0: such pixels are now
+        # left out like NaN ones; views with no usable pixel at all are refused.
+        d = self.case("huge")
+        shutil.copytree(self.base / "views", d / "views")
+        def pfm(path, value):
+            with open(path, "wb") as f:
+                f.write(b"PF\n24 24\n-1.0\n" + struct.pack("<f", value) * (3 * 24 * 24))
+        (d / "views" / "cam_b.exr").unlink()
+        pfm(d / "views" / "cam_b.pfm", 1e38)
+        proc = self.run_delight("recover", str(self.base / "scene.xml"), "--images", str(d / "views"), "-o", str(d / "out"),
+                                *FAST[:-1])
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertIn("576 pixel(s) with NaN, Inf, negative or huge (> 1e+30) values are not used", proc.stderr)
+        (d / "views" / "cam_a.exr").unlink()
+        pfm(d / "views" / "cam_a.pfm", 1e38)
+        proc = self.run_delight("recover", str(self.base / "scene.xml"), "--images", str(d / "views"), "-o", str(d / "out2"),
+                                *FAST)
+        self.assertEqual(proc.returncode, 2, proc.stderr)  # after each image's warning, the error's one line
+        self.assertIn("none of the 2 images has a usable pixel", proc.stderr.strip().splitlines()[-1])
+        self.assertFalse((d / "out2").exists())
+
+    def test_a_failed_run_leaves_no_half_written_output(self):
+        # A fresh output folder is removed again when the run fails after writing began: on a full
+        # disk recover left 21 of its files, render its first views. Here every file may hold at
+        # most 3000 bytes (RLIMIT_FSIZE, SIGXFSZ ignored: a larger write fails with EFBIG), so
+        # the small meshes are written and the first texture fails.
+        import resource
+        import signal
+
+        def small_files():
+            signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+            resource.setrlimit(resource.RLIMIT_FSIZE, (3000, 3000))
+
+        d = self.case("half")
+        for name, args in (("recover", ["recover", str(self.base / "scene.xml"), "--images", str(self.base / "views"), *FAST]),
+                           ("render", ["render", str(self.base / "scene.xml"), "--spp", "1"])):
+            with self.subTest(name=name):
+                out = d / name
+                proc = subprocess.run([self.bin, *args, "-o", str(out)], capture_output=True, text=True, timeout=300,
+                                      preexec_fn=small_files)
+                self.assert_one_line(proc, 3, "cannot write")
+                self.assertFalse(out.exists(), f"{out} was left: {sorted(p.name for p in out.rglob('*'))}")
+
+if __name__ == "__main__":
+    if not os.environ.get("DELIGHT_BIN") or not os.path.exists(os.environ["DELIGHT_BIN"]):
+        print("DELIGHT_BIN not set or missing: skipped")
+        sys.exit(77)
+    result = unittest.main(exit=False).result
+    sys.exit(0 if result.wasSuccessful() else 1)
