@@ -7,6 +7,7 @@
 #include <map>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "delight/core/error.h"
 #include "delight/core/file_name.h"
@@ -136,9 +137,10 @@ std::vector<Capture> load_captures(const scene::Scene& scene, const CaptureOptio
             if (!fs::is_regular_file(p, ec))
                 throw Error(ErrorKind::Input, Location{p.string()}, "named like an image but not a readable file (a folder, a "
                                                                      "pipe or a broken link)");
-            if (stem.size() > 9 && stem.ends_with("_variance")) continue;  // `delight render --variance` side files
             auto it = by_name.find(stem);
             const auto its = by_stem.find(stem);
+            // `delight render --variance` side files, unless a sensor has that very name.
+            if (stem.size() > 9 && stem.ends_with("_variance") && it == by_name.end() && its == by_stem.end()) continue;
             if (it == by_name.end() && its == by_stem.end())
                 throw Error(ErrorKind::Input, Location{p.string()},
                             fmt::format("image matches no sensor of {} (expected <sensor id>.<ext>, or <index>.<ext> for "
@@ -183,14 +185,20 @@ std::vector<Capture> load_captures(const scene::Scene& scene, const CaptureOptio
         log::warn("the images need {} of the {} {}: atlases and maps come on top", gb(need), gb(have), budget ? "allowed" : "available");
 
     std::vector<Capture> out;
+    std::vector<std::string> unused;  // sensors without an image: one warning for all of them
     for (std::size_t i = 0; i < scene.sensors.size(); ++i) {
         auto it = files.find(i);
         if (it == files.end()) {
-            log::warn("sensor '{}' has no image: it is not used", sensor_name(scene, i));
+            unused.push_back(sensor_name(scene, i));
             continue;
         }
         out.push_back(read_capture(scene, i, it->second));
     }
+    if (unused.size() == 1) log::warn("sensor '{}' has no image: it is not used", unused[0]);
+    else if (!unused.empty())
+        log::warn("{} sensors have no image and are not used: {}{}", unused.size(),
+                  fmt::join(unused.begin(), unused.begin() + std::ptrdiff_t(std::min<std::size_t>(unused.size(), 5)), ", "),
+                  unused.size() > 5 ? ", …" : "");
     // Images that hold no usable pixel at all (every one NaN, Inf, negative or huge) leave nothing
     // to recover from: every texture would be a guess.
     std::size_t usable = 0;

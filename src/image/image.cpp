@@ -90,6 +90,12 @@ Image read(const std::string& path, ImageInfo* info) {
         throw Error(ErrorKind::Input, Location{path},
                     "its channels are X, Y, Z (CIE XYZ); delight reads linear RGB: write it as RGB (Mitsuba's hdrfilm: "
                     "pixel_format \"rgb\")");
+    // Two channels are grey and alpha (Y, A; a PNG's grey+alpha); two colour channels (an EXR of
+    // R and G alone) would be read as grey from the first, silently.
+    if (spec.nchannels == 2 && spec.alpha_channel != 1)
+        throw Error(ErrorKind::Input, Location{path},
+                    fmt::format("its two channels are {}, {}: delight reads RGB, grey, or grey and alpha", spec.channel_name(0),
+                                spec.channel_name(1)));
     // A header can claim any size: refuse what cannot be a picture before allocating for it
     // (2^31 floats, 8 GiB: a 23k × 23k RGBA image), and report memory running out as such.
     const double floats = double(spec.width) * double(spec.height) * double(spec.nchannels);

@@ -150,7 +150,12 @@ private:
         const Props::Entry* e = p.find(name);
         if (!e) return Texture::constant(def);
         if (e->target->tag == "texture") return build_texture(*e->target);
-        Texture t = Texture::constant(parse_color(*e->target, "property '" + name + "' of " + p.what()));
+        const Color c = parse_color(*e->target, "property '" + name + "' of " + p.what());
+        // A reflectance below 0 is no material (a bitmap's negative texels are read as 0, with a
+        // warning; a constant is one number the user wrote).
+        if (c.x < 0.0f || c.y < 0.0f || c.z < 0.0f)
+            input_error(e->site->loc, "property '{}' of {}: ({}, {}, {}) has a negative component", name, p.what(), c.x, c.y, c.z);
+        Texture t = Texture::constant(c);
         t.loc = e->site->loc;
         return t;
     }

@@ -138,6 +138,17 @@ class InputsKept(unittest.TestCase):
                 self.assert_one_line(proc, 1, "would both be written to")
                 self.assertFalse(out.exists(), f"{out} was created")
 
+    def test_a_sensor_named_like_a_variance_file_gets_its_image(self):
+        # recover skipped every *_variance image as render --variance's side file, so a sensor
+        # with such an id went unused ("has no image").
+        d = self.case("variance-id")
+        (d / "scene.xml").write_text(scene_xml(sensors=('id="cam_a"', 'id="cam_a_variance"')))
+        proc = self.run_delight("render", str(d / "scene.xml"), "-o", str(d / "views"), "--spp", "1", "-q")
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        proc = self.run_delight("recover", str(d / "scene.xml"), "--images", str(d / "views"), "-o", str(d / "out"), *FAST)
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertNotIn("has no image", proc.stderr)
+
     def test_recover_needs_a_light(self):
         d = self.case("dark")
         for name, xml, what in (("none", scene_xml(light=False), "has no emitter"),

@@ -92,3 +92,31 @@ TEST(ImageRead, TruncatedPixelDataIsBadInput) {
         std::remove(path.c_str());
     }
 }
+
+TEST(ImageRead, TwoColourChannelsAreRefusedGreyAndAlphaRead) {
+    // An EXR of R and G alone was read as grey from R, silently; grey and alpha is a picture.
+    auto write2 = [](const std::string& name, const char* c0, const char* c1) {
+        const std::string path = ::testing::TempDir() + name;
+        OIIO::ImageSpec spec(4, 4, 2, OIIO::TypeDesc::FLOAT);
+        spec.channelnames = {c0, c1};
+        spec.alpha_channel = std::string(c1) == "A" ? 1 : -1;
+        std::vector<float> px(4 * 4 * 2, 0.25f);
+        auto out = OIIO::ImageOutput::create(path);
+        EXPECT_TRUE(out && out->open(path, spec) && out->write_image(OIIO::TypeDesc::FLOAT, px.data()) && out->close());
+        return path;
+    };
+    const std::string rg = write2("delight_rg.exr", "R", "G");
+    try {
+        (void)image::read(rg);
+        ADD_FAILURE() << "read without an error";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.kind(), ErrorKind::Input) << e.what();
+        EXPECT_NE(std::string(e.what()).find("its two channels are R, G"), std::string::npos) << e.what();
+    }
+    const std::string ya = write2("delight_ya.exr", "Y", "A");
+    const image::Image img = image::read(ya);
+    EXPECT_EQ(img.channels(), 2);
+    EXPECT_FLOAT_EQ(img.rgb(1, 1).x, 0.25f);
+    std::remove(rg.c_str());
+    std::remove(ya.c_str());
+}
