@@ -153,26 +153,20 @@ bool has_exr_ext(const std::string& p) {
     return e == ".exr";
 }
 
-/// An output folder that did not exist before the run: removed again, with what the run wrote
-/// into it, when the run fails (no half-written result is left; nothing else was in it).
-class FreshOutput {
+/// A run's outputs: when the run fails (but not when it is interrupted: then the files already
+/// complete are kept, as the message says), what it created is removed again (output::
+/// remove_created: the files it wrote under new names, then the folders it made if left empty).
+class RunOutput {
 public:
-    explicit FreshOutput(const std::string& out) : m_out(out) {
-        std::error_code ec;
-        m_fresh = !fs::exists(fs::symlink_status(out, ec)) && !out.empty();
-    }
-    ~FreshOutput() {
-        if (!m_fresh || m_kept) return;
-        std::error_code ec;
-        if (fs::is_directory(fs::symlink_status(m_out, ec))) fs::remove_all(m_out, ec);
+    RunOutput() = default;
+    ~RunOutput() {
+        if (!m_kept && !interrupted()) output::remove_created();
     }
     void keep() const { m_kept = true; }
-    FreshOutput(const FreshOutput&) = delete;
-    FreshOutput& operator=(const FreshOutput&) = delete;
+    RunOutput(const RunOutput&) = delete;
+    RunOutput& operator=(const RunOutput&) = delete;
 
 private:
-    std::string m_out;
-    bool m_fresh = false;
     mutable bool m_kept = false;
 };
 
@@ -229,11 +223,9 @@ int cmd_render(const RenderArgs& a, const Common& c) {
             }
         }
     }
-    const FreshOutput fresh(single_file ? std::string() : a.out);  // removed again if the run fails
+    const RunOutput fresh;  // what this run creates is removed again if it fails
     if (!single_file) {
-        std::error_code ec;
-        fs::create_directories(a.out, ec);
-        if (ec) throw Error(ErrorKind::IO, Location{a.out}, "cannot create folder: " + ec.message());
+        output::make_folders(a.out);
     } else if (fs::path(a.out).has_parent_path() && !fs::exists(fs::path(a.out).parent_path())) {
         throw Error(ErrorKind::IO, Location{a.out}, "folder does not exist");
     }
@@ -495,14 +487,14 @@ int main(int argc, char** argv) {
         if (*rend) return cmd_render(ra, common);
         if (*bk) {
             finish_job_options(ba, common);
-            const FreshOutput fresh(ba.o.out);
+            const RunOutput fresh;
             pipeline::bake(ba.o);
             fresh.keep();
             return 0;
         }
         if (*rec) {
             finish_job_options(rc, common);
-            const FreshOutput fresh(rc.o.out);
+            const RunOutput fresh;
             pipeline::RecoverResult r = pipeline::recover(rc.o);
             fresh.keep();
             if (!r.report_error.empty()) {

@@ -7,7 +7,9 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <mutex>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -80,6 +82,54 @@ void TempFile::release() {
     if (m_slot >= 0) g_temp_used[m_slot].store(false);
     m_slot = -1;
 }
+
+// ------------------------------------------------------------------------------------------
+// What the run created
+// ------------------------------------------------------------------------------------------
+
+namespace {
+std::mutex g_created_mutex;
+std::vector<std::string> g_created_files, g_created_folders;  // folders outermost first
+}  // namespace
+
+namespace output {
+
+void created_file(const std::string& path) {
+    std::lock_guard<std::mutex> lock(g_created_mutex);
+    g_created_files.push_back(path);
+}
+
+void make_folders(const std::string& path) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    std::vector<std::string> missing;  // innermost first
+    for (fs::path p = fs::absolute(fs::path(path), ec).lexically_normal(); !ec && !p.empty(); p = p.parent_path()) {
+        if (fs::exists(fs::symlink_status(p, ec))) break;
+        missing.push_back(p.string());
+        if (p == p.parent_path()) break;
+    }
+    ec.clear();
+    fs::create_directories(path, ec);
+    if (ec) throw Error(ErrorKind::IO, Location{path}, "cannot create folder: " + ec.message());
+    std::lock_guard<std::mutex> lock(g_created_mutex);
+    for (auto it = missing.rbegin(); it != missing.rend(); ++it) g_created_folders.push_back(*it);
+}
+
+std::size_t remove_created() {
+    namespace fs = std::filesystem;
+    std::lock_guard<std::mutex> lock(g_created_mutex);
+    std::size_t removed = 0;
+    std::error_code ec;
+    for (const std::string& f : g_created_files)
+        if (fs::is_regular_file(fs::symlink_status(f, ec)) && fs::remove(f, ec)) ++removed;
+    for (auto it = g_created_folders.rbegin(); it != g_created_folders.rend(); ++it)
+        if (fs::is_directory(fs::symlink_status(*it, ec)) && fs::is_empty(*it, ec)) fs::remove(*it, ec);
+    g_created_files.clear();
+    g_created_folders.clear();
+    return removed;
+}
+
+}  // namespace output
 
 // ------------------------------------------------------------------------------------------
 // Progress bars

@@ -29,9 +29,11 @@ void write_atomically(const std::string& path, const std::string& contents) {
         if (!f.good()) throw Error(ErrorKind::IO, Location{path}, "write failed");
     }
     std::error_code ec;
+    const bool existed = fs::exists(fs::symlink_status(target, ec));
     fs::rename(tmp, target, ec);
     if (ec) throw Error(ErrorKind::IO, Location{path}, "cannot rename temporary file");  // guard removes tmp
     guard.release();
+    if (!existed) output::created_file(path);
 }
 
 void write_obj(const std::string& path, const scene::Mesh& mesh, const atlas::Atlas& at) {

@@ -173,9 +173,11 @@ void write(const Image& img, const std::string& path, bool half) {
         ok = out->close() && ok;
         if (!ok) throw Error(ErrorKind::IO, Location{path}, "cannot write image: " + out->geterror());  // guard removes tmp
         std::error_code ec;
+        const bool existed = fs::exists(fs::symlink_status(target, ec));
         fs::rename(tmp, target, ec);
         if (ec) throw Error(ErrorKind::IO, Location{path}, "cannot rename temporary file: " + ec.message());
         guard.release();
+        if (!existed) output::created_file(path);
     }
 }
 

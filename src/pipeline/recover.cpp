@@ -203,15 +203,16 @@ void require_light_and_shapes(const scene::Scene& sc) {
 }
 
 void prepare_output(const std::string& out, bool force, const Inputs& in) {
-    if (fs::exists(out) && !fs::is_directory(out)) throw Error(ErrorKind::IO, Location{out}, "output exists and is not a folder");
-    check_inputs_outside(out, in);
-    if (fs::exists(out) && !fs::is_empty(out) && !force)
-        throw Error(ErrorKind::Usage, fmt::format("output folder {} exists and is not empty; use --force to write into it", out));
+    // The folder the path names once made: "A/missing/.." is A, which a check of the path as
+    // written would call absent (its "missing" does not resolve).
     std::error_code ec;
-    for (const char* sub : {"", "textures", "maps", "meshes"}) {
-        fs::create_directories(fs::path(out) / sub, ec);
-        if (ec) throw Error(ErrorKind::IO, Location{out}, "cannot create folder: " + ec.message());
-    }
+    fs::path where = fs::weakly_canonical(fs::absolute(out), ec);
+    if (ec) where = fs::absolute(out).lexically_normal();
+    if (fs::exists(where) && !fs::is_directory(where)) throw Error(ErrorKind::IO, Location{out}, "output exists and is not a folder");
+    check_inputs_outside(out, in);
+    if (fs::exists(where) && !fs::is_empty(where) && !force)
+        throw Error(ErrorKind::Usage, fmt::format("output folder {} exists and is not empty; use --force to write into it", out));
+    for (const char* sub : {"", "textures", "maps", "meshes"}) output::make_folders((fs::path(out) / sub).string());
 }
 
 RecoverResult recover(const RecoverOptions& o) {

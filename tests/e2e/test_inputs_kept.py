@@ -218,6 +218,27 @@ class InputsKept(unittest.TestCase):
                                       preexec_fn=small_files)
                 self.assert_one_line(proc, 3, "cannot write")
                 self.assertFalse(out.exists(), f"{out} was left: {sorted(p.name for p in out.rglob('*'))}")
+        # Only what the run created goes: a file someone else put into OUT stays. (The first
+        # version of this clean-up removed a new OUT whole: a second run's files, or the user's
+        # folder named as OUT/missing/.., went with it.)
+        out = d / "shared"
+        out.mkdir()
+        (out / "keep.txt").write_text("not delight's")
+        proc = subprocess.run([self.bin, "recover", str(self.base / "scene.xml"), "--images", str(self.base / "views"), *FAST,
+                               "-o", str(out), "--force"], capture_output=True, text=True, timeout=300, preexec_fn=small_files)
+        self.assert_one_line(proc, 3, "cannot write")
+        self.assertEqual(sorted(p.relative_to(out).as_posix() for p in out.rglob("*")), ["keep.txt"])
+
+    def test_an_output_path_through_a_missing_folder_is_the_folder_it_names(self):
+        # OUT/missing/.. is OUT: the emptiness check read it as absent (its "missing" does not
+        # resolve), so a run wrote into a non-empty folder without --force.
+        d = self.case("dotdot")
+        (d / "mine").mkdir()
+        (d / "mine" / "important.txt").write_text("user data")
+        proc = self.run_delight("recover", str(self.base / "scene.xml"), "--images", str(self.base / "views"), *FAST,
+                                "-o", str(d / "mine" / "missing" / ".."))
+        self.assert_one_line(proc, 1, "exists and is not empty; use --force")
+        self.assertEqual(sorted(p.name for p in (d / "mine").iterdir()), ["important.txt"])
 
 if __name__ == "__main__":
     if not os.environ.get("DELIGHT_BIN") or not os.path.exists(os.environ["DELIGHT_BIN"]):

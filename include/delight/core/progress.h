@@ -37,6 +37,21 @@ private:
     int m_slot = -1;
 };
 
+/// What this run created on disk: the files it wrote under names that did not exist before and
+/// the folders it made. A run that fails removes these again (`remove_created`) and nothing
+/// else: not a file it overwrote (with --force), not a file someone else put into its folder.
+namespace output {
+/// The writers (image::write, exporter::write_atomically) call this after renaming a new file
+/// into place.
+void created_file(const std::string& path);
+/// create_directories(path), recording every folder of the path that did not exist before.
+/// Throws Error(IO) naming the path.
+void make_folders(const std::string& path);
+/// Removes the files recorded, then the recorded folders that are left empty (deepest first);
+/// returns how many files it removed. Errors are ignored (it runs on the way out).
+std::size_t remove_created();
+}  // namespace output
+
 namespace progress {
 /// Whether bars are drawn at all (set from the CLI: a terminal and not --quiet).
 void enable(bool on);
