@@ -481,7 +481,10 @@ int main(int argc, char** argv) {
     const char* force = std::getenv("DELIGHT_PROGRESS");
     progress::enable(!common.quiet && (force ? std::string(force) == "1" : isatty(STDERR_FILENO) != 0));
     try {
-        if (common.threads < 0) throw Error(ErrorKind::Usage, fmt::format("--threads must be 0 (all cores) or more, got {}", common.threads));
+        // Each worker holds its own buffers: a million of them exhausted memory and aborted.
+        constexpr int kMaxThreads = 1024;
+        if (common.threads < 0 || common.threads > kMaxThreads)
+            throw Error(ErrorKind::Usage, fmt::format("--threads must be 0 (all cores) or from 1 to {}, got {}", kMaxThreads, common.threads));
         ThreadLimit limit(common.threads);
         if (*info) return cmd_info(info_scene, common);
         if (*rend) return cmd_render(ra, common);

@@ -118,6 +118,22 @@ Image read(const std::string& path, ImageInfo* info) {
     if (!read_ok || !why.empty())
         // The file opened and its header was read: what follows is bad input, not a failing disk.
         throw Error(ErrorKind::Input, Location{path}, "cannot decode image: " + (why.empty() ? std::string("truncated or corrupt pixel data") : why));
+    // Pixels stored in another order than top-down, left to right (a Radiance file's "+Y H +X W"
+    // is bottom-up; EXIF orientations): OIIO reads them as stored and says so in "Orientation".
+    // Mirrored and turned pictures are put upright; transposed ones (5-8) are refused.
+    if (const int orientation = spec.get_int_attribute("Orientation", 1); orientation != 1) {
+        if (orientation < 2 || orientation > 4)
+            throw Error(ErrorKind::Input, Location{path},
+                        fmt::format("its pixels are stored transposed (orientation {}); store them top-down, left to right",
+                                    orientation));
+        const int w = img.width(), h = img.height(), nc = img.channels();
+        const bool flip_x = orientation == 2 || orientation == 3, flip_y = orientation == 3 || orientation == 4;
+        Image upright(w, h, nc);
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x)
+                for (int c = 0; c < nc; ++c) upright.at(x, y, c) = img.at(flip_x ? w - 1 - x : x, flip_y ? h - 1 - y : y, c);
+        img = std::move(upright);
+    }
     if (info) {
         info->bits = int(spec.format.size() * 8);
         bool is_int = spec.format.basetype == OIIO::TypeDesc::UINT8 || spec.format.basetype == OIIO::TypeDesc::UINT16 ||

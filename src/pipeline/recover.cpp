@@ -200,6 +200,20 @@ void require_light_and_shapes(const scene::Scene& sc) {
     bool any = false;
     for (const scene::Mesh& m : sc.meshes) any |= m.emitter < 0 && !m.triangles.empty();
     if (!any) throw Error(ErrorKind::Input, Location{sc.path}, "the scene has no shape to recover (every shape emits, or there is none)");
+    // The integrator the images were rendered with: max_depth 0 or 1 shows no light reflected by
+    // any surface; a finite depth cuts paths that recover's model (all bounces) counts, so E_i,
+    // gathered from the images' radiance (which has one bounce more than the light arriving at
+    // a texel may have), comes out too high and the albedo too low (measured: 0.5 read as
+    // 0.17-0.39 at max_depth 2).
+    const int depth = sc.integrator.max_depth;
+    if (depth == 0 || depth == 1)
+        throw Error(ErrorKind::Input, Location{sc.path},
+                    fmt::format("the scene's integrator has max_depth {}: its images show no light reflected by a surface, "
+                                "so there is no albedo to recover (use -1, all bounces)", depth));
+    if (depth > 1)
+        log::warn("{}: the integrator has max_depth {}, recover models every bounce (max_depth -1): where light bounces more "
+                  "than {} time(s) the albedo comes out too low",
+                  sc.path, depth, depth - 2);
 }
 
 void prepare_output(const std::string& out, bool force, const Inputs& in) {

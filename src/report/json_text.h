@@ -85,19 +85,21 @@ inline std::string seconds_text(double s) {
     if (s < 120) return fmt::format("{:.2f} s", s);
     return fmt::format("{:.0f} min {:.0f} s", std::floor(s / 60), std::fmod(s, 60));
 }
-/// A JSON value as short text: numbers formatted, arrays of numbers as (a, b, c).
-inline std::string value_text(const json& v) {
+/// A JSON value as short text: numbers formatted, arrays of numbers as (a, b, c). Nesting deeper
+/// than a report has is cut to "…" (a report.json edited to 50 000 levels overflowed the stack).
+inline std::string value_text(const json& v, int depth = 0) {
     if (v.is_number()) return num(v.get<double>());
     if (v.is_string()) return v.get<std::string>();
     if (v.is_boolean()) return v.get<bool>() ? "yes" : "no";
+    if ((v.is_array() || v.is_object()) && depth >= 8) return "…";
     if (v.is_array()) {
         std::string s;
-        for (const auto& e : v) s += (s.empty() ? "" : ", ") + value_text(e);
+        for (const auto& e : v) s += (s.empty() ? "" : ", ") + value_text(e, depth + 1);
         return "(" + s + ")";
     }
     if (v.is_object()) {
         std::string s;
-        for (auto it = v.begin(); it != v.end(); ++it) s += (s.empty() ? "" : ", ") + it.key() + " " + value_text(it.value());
+        for (auto it = v.begin(); it != v.end(); ++it) s += (s.empty() ? "" : ", ") + it.key() + " " + value_text(it.value(), depth + 1);
         return s;
     }
     return "–";

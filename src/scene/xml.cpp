@@ -93,6 +93,33 @@ std::size_t invalid_utf8(const std::string& text) {
     return std::string::npos;
 }
 
+/// The first numeric character reference (&#N; or &#xH;) to a code point that is not an XML
+/// Char (#x9 | #xA | #xD | [#x20-#xD7FF] | [#xE000-#xFFFD] | [#x10000-#x10FFFF]): its offset and
+/// code point, or npos. Comments and CDATA are not told apart (a reference there is rare).
+std::pair<std::size_t, uint64_t> bad_char_reference(const std::string& text) {
+    for (std::size_t i = text.find("&#"); i != std::string::npos; i = text.find("&#", i + 2)) {
+        std::size_t k = i + 2;
+        const bool hex = k < text.size() && (text[k] == 'x' || text[k] == 'X');
+        if (hex) ++k;
+        uint64_t v = 0;
+        std::size_t digits = 0;
+        for (; k < text.size(); ++k, ++digits) {
+            const char c = text[k];
+            int d = -1;
+            if (c >= '0' && c <= '9') d = c - '0';
+            else if (hex && c >= 'a' && c <= 'f') d = c - 'a' + 10;
+            else if (hex && c >= 'A' && c <= 'F') d = c - 'A' + 10;
+            if (d < 0) break;
+            v = std::min<uint64_t>(v * (hex ? 16 : 10) + uint64_t(d), 0x200000);  // beyond U+10FFFF either way
+        }
+        if (digits == 0 || k >= text.size() || text[k] != ';') continue;  // not a reference: pugixml's to judge
+        const bool ok = v == 0x9 || v == 0xA || v == 0xD || (v >= 0x20 && v <= 0xD7FF) || (v >= 0xE000 && v <= 0xFFFD) ||
+                        (v >= 0x10000 && v <= 0x10FFFF);
+        if (!ok) return {i, v};
+    }
+    return {std::string::npos, 0};
+}
+
 bool is_ident_start(char c) { return std::isalpha(static_cast<unsigned char>(c)) || c == '_'; }
 bool is_ident_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }
 
@@ -147,6 +174,14 @@ private:
                                     unsigned(static_cast<unsigned char>(text[bad]))));
         }
 
+        // A character reference to what XML does not allow as a character: pugixml writes &#0; as
+        // a NUL that silently ends the value there ("8&#0;0" read as 8), and a surrogate or a
+        // number beyond U+10FFFF as bytes that are not UTF-8.
+        if (const auto [at, code] = bad_char_reference(text); at != std::string::npos) {
+            auto [l, c] = lines.line_col(std::ptrdiff_t(at));
+            throw Error(ErrorKind::Input, Location{path, l, c},
+                        fmt::format("malformed XML: character reference to U+{:04X}, which XML does not allow", code));
+        }
         pugi::xml_document xdoc;
         pugi::xml_parse_result res = xdoc.load_buffer(text.data(), text.size(), pugi::parse_default, pugi::encoding_utf8);
         if (!res) {

@@ -59,7 +59,7 @@ class BadInputs(unittest.TestCase):
                               ("--indirect-smoothing", "-2"), ("--noise-budget", "-1"), ("--gather-samples", "0"),
                               ("--direct-samples", "-5"), ("--iterations", "0"), ("--photons", "0"),
                               ("--photons", "-1"), ("--texture-size", "-3"), ("--texture-size", "4"),
-                              ("--alpha", "-1"), ("--padding", "-1"), ("--threads", "-4"), ("--tolerance", "-1"),
+                              ("--alpha", "-1"), ("--padding", "-1"), ("--threads", "-4"), ("--threads", "5000"), ("--tolerance", "-1"),
                               ("--seed", "-1"), ("--seed", "99999999999999999999999"), ("--median-filter", "100000"),
                               ("--texture-size", "abc")):
             with self.subTest(option=option, value=value):

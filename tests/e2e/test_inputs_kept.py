@@ -160,6 +160,34 @@ class InputsKept(unittest.TestCase):
                 self.assert_one_line(proc, 2, f"{name}.xml", what)
                 self.assertFalse(out.exists(), f"{out} was created")
 
+    def test_recover_reads_the_integrators_depth(self):
+        # max_depth was ignored: images rendered with max_depth 2 gave albedo 0.17-0.39 for 0.5,
+        # silently. 0 and 1 show no reflected light at all; a finite depth is said.
+        d = self.case("depth")
+        for depth, code in ((1, 2), (0, 2), (3, 0)):
+            with self.subTest(depth=depth):
+                xml = scene_xml().replace('<scene version="3.0.0">\n', '<scene version="3.0.0">\n  <integrator type="path">'
+                                          f'<integer name="max_depth" value="{depth}"/></integrator>\n')
+                (d / f"d{depth}.xml").write_text(xml)
+                proc = self.run_delight("recover", str(d / f"d{depth}.xml"), "--images", str(self.base / "views"), "-o",
+                                        str(d / f"out{depth}"), *FAST)
+                self.assertEqual(proc.returncode, code, proc.stderr)
+                self.assertIn(f"max_depth {depth}", proc.stderr)
+
+    def test_a_deeply_nested_report_is_shown_not_a_crash(self):
+        # `report` on a report.json edited to nest 50 000 levels overflowed the stack (SIGSEGV).
+        d = self.case("deep")
+        out = d / "out"
+        proc = self.run_delight("recover", str(self.base / "scene.xml"), "--images", str(self.base / "views"), "-o", str(out),
+                                *FAST)
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        text = (out / "report.json").read_text()
+        (out / "report.json").write_text(text.replace('"padding": 4', '"padding": 4, "deep": ' + "[" * 50000 + "]" * 50000, 1))
+        self.assertIn('"deep"', (out / "report.json").read_text())
+        proc = self.run_delight("report", str(out), "-q")
+        self.assertGreaterEqual(proc.returncode, 0, "killed by a signal")
+        self.assertIn(proc.returncode, (0, 2), proc.stderr[-500:])
+
     def test_paths_that_cannot_be_output(self):
         d = self.case("paths")
         os.symlink("loop", d / "loop")  # a link to itself

@@ -1,5 +1,6 @@
 // Reading images: what a file claims is checked before it is trusted.
 #include <cstdio>
+#include <fstream>
 #include <memory>
 #include <string>
 
@@ -119,4 +120,25 @@ TEST(ImageRead, TwoColourChannelsAreRefusedGreyAndAlphaRead) {
     EXPECT_FLOAT_EQ(img.rgb(1, 1).x, 0.25f);
     std::remove(rg.c_str());
     std::remove(ya.c_str());
+}
+
+TEST(ImageRead, PixelsStoredBottomUpAreReadUpright) {
+    // A Radiance file's "+Y H +X W" stores the bottom row first; OIIO reads the rows as stored
+    // and says "Orientation 4": read as they were, the view was upside down against its sensor.
+    // Written by hand (OIIO writes top-down only): 2 x 3 pixels, flat RGBE, rows stored 1, 2, 3.
+    const std::string path = ::testing::TempDir() + "delight_bottom_up.hdr";
+    {
+        std::ofstream f(path, std::ios::binary);
+        f << "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n+Y 3 +X 2\n";
+        const unsigned char rgbe[3][4] = {{128, 128, 128, 129}, {128, 128, 128, 130}, {192, 192, 192, 130}};  // 1, 2, 3
+        for (int row = 0; row < 3; ++row)
+            for (int x = 0; x < 2; ++x) f.write(reinterpret_cast<const char*>(rgbe[row]), 4);
+    }
+    const image::Image img = image::read(path);
+    ASSERT_EQ(img.width(), 2);
+    ASSERT_EQ(img.height(), 3);
+    EXPECT_FLOAT_EQ(img.rgb(0, 0).x, 3.0f);  // the row stored last is the top one
+    EXPECT_FLOAT_EQ(img.rgb(1, 1).x, 2.0f);
+    EXPECT_FLOAT_EQ(img.rgb(1, 2).x, 1.0f);
+    std::remove(path.c_str());
 }
