@@ -325,8 +325,16 @@ void finish_job_options(JobArgs& a, const Common& c) {
         auto colon = a.texture_range.find(':');
         try {
             if (colon == std::string::npos) throw std::invalid_argument("no colon");
-            o.atlas.min_size = std::stoi(a.texture_range.substr(0, colon));
-            o.atlas.max_size = std::stoi(a.texture_range.substr(colon + 1));
+            // Whole decimal integers: "32abc", "+16" or "1e3" are not sizes (std::stoi read "1e3" as 1).
+            auto side = [](const std::string& t) {
+                int v = 0;
+                const auto r = std::from_chars(t.data(), t.data() + t.size(), v);
+                if (r.ec == std::errc::result_out_of_range) throw std::out_of_range(t);
+                if (t.empty() || r.ec != std::errc() || r.ptr != t.data() + t.size()) throw std::invalid_argument(t);
+                return v;
+            };
+            o.atlas.min_size = side(a.texture_range.substr(0, colon));
+            o.atlas.max_size = side(a.texture_range.substr(colon + 1));
         } catch (const std::out_of_range&) {
             throw Error(ErrorKind::Usage, fmt::format("--texture-range {}: need 8 <= MIN <= MAX <= 32768", a.texture_range));
         } catch (const std::exception&) {

@@ -487,8 +487,13 @@ std::string resolve_file(const Document& doc, const std::string& filename, const
     if (filename.empty()) input_error(loc, "empty filename");
     fs::path p(filename);
     std::error_code ec;
+    // Something by that name that is no file (a folder, a pipe, a device such as /dev/zero).
+    auto not_a_file = [&](const fs::path& c) {
+        input_error(loc, "'{}' is not a regular file (a folder, a pipe or a device)", c.string());
+    };
     if (p.is_absolute()) {
         if (fs::is_regular_file(p, ec)) return p.string();
+        if (fs::exists(p, ec)) not_a_file(p);
         input_error(loc, "file not found: '{}'", filename);
     }
     std::vector<std::string> dirs{doc.scene_dir};
@@ -496,6 +501,7 @@ std::string resolve_file(const Document& doc, const std::string& filename, const
     for (const auto& d : dirs) {
         fs::path candidate = (fs::path(d) / p).lexically_normal();
         if (fs::is_regular_file(candidate, ec)) return candidate.string();
+        if (fs::exists(candidate, ec)) not_a_file(candidate);
     }
     std::string searched;
     for (const auto& d : dirs) searched += (searched.empty() ? "" : ", ") + d;

@@ -103,6 +103,8 @@ BAD_CASE(duplicate_attribute, 3, 9, "attribute 'value' given twice in <float>")
 BAD_CASE(ser_offset_wrap, 3, 5, "mesh 0 lies outside the file (offset 18446744073709551613)")
 BAD_CASE(negative_reflectance, 3, 9, "(-1, 0.5, 0.5) has a negative component")
 BAD_CASE(nul_character_reference, 3, 35, "character reference to U+0000")
+// "file not found: '/dev/zero'" said the device was missing.
+BAD_CASE(mesh_is_a_device, 3, 9, "'/dev/zero' is not a regular file (a folder, a pipe or a device)")
 
 // An error inside an included file names that file, not the includer.
 TEST(SceneBad, include_error) {
