@@ -198,11 +198,7 @@ int cmd_render(const RenderArgs& a, const Common& c) {
         return (p.parent_path() / (p.stem().string() + "_variance.exr")).string();
     };
     {
-        auto canon = [](const std::string& f) {
-            std::error_code ec;
-            fs::path c = fs::weakly_canonical(fs::absolute(f), ec);
-            return ec ? fs::path(f).lexically_normal() : c;
-        };
+        auto canon = [](const std::string& f) { return resolved_path(f); };
         std::vector<fs::path> inputs;
         for (const std::string& f : s.files) inputs.push_back(canon(f));
         std::map<fs::path, std::string> writers;  // output file → the sensor that writes it

@@ -142,19 +142,12 @@ std::vector<solve::ShapeData> bake_shapes(const Inputs& in, const trace::Tracer&
 /// (its XML files and includes, meshes, bitmaps of BSDFs and emitters) or an image lying in OUT or
 /// in the folders recover writes into (--force or not).
 void check_inputs_outside(const std::string& out, const Inputs& in) {
-    std::error_code ec;
-    const fs::path o = fs::weakly_canonical(fs::absolute(out), ec);
-    if (ec) return;
+    const fs::path o = resolved_path(out);
     std::vector<std::string> files = {in.scene.path};
-    files.insert(files.end(), in.scene.files.begin(), in.scene.files.end());
-    for (const auto& m : in.scene.meshes)
-        if (!m.filename.empty()) files.push_back(m.filename);
-    for (const auto& b : in.scene.bsdfs)
-        if (!b.reflectance.filename.empty()) files.push_back(b.reflectance.filename);
+    files.insert(files.end(), in.scene.files.begin(), in.scene.files.end());  // includes, meshes, bitmaps
     for (const auto& c : in.captures) files.push_back(c.file);
     for (const std::string& f : files) {
-        const fs::path dir = fs::weakly_canonical(fs::absolute(f), ec).parent_path();
-        if (ec) continue;
+        const fs::path dir = resolved_path(f).parent_path();
         for (const char* sub : {"", "textures", "maps", "meshes"})
             if (dir == (*sub ? o / sub : o))
                 throw Error(ErrorKind::Usage,
@@ -219,9 +212,7 @@ void require_light_and_shapes(const scene::Scene& sc) {
 void prepare_output(const std::string& out, bool force, const Inputs& in) {
     // The folder the path names once made: "A/missing/.." is A, which a check of the path as
     // written would call absent (its "missing" does not resolve).
-    std::error_code ec;
-    fs::path where = fs::weakly_canonical(fs::absolute(out), ec);
-    if (ec) where = fs::absolute(out).lexically_normal();
+    const fs::path where = resolved_path(out);
     if (fs::exists(where) && !fs::is_directory(where)) throw Error(ErrorKind::IO, Location{out}, "output exists and is not a folder");
     check_inputs_outside(out, in);
     if (fs::exists(where) && !fs::is_empty(where) && !force)

@@ -2,6 +2,7 @@
 /// File names made from scene ids (shapes, sensors): an id is the user's free text, a file name
 /// must stay inside its folder.
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <string_view>
 
@@ -40,6 +41,15 @@ inline std::string file_stem(std::string_view id) {
         for (int k = 15; k >= 0; --k) s += hex[(h >> (4 * k)) & 15];
     }
     return s;
+}
+
+/// The path as the file system resolves it once its missing parts exist: absolute, links of the
+/// existing prefix followed, "." and ".." folded ("A/missing/.." is A). Where even that fails,
+/// the absolute path folded lexically.
+inline std::filesystem::path resolved_path(const std::string& p) {
+    std::error_code ec;
+    std::filesystem::path r = std::filesystem::weakly_canonical(std::filesystem::absolute(p), ec);
+    return ec ? std::filesystem::absolute(p).lexically_normal() : r;
 }
 
 }  // namespace delight
