@@ -185,7 +185,14 @@ int cmd_render(const RenderArgs& a, const Common& c) {
     if (!a.sensor.empty()) which.push_back(s.find_sensor(a.sensor));
     else if (single_file) which.push_back(0);
     else for (std::size_t i = 0; i < s.sensors.size(); ++i) which.push_back(i);
-    for (std::size_t idx : which) render::check_film_size(s.sensors[idx]);  // before any output
+    for (std::size_t idx : which) {  // before any output
+        render::check_film_size(s.sensors[idx]);
+        const int spp = a.spp > 0 ? a.spp : s.sensors[idx].sample_count;
+        if (a.variance && spp < 2)
+            throw Error(ErrorKind::Usage, fmt::format("--variance: sensor {} renders {} sample a pixel, and the variance of a one-sample "
+                                                      "mean is unknown; give --spp 2 or more",
+                                                      s.sensors[idx].id.empty() ? "#" + std::to_string(idx) : "'" + s.sensors[idx].id + "'", spp));
+    }
     // Every file this run writes, before any is: none may be a file the scene was read from, and
     // no two sensors may write the same file (a sensor without an id is named by its index).
     auto out_of = [&](std::size_t idx) {

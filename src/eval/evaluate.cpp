@@ -377,15 +377,18 @@ EvaluationResult evaluate_unchecked(const EvaluateOptions& o) {
                 used[i] = cap.valid[i] && !owners[c].emitter[i];
                 excluded += cap.valid[i] && !used[i];
             }
-            ViewResult v = compare_view(cap.image, rr.mean, rr.variance, used);
+            // One sample a pixel says nothing of the render's noise: unknown (n/a), not zero.
+            ViewResult v = compare_view(cap.image, rr.mean, o.spp > 1 ? rr.variance : image::Image(), used);
             v.excluded = excluded;
             v.id = cap.name;
             v.file = cap.file;
             v.render_file = rel;
             sum_i += v.sum_input;
             sum_r += v.sum_render;
-            log::info("{}: re-rendered at {} spp in {:.1f} s: mean rel error {:.4f} (render noise {:.4f}), bias {:+.4f}, PSNR {:.2f} dB",
-                      v.id, o.spp, rr.seconds, v.mean_rel_error, v.noise_rel_error, v.bias, v.psnr);
+            log::info("{}: re-rendered at {} spp in {:.1f} s: mean rel error {:.4f} (render noise {}), bias {:+.4f}, PSNR {:.2f} dB",
+                      v.id, o.spp, rr.seconds, v.mean_rel_error,
+                      std::isfinite(v.noise_rel_error) ? fmt::format("{:.4f}", v.noise_rel_error) : std::string("unknown at 1 spp"),
+                      v.bias, v.psnr);
             res.views.push_back(v);
             renders[c] = std::move(rr.mean);
         }

@@ -204,6 +204,7 @@ ViewResult compare_view(const image::Image& input, const image::Image& render, c
     v.noise_rel_error = noise_rel / np;
     v.psnr_noise = noise_mse > 0 ? 10.0 * std::log10(peak * peak / noise_mse) : INFINITY;
     v.noise_mse_share = v.mse > 0 ? noise_mse / v.mse : 0.0;
+    if (!has_var) v.noise_rel_error = v.psnr_noise = v.noise_mse_share = NAN;  // unknown, not zero
 
     // Blocks: means of the used pixels of each kBlock × kBlock block.
     double block_rel = 0, block_noise = 0;
@@ -228,7 +229,7 @@ ViewResult compare_view(const image::Image& input, const image::Image& render, c
         }
     if (v.blocks) {
         v.block_rel_error = block_rel / double(v.blocks);
-        v.block_noise_rel_error = block_noise / double(v.blocks);
+        v.block_noise_rel_error = has_var ? block_noise / double(v.blocks) : NAN;
     }
     return v;
 }

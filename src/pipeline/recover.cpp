@@ -136,6 +136,27 @@ std::vector<solve::ShapeData> bake_shapes(const Inputs& in, const trace::Tracer&
     return shapes;
 }
 
+/// One warning naming the shapes whose images show much more light than the scene's lights can
+/// put there (solve::ShapeData::far_above_max on more than kFarShare of their observed texels):
+/// their albedo is clamped there, so it is wrong, and the cause is usually in the inputs.
+void warn_far_above_max(const scene::Scene& sc, const std::vector<solve::ShapeData>& shapes, float albedo_max) {
+    constexpr double kFarShare = 0.05;
+    std::vector<std::string> named;
+    std::size_t count = 0;
+    for (const auto& sd : shapes) {
+        if (!sd.solved || sd.observed_texels == 0) continue;
+        const double share = double(sd.far_above_max) / double(sd.observed_texels);
+        if (share <= kFarShare) continue;
+        if (++count <= 5) named.push_back(fmt::format("{} ({:.0f} %)", sc.meshes[sd.shape].id, 100.0 * share));
+    }
+    if (count == 0) return;
+    log::warn("{}{}: the images show more light than the scene's emitters can put there on that share of the observed texels "
+              "(their albedo came out above {:g} and was clamped to --albedo-max {:g}, so it is wrong there): check the "
+              "emitters' strength and units, the images' exposure, and whether something in the scene blocks the light",
+              fmt::join(named, ", "), count > named.size() ? fmt::format(" and {} more shapes", count - named.size()) : "",
+              double(solve::kFarAboveMax * albedo_max), double(albedo_max));
+}
+
 }  // namespace
 
 /// Refuses an output folder where an input would be overwritten: any file the scene was read from
@@ -256,6 +277,7 @@ RecoverResult recover(const RecoverOptions& o) {
     });
     result.timings["direct"] = result.report.direct_seconds;
     result.timings["solve"] = result.report.solve_seconds;
+    warn_far_above_max(sc, shapes, o.solve.albedo_max);
 
     // Outputs.
     t0 = Clock::now();
@@ -325,6 +347,7 @@ RecoverResult recover(const RecoverOptions& o) {
             auto& j = rep["shapes"][sc.meshes[sd.shape].id];
             j["observation_noise"] = sd.observation_noise;  // median relative std error of L_obs (0: unknown)
             j["irradiance_noise_target"] = sd.target_noise;
+            j["albedo_far_above_max"] = sd.far_above_max;  // observed texels clamped from > kFarAboveMax × albedo_max
         }
     rep["iterations"] = nlohmann::json::array();
     for (const auto& it : result.report.iterations) rep["iterations"].push_back(iteration_json(it));

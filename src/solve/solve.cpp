@@ -53,26 +53,34 @@ void albedo_from(ShapeData& s, float rho_max) {
     const int n = s.texels.size;
     s.albedo = image::Image(n, n, 3);
     std::vector<uint8_t> known(std::size_t(n) * n, 0);
+    s.far_above_max = s.observed_texels = 0;
     for (std::size_t i = 0; i < known.size(); ++i) {
         if (!observed(s, i)) continue;
         int x = int(i % std::size_t(n)), y = int(i / std::size_t(n));
         Color L = s.observed.radiance.rgb(x, y), Ed = s.direct.rgb(x, y), Ei = s.indirect.rgb(x, y), rho;
-        bool any = false;
+        bool any = false, far = false;
         for (int c = 0; c < 3; ++c) {
             float E = Ed[c] + Ei[c];
             if (E > 0.0f) {
                 rho[c] = kPiF * L[c] / E;
                 any = true;
+                if (rho[c] > kFarAboveMax * rho_max) far = true;
                 if (rho[c] > rho_max) {  // raise this channel's E_i until ρ = rho_max
                     Ei[c] = std::max(0.0f, kPiF * L[c] / rho_max - Ed[c]);
                     rho[c] = rho_max;
                 }
             } else {
                 rho[c] = L[c] > 0.0f ? 1.0f : 0.0f;  // light but no irradiance: an estimate failed; cap
+                if (L[c] > 0.0f) far = true;
             }
             rho[c] = std::clamp(rho[c], 0.0f, rho_max);
         }
-        if (!any) continue;  // no light reaches it at all: a hole for the albedo
+        if (!any) {  // no light reaches it at all: a hole for the albedo
+            if (far) ++s.observed_texels, ++s.far_above_max;  // …though the cameras saw light there
+            continue;
+        }
+        ++s.observed_texels;
+        if (far) ++s.far_above_max;
         s.indirect.set_rgb(x, y, Ei);
         s.albedo.set_rgb(x, y, rho);
         known[i] = 1;

@@ -147,6 +147,24 @@ class Evaluate(unittest.TestCase):
         self.assertIn("albedo", ev)
         self.assertNotIn("rerender", ev)
 
+    def test_one_sample_noise_is_unknown(self):
+        # At --spp 1 a pixel's one sample says nothing of its noise: null (n/a), where it read 0.
+        out = self.fresh_copy()
+        proc = run("evaluate", out, "--spp", 1, "-q")
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        ev = json.loads((out / "evaluation.json").read_text())
+        for v in list(ev["views"].values()) + [ev["rerender"]]:
+            for k in ["noise_rel_error", "psnr_noise", "block_noise_rel_error"]:
+                self.assertIsNone(v[k], k)
+            self.assertGreater(v["mean_rel_error"], 0)
+        # render --variance would write a variance of 0 there: refused before anything is written.
+        target = self.root / "one_spp"
+        proc = run("render", self.root / "truth.xml", "--spp", 1, "--variance", "-o", target)
+        self.assertEqual(proc.returncode, 1, proc.stderr)
+        self.assertEqual(len(proc.stderr.strip().splitlines()), 1, proc.stderr)
+        self.assertIn("--spp 2", proc.stderr)
+        self.assertFalse(target.exists())
+
     def test_bad_inputs(self):
         out = self.fresh_copy()
         truth = self.root / "truth.xml"

@@ -2,6 +2,7 @@
 bad inputs (2026-12-21) found accepted or crashing is refused in one line with the right exit code.
 Small generated scenes (a floor, a box and a ceiling light, two 24x24 views rendered by delight)."""
 import hashlib
+import json
 import os
 import shutil
 import struct
@@ -267,6 +268,32 @@ class InputsKept(unittest.TestCase):
                                 "-o", str(d / "mine" / "missing" / ".."))
         self.assert_one_line(proc, 1, "exists and is not empty; use --force")
         self.assertEqual(sorted(p.name for p in (d / "mine").iterdir()), ["important.txt"])
+
+    def test_more_light_than_the_emitters_give_is_warned(self):
+        # Views rendered with the light at 8, recovered with it at 2 (wrong units, or a light the
+        # scene seals in): the albedo comes out about 2, is clamped to 1, and a warning says why;
+        # with the light as rendered there is no such warning.
+        d = self.case("too_bright")
+        (d / "scene.xml").write_text(scene_xml())
+        proc = self.run_delight("render", str(d / "scene.xml"), "-o", str(d / "views"), "--spp", "16", "-q")
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        (d / "dim.xml").write_text(scene_xml(radiance="2"))
+        for scene, expect in (("scene.xml", False), ("dim.xml", True)):
+            out = d / ("out_" + scene)
+            proc = self.run_delight("recover", str(d / scene), "--images", str(d / "views"), "-o", str(out),
+                                    "--texture-size", "32", "--gather-samples", "16", "--direct-samples", "16")
+            self.assertEqual(proc.returncode, 0, proc.stderr)
+            warned = [l for l in proc.stderr.splitlines() if "more light than the scene's emitters" in l]
+            self.assertEqual(bool(warned), expect, proc.stderr)
+            if expect:  # the box's sides are lit mostly by the floor, whose radiance is the images': not named
+                self.assertIn("floor (", warned[0])
+            report = json.loads((out / "report.json").read_text())
+            far = report["shapes"]["floor"]["albedo_far_above_max"]
+            observed = report["shapes"]["floor"]["observed"]
+            if expect:
+                self.assertGreater(far, observed // 2)
+            else:
+                self.assertLess(far, max(1, observed // 100))
 
 if __name__ == "__main__":
     if not os.environ.get("DELIGHT_BIN") or not os.path.exists(os.environ["DELIGHT_BIN"]):

@@ -301,6 +301,14 @@ TEST(EvalView, TenPercentBrighterRender) {
     EXPECT_NEAR(w.noise_rel_error, std::sqrt(2.0 / kPi) * 0.02 * sw / 1.01, 1e-6);
     EXPECT_NEAR(w.psnr_noise, 10 * std::log10(1.0 / 0.0004), 1e-3);
     EXPECT_NEAR(w.noise_mse_share, 0.04, 1e-4);
+    // No variance (a one-sample render): the noise is unknown, not zero; the errors are the same.
+    ViewResult u = compare_view(in, out, image::Image(), used);
+    EXPECT_TRUE(std::isnan(u.noise_rel_error));
+    EXPECT_TRUE(std::isnan(u.psnr_noise));
+    EXPECT_TRUE(std::isnan(u.noise_mse_share));
+    EXPECT_TRUE(std::isnan(u.block_noise_rel_error));
+    EXPECT_NEAR(u.mean_rel_error, v.mean_rel_error, 1e-12);
+    EXPECT_NEAR(u.block_rel_error, v.block_rel_error, 1e-12);
 }
 
 TEST(EvalView, ErrorImageColoursAndScale) {

@@ -44,7 +44,8 @@
 ///     noise_rel_error = mean of sqrt(2/π) σ_Y / (Y_i + ε): what the re-render's own Monte Carlo
 ///       noise alone adds to mean_rel_error (σ_Y from RenderResult::variance, channels taken as
 ///       independent); psnr_noise = 10 log10(peak² / mean variance): the PSNR its noise alone
-///       would allow; noise_mse_share = mean variance / mse. The input images' own noise is not
+///       would allow; noise_mse_share = mean variance / mse; all three null at --spp 1, where a
+///       pixel's one sample says nothing of its noise. The input images' own noise is not
 ///       known here and is part of mean_rel_error as well.
 ///     block_rel_error = the same relative error between the mean luminances of 8 × 8 pixel blocks
 ///       (the pixels used in each block; blocks with fewer than half used are skipped): noise

@@ -92,7 +92,16 @@ struct ShapeData {
     image::Image error;               ///< relative error of L_render against L_obs (RGB), observed texels
     double observation_noise = 0.0;   ///< typical relative standard error of the observed radiance (0: unknown)
     double target_noise = 0.0;        ///< relative noise the irradiance estimates were sampled to
+    /// Observed texels whose albedo from (2) came out far above albedo_max (more than
+    /// kFarAboveMax times it in some channel, or light seen where no irradiance arrives) and was
+    /// clamped: more light in the images than the scene's lights can put there. Noise alone
+    /// clamps texels just above the bound, not these.
+    std::size_t far_above_max = 0;
+    std::size_t observed_texels = 0;  ///< observed texels with some irradiance or radiance (the share's denominator)
 };
+
+/// How far above albedo_max a texel's albedo must come out to count in far_above_max.
+constexpr float kFarAboveMax = 1.5f;
 
 /// Figures of one iteration (or of the one pass).
 struct IterationStats {
