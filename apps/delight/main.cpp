@@ -394,6 +394,9 @@ struct EvaluateArgs {
 };
 
 int cmd_evaluate(EvaluateArgs& a, const Common& c) {
+    // The recovered scene.xml has its values written out: -D can only reach the truth scene.
+    if (!c.defines.empty() && a.o.truth.empty())
+        throw Error(ErrorKind::Usage, fmt::format("-D {} applies to the --truth scene, and none is given", c.defines[0]));
     a.o.defines = load_options(c).defines;
     a.o.render = !a.no_render;
     for (const std::string& r : a.regions) a.o.regions.push_back(eval::parse_region(r));
@@ -527,6 +530,8 @@ int main(int argc, char** argv) {
             return 0;
         }
         if (*rpt) {
+            if (!common.defines.empty())
+                throw Error(ErrorKind::Usage, fmt::format("report reads no scene, so -D {} would change nothing", common.defines[0]));
             report::write_report_html(report_out);
             return 0;
         }

@@ -44,9 +44,12 @@ bool Mat4::finite() const {
 Mat4 Mat4::inverse(bool* ok) const {
     Mat4 a = *this, inv = identity();
     bool good = finite();
+    // The pivots' scale from all but the translation column, which does not make an affine matrix
+    // singular: a translation of 1e30 made the unit axes look like zeros next to it.
     double scale = 0.0;
-    for (auto& row : m)
-        for (double v : row) scale = std::max(scale, std::abs(v));
+    for (int r = 0; r < 4; ++r)
+        for (int c = 0; c < 4; ++c)
+            if (c < 3 || r == 3) scale = std::max(scale, std::abs(m[r][c]));
     for (int c = 0; c < 4 && good; ++c) {
         int piv = c;
         for (int r = c + 1; r < 4; ++r)

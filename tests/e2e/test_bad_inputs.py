@@ -49,6 +49,15 @@ class BadInputs(unittest.TestCase):
                 self.assertIn("-D no_such_param=3", lines[0])
                 self.assertIn(str(scene), lines[0])
                 self.assertFalse(out.exists(), f"{out} was created")
+        # report reads no scene, evaluate only --truth's: -D was accepted there and did nothing.
+        for cmd, needle in ((["report", str(out)], "report reads no scene"), (["evaluate", str(out)], "--truth")):
+            with self.subTest(command=cmd[0]):
+                proc = subprocess.run([os.environ["DELIGHT_BIN"], *cmd, "-D", "res=0"], capture_output=True, text=True, timeout=120)
+                self.assertEqual(proc.returncode, 1, proc.stderr)
+                lines = proc.stderr.splitlines()
+                self.assertEqual(len(lines), 1, f"expected one line on stderr, got {lines!r}")
+                self.assertIn("-D res=0", lines[0])
+                self.assertIn(needle, lines[0])
 
     def test_bad_solver_options(self):
         # Out-of-range recover options: one line naming the option, a non-zero exit code, and

@@ -143,4 +143,9 @@ TEST(Transform, InverseAndNormals) {
     Mat4 singular = Transform::scale({1, 0, 1}).matrix;
     singular.inverse(&ok);
     EXPECT_FALSE(ok);
+    // A far translation does not make the unit axes look singular next to it.
+    const Mat4 far = Transform::translate({1e30, 0, 0}).matrix;
+    const Mat4 inv = far.inverse(&ok);
+    EXPECT_TRUE(ok);
+    EXPECT_EQ(inv.m[0][3], -1e30);
 }

@@ -77,6 +77,8 @@ BAD_CASE(ply_huge_list, 2, 5, "element 'face' record 1: a list of 2000000000 ite
 BAD_CASE(ply_comment_end_header, 2, 5, "element 'face' record 1: a list of '2000000000' items, more than the file holds")
 BAD_CASE(ply_end_header_suffix, 2, 5, "the PLY header has no end_header line")
 BAD_CASE(obj_far_vertex, 2, 5, "beyond ±1e9")
+// A translation of 1e30 is no singular transform (it was called one): the shape lies too far.
+BAD_CASE(far_translate, 2, 5, "lies at (1e+30, -1, 0) in the world, beyond ±1e9")
 BAD_CASE(ply_bad_index, 2, 5, "refers to vertex 7")
 BAD_CASE(undefined_parameter, 5, 13, "undefined parameter '$count'")
 BAD_CASE(unsupported_emitter, 2, 5, "unsupported emitter type 'envmap'")
