@@ -7,8 +7,10 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <set>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 #include "delight/bake/captures.h"
@@ -142,6 +144,7 @@ std::vector<bake::Capture> load_images(const scene::Scene& rec, const EvaluateOp
         return bake::load_captures(rec, co);
     }
     if (report.contains("captures") && report["captures"].is_array() && !report["captures"].empty()) {
+        std::set<std::string> seen;
         for (const auto& c : report["captures"]) {
             if (!c.contains("sensor") || !c.contains("file") || !c["sensor"].is_string() || !c["file"].is_string())
                 throw Error(ErrorKind::Input, Location{report_path.string()}, "\"captures\" entries need \"sensor\" and \"file\"");
@@ -156,6 +159,9 @@ std::vector<bake::Capture> load_images(const scene::Scene& rec, const EvaluateOp
             if (!known)
                 throw Error(ErrorKind::Input, Location{report_path.string()},
                             fmt::format("capture of sensor '{}' but the recovered scene has no such sensor", sensor));
+            if (!seen.insert(sensor).second)
+                throw Error(ErrorKind::Input, Location{report_path.string()},
+                            fmt::format("\"captures\" lists sensor '{}' twice (edited by hand?); give --images DIR", sensor));
             co.overrides.emplace_back(sensor, file);
         }
         *images_used = report.value("images", std::string());
@@ -252,23 +258,54 @@ EvaluationResult evaluate_unchecked(const EvaluateOptions& o) {
 
     // ---- Checks and inputs, before anything is written.
     std::unique_ptr<scene::Scene> truth;
-    std::vector<std::size_t> solved;
+    std::vector<std::size_t> solved, compared;  // compared: the solved shapes the truth has an albedo for
     std::vector<image::Image> coverage;
     for (std::size_t i = 0; i < rec.meshes.size(); ++i)
         if (is_solved(rec.meshes[i])) solved.push_back(i);
+    // Shapes recover wrote that scene.xml no longer has (edited by hand?) are not evaluated: say so.
+    if (report.contains("shapes") && report["shapes"].is_object()) {
+        std::vector<std::string> gone;
+        for (const auto& [id, v] : report["shapes"].items())
+            if (find_shape(rec, id) == rec.meshes.size()) gone.push_back("'" + id + "'");
+        if (!gone.empty())
+            log::warn("{}: {} shape(s) of report.json are not in {} and are not evaluated: {}", o.out, gone.size(),
+                      scene_path.string(), fmt::join(gone.begin(), gone.begin() + std::ptrdiff_t(std::min<std::size_t>(gone.size(), 8)), ", "));
+    }
     if (!o.truth.empty()) {
         scene::LoadOptions lo;
         lo.defines = o.defines;
         truth = std::make_unique<scene::Scene>(scene::load_scene(o.truth, lo));
         for (std::size_t i : solved) {
             const std::string& id = rec.meshes[i].id;
-            if (find_shape(*truth, id) == truth->meshes.size())
+            const std::size_t t = find_shape(*truth, id);
+            if (t == truth->meshes.size())
                 throw Error(ErrorKind::Input, Location{truth->path},
                             fmt::format("the truth has no shape '{}' (a shape of {})", id, scene_path.string()));
+            // A truth shape with no diffuse albedo (a metal, glass…) or one that emits has nothing
+            // to compare a recovered albedo with: left out, and said, rather than counted.
+            const scene::Mesh& tm = truth->meshes[t];
+            const scene::Bsdf* tb = tm.bsdf >= 0 && std::size_t(tm.bsdf) < truth->bsdfs.size() ? &truth->bsdfs[std::size_t(tm.bsdf)] : nullptr;
+            if (tb && !tb->is_diffuse()) {
+                log::warn("{}: the truth's shape '{}' has a '{}' BSDF, no diffuse albedo: its albedo is not evaluated", tm.loc.str(), id, tb->type);
+                continue;
+            }
+            if (tm.emitter >= 0) {
+                log::warn("{}: the truth's shape '{}' is an emitter, the recovered one is not: its albedo is not evaluated", tm.loc.str(), id);
+                continue;
+            }
             fs::path cov = out / "maps" / (file_stem(id) + "_coverage.exr");
             if (!fs::is_regular_file(cov))
                 throw Error(ErrorKind::Input, Location{cov.string()}, fmt::format("missing: the coverage map of shape '{}'", id));
-            coverage.push_back(image::read(cov.string()));
+            image::Image c = image::read(cov.string());
+            for (int y = 0; y < c.height(); ++y)
+                for (int x = 0; x < c.width(); ++x) {
+                    const float v = c.at(x, y, 0);
+                    if (!(v == 0.0f || v == 1.0f || v == 2.0f || v == 3.0f))
+                        throw Error(ErrorKind::Input, Location{cov.string()},
+                                    fmt::format("texel ({}, {}) holds {}, not a coverage state (0 empty, 1 observed, 2 filled, 3 gutter)", x, y, v));
+                }
+            coverage.push_back(std::move(c));
+            compared.push_back(i);
         }
     }
 
@@ -346,8 +383,8 @@ EvaluationResult evaluate_unchecked(const EvaluateOptions& o) {
     // ---- Albedo against the truth.
     if (truth) {
         std::array<AlbedoAccumulators, 3> pooled;  // (a truth tracer is built inside only for meshes that differ)
-        for (std::size_t k = 0; k < solved.size(); ++k) {
-            res.shapes.push_back(compare_albedo(rec, solved[k], coverage[k], padding, *truth, nullptr, &pooled));
+        for (std::size_t k = 0; k < compared.size(); ++k) {
+            res.shapes.push_back(compare_albedo(rec, compared[k], coverage[k], padding, *truth, nullptr, &pooled));
             const ShapeAlbedo& sa = res.shapes.back();
             if (sa.unmatched)
                 log::warn("{}: {} texel(s) have no point on the truth shape within reach; not counted", sa.id, sa.unmatched);

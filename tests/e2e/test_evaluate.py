@@ -165,6 +165,29 @@ class Evaluate(unittest.TestCase):
         self.assertIn("--spp 2", proc.stderr)
         self.assertFalse(target.exists())
 
+    def test_truth_without_albedo_is_named(self):
+        # The truth's side a metal, its floor an emitter: nothing to compare their albedo with. They
+        # were counted silently (as 0 observed texels); now each gets a warning and is left out.
+        out = self.fresh_copy()
+        text = scene_text(TRUE_RHO).replace('<bsdf type="diffuse"><rgb name="reflectance" value="0.7, 0.7, 0.7"/></bsdf>',
+                                            '<bsdf type="conductor"/>')
+        text = text.replace('<bsdf type="diffuse"><rgb name="reflectance" value="0.6, 0.4, 0.2"/></bsdf>',
+                            '<emitter type="area"><rgb name="radiance" value="1"/></emitter>')
+        (self.root / "truth_odd.xml").write_text(text)
+        proc = run("evaluate", out, "--truth", self.root / "truth_odd.xml", "--no-render")
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        warnings = [l for l in proc.stderr.splitlines() if "warning" in l]
+        self.assertTrue(any("'side' has a 'conductor' BSDF" in l for l in warnings), warnings)
+        self.assertTrue(any("'floor' is an emitter" in l for l in warnings), warnings)
+        ev = json.loads((out / "evaluation.json").read_text())
+        self.assertEqual(sorted(ev["shapes"]), ["wall"])
+        # A coverage map holding what no coverage state is: refused, naming the file.
+        bad = self.fresh_copy()
+        cov = bad / "maps" / "wall_coverage.exr"
+        self.assertEqual(run("render", self.root / "truth.xml", "--spp", 1, "--sensor", "cam_a", "-o", cov, "-q").returncode, 0)
+        self.assert_error(run("evaluate", bad, "--truth", self.root / "truth.xml", "--no-render"), 2, bad, "wall_coverage.exr",
+                          "not a coverage state")
+
     def test_bad_inputs(self):
         out = self.fresh_copy()
         truth = self.root / "truth.xml"
@@ -183,6 +206,12 @@ class Evaluate(unittest.TestCase):
                 bad = self.fresh_copy()
                 (bad / "report.json").write_text(text)
                 self.assert_error(run("evaluate", bad, "--truth", truth), 2, bad, "report.json")
+        # A capture listed twice was blamed on --image (not given) with exit 1; the fault is report.json's.
+        dup = self.fresh_copy()
+        rep = json.loads((dup / "report.json").read_text())
+        rep["captures"].append(rep["captures"][0])
+        (dup / "report.json").write_text(json.dumps(rep))
+        self.assert_error(run("evaluate", dup), 2, dup, "report.json", "twice", rep["captures"][0]["sensor"])
         (out / "report.json").unlink()
         self.assert_error(run("evaluate", out), 2, out, "report.json")
         self.assert_error(run("evaluate", self.root / "missing"), 2, self.root / "missing", "missing")
