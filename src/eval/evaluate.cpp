@@ -394,10 +394,23 @@ EvaluationResult evaluate_unchecked(const EvaluateOptions& o) {
         res.all_unfilled = pooled[2].group();
     }
 
+    // Folders first (a views path that is a file failed only after every re-render was replaced),
+    // and the previous evaluation.json removed before the first file it describes is replaced: a
+    // run that fails half way leaves no evaluation.json that describes other renders.
+    if (o.render) make_dir(out / "eval");
+    if (o.views) make_dir(out / "views");
+    bool stale_removed = false;
+    auto before_write = [&] {
+        if (stale_removed) return;
+        std::error_code ec;
+        fs::remove(out / "evaluation.json", ec);
+        if (ec) throw Error(ErrorKind::IO, Location{(out / "evaluation.json").string()}, "cannot remove the previous evaluation: " + ec.message());
+        stale_removed = true;
+    };
+
     // ---- Re-renders.
     std::vector<image::Image> renders(caps.size());
     if (o.render) {
-        make_dir(out / "eval");
         render::RenderOptions ro;
         ro.spp = o.spp;
         ro.seed = o.seed;
@@ -407,6 +420,7 @@ EvaluationResult evaluate_unchecked(const EvaluateOptions& o) {
             ProgressScope scope("re-render " + cap.name, "rows");
             render::RenderResult rr = render::render_view(rec, *tracer, cap.sensor, ro);
             std::string rel = "eval/" + file_stem(cap.name) + "_render.exr";
+            before_write();
             image::write(rr.mean, (out / rel).string());
             std::vector<uint8_t> used(cap.valid.size());
             std::size_t excluded = 0;
@@ -466,7 +480,7 @@ EvaluationResult evaluate_unchecked(const EvaluateOptions& o) {
 
     // ---- Per-view images.
     if (o.views) {
-        make_dir(out / "views");
+        before_write();
         for (std::size_t c = 0; c < caps.size(); ++c) {
             const bake::Capture& cap = caps[c];
             std::vector<int32_t> centre;

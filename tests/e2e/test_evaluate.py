@@ -188,6 +188,20 @@ class Evaluate(unittest.TestCase):
         self.assert_error(run("evaluate", bad, "--truth", self.root / "truth.xml", "--no-render"), 2, bad, "wall_coverage.exr",
                           "not a coverage state")
 
+    def test_a_failed_run_keeps_the_previous_evaluation_whole(self):
+        # --views where OUT/views is a file: that failed after every re-render had been replaced,
+        # and left the old evaluation.json describing other renders. Now it fails first.
+        out = self.fresh_copy()
+        self.assertEqual(run("evaluate", out, "--spp", 2, "--seed", 1, "-q").returncode, 0)
+        before = {p.name: p.read_bytes() for p in [out / "evaluation.json", *sorted((out / "eval").iterdir())]}
+        shutil.rmtree(out / "views", ignore_errors=True)
+        (out / "views").write_text("a file")
+        proc = run("evaluate", out, "--spp", 4, "--seed", 2, "--views", "-q")
+        self.assertEqual(proc.returncode, 3, proc.stderr)
+        self.assertIn("views", proc.stderr)
+        after = {p.name: p.read_bytes() for p in [out / "evaluation.json", *sorted((out / "eval").iterdir())]}
+        self.assertEqual(after, before)
+
     def test_bad_inputs(self):
         out = self.fresh_copy()
         truth = self.root / "truth.xml"
