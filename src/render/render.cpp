@@ -59,6 +59,28 @@ public:
         double t = hi > lo ? std::clamp((u - lo) / (hi - lo), 0.0, 1.0) : 0.5;
         return float(-double(m_radius) + (double(i) + t) * 2.0 * m_radius / double(n));
     }
+    /// The continuous CDF of sample(): the share of offsets below x.
+    double cdf(double x) const {
+        const double t = std::clamp((x + m_radius) / (2.0 * m_radius), 0.0, 1.0);
+        if (m_box) return t;
+        const double f = t * double(m_cdf.size());
+        const std::size_t i = std::min(std::size_t(f), m_cdf.size() - 1);
+        const double lo = i == 0 ? 0.0 : m_cdf[i - 1];
+        return lo + (m_cdf[i] - lo) * (f - double(i));
+    }
+    /// An offset of sample()'s distribution restricted to [lo, hi) (where the film position stays
+    /// inside the image), from one number: exact inversion, no rejection. Rejecting until
+    /// inside gave up after 64 tries, which a filter far wider than the image reached every time
+    /// (gaussian stddev 1000 on 24 pixels darkened the image by a third, 10^6 to black).
+    float sample_within(float u, double lo, double hi) const {
+        lo = std::max(lo, -double(m_radius));
+        hi = std::min(hi, double(m_radius));
+        if (!(hi > lo)) return float(std::clamp(0.0, lo, hi));
+        const double a = cdf(lo), b = cdf(hi);
+        if (!(b > a)) return float(0.5 * (lo + hi));  // the filter is zero there
+        const double x = sample(float(a + double(u) * (b - a)));
+        return float(std::clamp(x, lo, std::nextafter(hi, lo)));
+    }
     float radius() const { return m_radius; }
 
 private:
@@ -302,13 +324,11 @@ RenderResult render_view(const scene::Scene& scene, const trace::Tracer& tracer,
                         // (the image is then not returned, see below).
                         if ((s & 255) == 255 && interrupted()) break;
                         // Film position by importance-sampling the filter; without sample_border
-                        // positions outside the image are resampled (the filter is truncated).
+                        // the filter is truncated to the image (sampled there directly).
                         auto axis = [&](int i, int n) {
-                            double c = i + 0.5;
-                            for (int tries = 0;; ++tries) {
-                                double pos = c + filter.sample(rng.next_float());
-                                if (!reject_outside || (pos >= 0.0 && pos < n) || tries > 64) return pos;
-                            }
+                            const double c = i + 0.5;
+                            if (!reject_outside) return c + filter.sample(rng.next_float());
+                            return c + filter.sample_within(rng.next_float(), -c, double(n) - c);
                         };
                         double px = axis(x, width);
                         double py = axis(y, height);

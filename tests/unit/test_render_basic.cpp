@@ -84,6 +84,22 @@ TEST(RenderBasic, MaxDepthOneShowsOnlyEmitters) {
     EXPECT_EQ(zero.rays, 0u);
 }
 
+TEST(RenderBasic, FilterWiderThanTheImageIsTruncatedToIt) {
+    // The light fills the whole view: every film position inside the image sees 5. A gaussian far
+    // wider than the image (Mitsuba normalises the weights of what lands on the film) must not
+    // darken it: rejecting positions outside gave up after 64 tries and looked past the light.
+    scene::Scene sc = small_scene(24, 16, 8);
+    sc.sensors[0] = make_sensor({0, 0, 2.0}, {0, 0, 3}, {0, 1, 0}, 60, 24, 16, 8);
+    for (double stddev : {0.5, 10.0, 1e6}) {
+        sc.sensors[0].rfilter.type = scene::ReconstructionFilter::Type::Gaussian;
+        sc.sensors[0].rfilter.stddev = stddev;
+        sc.sensors[0].rfilter.radius = 4.0 * stddev;
+        trace::Tracer tr(sc);
+        render::RenderResult r = render::render_view(sc, tr, 0, {.max_depth = 1});
+        for (float v : r.mean.data()) ASSERT_NEAR(v, 5.0f, 1e-4f) << "stddev " << stddev;
+    }
+}
+
 TEST(RenderBasic, MaxDepthFromSceneAndDirectIntegrator) {
     scene::Scene sc = small_scene(16, 12, 4);
     trace::Tracer tr(sc);
