@@ -56,6 +56,104 @@ std::string png_structure_error(const std::string& path) {
     return why;
 }
 
+/// For a .pfm or Radiance .hdr file that OIIO cannot open (or finds no pixels in): what is wrong
+/// with its header, at its line, or "" (then OIIO's own message stands). OIIO says "could not
+/// find a format reader" for any PFM header it does not like, and "no FORMAT specifier found"
+/// for a Radiance file without its magic line.
+std::string hdr_pfm_header_error(const std::string& path) {
+    std::string ext = fs::path(path).extension().string();
+    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    std::FILE* f = std::fopen(path.c_str(), "rb");
+    if (!f) return "";
+    std::string head(4096, '\0');
+    head.resize(std::fread(head.data(), 1, head.size(), f));
+    std::fclose(f);
+    auto printable = [](std::string t) {
+        if (t.size() > 40) t = t.substr(0, 40) + "…";
+        for (char& c : t)
+            if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';
+        return t;
+    };
+    auto positive_int = [](const std::string& t) {
+        if (t.empty() || t.size() > 9) return false;
+        for (char c : t)
+            if (!std::isdigit(static_cast<unsigned char>(c))) return false;
+        return std::stol(t) > 0;
+    };
+    if (ext == ".pfm") {
+        // "PF" (colour) or "Pf" (grey), the width and height, the scale (its sign the byte order),
+        // each ended by white space; then the pixels.
+        std::size_t pos = 0;
+        int line = 1;
+        auto token = [&] {
+            while (pos < head.size() && std::isspace(static_cast<unsigned char>(head[pos]))) line += head[pos++] == '\n';
+            const std::size_t b = pos;
+            while (pos < head.size() && !std::isspace(static_cast<unsigned char>(head[pos]))) ++pos;
+            return head.substr(b, pos - b);
+        };
+        const std::string magic = token();
+        if (magic != "PF" && magic != "Pf")
+            return fmt::format("line 1: a PFM file starts with 'PF' (colour) or 'Pf' (grey), not '{}'", printable(magic));
+        const std::string w = token(), h = token();
+        const int size_line = line;
+        if (!positive_int(w) || !positive_int(h))
+            return fmt::format("line {}: PFM width and height must be positive whole numbers, got '{}' '{}'", size_line,
+                               printable(w), printable(h));
+        const std::string scale = token();
+        char* end = nullptr;
+        const double v = std::strtod(scale.c_str(), &end);
+        if (scale.empty() || *end != '\0' || !std::isfinite(v) || v == 0.0)
+            return fmt::format("line {}: PFM scale must be a non-zero number (negative: little-endian), got '{}'", line,
+                               printable(scale));
+        return "";
+    }
+    if (ext == ".hdr" || ext == ".rgbe" || ext == ".pic") {
+        // "#?RADIANCE" (or "#?RGBE"), header lines up to a blank one with FORMAT=32-bit_rle_rgbe
+        // among them, then the resolution line ("-Y H +X W" or another orientation).
+        std::size_t pos = 0;
+        int line = 0;
+        auto next_line = [&] {
+            ++line;
+            const std::size_t e = head.find('\n', pos);
+            std::string t = head.substr(pos, e == std::string::npos ? std::string::npos : e - pos);
+            pos = e == std::string::npos ? head.size() : e + 1;
+            return t;
+        };
+        const std::string first = next_line();
+        if (!first.starts_with("#?"))
+            return fmt::format("line 1: a Radiance HDR file starts with '#?RADIANCE', not '{}'", printable(first));
+        std::string format;
+        for (;;) {
+            if (pos >= head.size()) return fmt::format("line {}: the header has no blank line before the image size", line + 1);
+            const std::string t = next_line();
+            if (t.empty()) break;
+            if (t.starts_with("FORMAT=")) format = t.substr(7);
+        }
+        if (format.empty()) return fmt::format("lines 1-{}: the header has no FORMAT=32-bit_rle_rgbe line", line);
+        if (format != "32-bit_rle_rgbe")
+            return fmt::format("FORMAT={} is not supported{} (only 32-bit_rle_rgbe)", printable(format),
+                               format == "32-bit_rle_xyze" ? " (CIE XYZ pixels)" : "");
+        const std::string res = next_line();
+        std::string a, b, c, d;
+        {
+            std::size_t q = 0;
+            auto word = [&] {
+                while (q < res.size() && res[q] == ' ') ++q;
+                const std::size_t s0 = q;
+                while (q < res.size() && res[q] != ' ') ++q;
+                return res.substr(s0, q - s0);
+            };
+            a = word(), b = word(), c = word(), d = word();
+        }
+        const bool axes = ((a == "-Y" || a == "+Y") && (c == "+X" || c == "-X")) || ((a == "-X" || a == "+X") && (c == "+Y" || c == "-Y"));
+        if (!axes || !positive_int(b) || !positive_int(d))
+            return fmt::format("line {}: the image size must read like '-Y 256 +X 256' (positive sizes), got '{}'", line,
+                               printable(res));
+        return "";
+    }
+    return "";
+}
+
 }  // namespace
 
 Image read(const std::string& path, ImageInfo* info) {
@@ -73,10 +171,16 @@ Image read(const std::string& path, ImageInfo* info) {
     else throw Error(ErrorKind::IO, Location{path}, std::string("cannot open: ") + std::strerror(errno));
     auto in = OIIO::ImageInput::open(path, &config);
     // The file opens: what OIIO cannot read in it (an unknown format, a corrupt header) is bad input.
-    if (!in) throw Error(ErrorKind::Input, Location{path}, "cannot read image: " + OIIO::geterror());
+    if (!in) {
+        const std::string oiio = OIIO::geterror();  // read (and cleared) whatever the header says
+        const std::string why = hdr_pfm_header_error(path);
+        throw Error(ErrorKind::Input, Location{path}, why.empty() ? "cannot read image: " + oiio : why);
+    }
     const OIIO::ImageSpec& spec = in->spec();
-    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0)
-        throw Error(ErrorKind::Input, Location{path}, "image has no pixels");
+    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) {
+        const std::string why = hdr_pfm_header_error(path);
+        throw Error(ErrorKind::Input, Location{path}, why.empty() ? std::string("image has no pixels") : why);
+    }
     // Pixels stored for part of the picture only, or shifted (an EXR data window unlike its display
     // window): read as they are, they would sit at the wrong pixels.
     if (spec.x != 0 || spec.y != 0 || spec.full_x != 0 || spec.full_y != 0 || spec.full_width != spec.width ||

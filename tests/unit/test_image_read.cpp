@@ -142,3 +142,46 @@ TEST(ImageRead, PixelsStoredBottomUpAreReadUpright) {
     EXPECT_FLOAT_EQ(img.rgb(1, 2).x, 1.0f);
     std::remove(path.c_str());
 }
+
+TEST(ImageRead, BadPfmAndRadianceHeadersSayWhatIsWrong) {
+    // OIIO said "could not find a format reader" for any PFM header it disliked and "no FORMAT
+    // specifier found" for a Radiance file without its magic line: each now names its line.
+    const std::string pixels(2 * 2 * 3 * 4, '\0');
+    const std::pair<const char*, std::string> cases[] = {
+        {"a.pfm", "PX\n2 2\n-1\n" + pixels},
+        {"b.pfm", "PF\n2.5 2\n-1\n" + pixels},
+        {"c.pfm", "PF\n-2 -2\n-1\n" + pixels},
+        {"d.pfm", "PF\n2 2\nabc\n" + pixels},
+        {"e.hdr", "FORMAT=32-bit_rle_rgbe\n\n-Y 2 +X 2\n" + pixels},
+        {"f.hdr", "#?RADIANCE\nFORMAT=32-bit_rle_xyze\n\n-Y 2 +X 2\n" + pixels},
+        {"g.hdr", "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 0 +X 2\n" + pixels},
+    };
+    const char* expected[] = {"line 1: a PFM file starts with 'PF'", "line 2: PFM width and height must be positive whole numbers, got '2.5' '2'",
+                              "line 2: PFM width and height", "line 3: PFM scale must be a non-zero number",
+                              "line 1: a Radiance HDR file starts with '#?RADIANCE'", "FORMAT=32-bit_rle_xyze is not supported",
+                              "line 4: the image size must read like '-Y 256 +X 256'"};
+    for (std::size_t k = 0; k < std::size(cases); ++k) {
+        const std::string path = ::testing::TempDir() + "delight_header_" + cases[k].first;
+        {
+            std::ofstream f(path, std::ios::binary);
+            f << cases[k].second;
+        }
+        try {
+            image::read(path);
+            ADD_FAILURE() << cases[k].first << " was read";
+        } catch (const Error& e) {
+            EXPECT_EQ(e.kind(), ErrorKind::Input) << e.what();
+            EXPECT_NE(std::string(e.what()).find(expected[k]), std::string::npos) << e.what();
+            EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+        }
+        std::remove(path.c_str());
+    }
+    // A good header still reads.
+    const std::string ok = ::testing::TempDir() + "delight_header_ok.pfm";
+    {
+        std::ofstream f(ok, std::ios::binary);
+        f << "PF\n2 2\n-1\n" << pixels;
+    }
+    EXPECT_EQ(image::read(ok).width(), 2);
+    std::remove(ok.c_str());
+}
