@@ -1,5 +1,7 @@
 #include "delight/core/progress.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -127,6 +129,20 @@ std::size_t remove_created() {
     g_created_files.clear();
     g_created_folders.clear();
     return removed;
+}
+
+void lock_folder(const std::string& path) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (fd < 0) throw Error(ErrorKind::IO, Location{path}, std::string("cannot open folder: ") + std::strerror(errno));
+    if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+        const int err = errno;
+        ::close(fd);
+        if (err == EWOULDBLOCK)
+            throw Error(ErrorKind::Usage, fmt::format("output folder {} is in use by another delight run; wait for it to finish or "
+                                                      "choose another -o", path));
+        return;  // no locks on this file system (ENOLCK, EINVAL…): go on unlocked
+    }
+    // Held, with the descriptor, until the process ends.
 }
 
 }  // namespace output

@@ -238,7 +238,9 @@ void prepare_output(const std::string& out, bool force, const Inputs& in) {
     check_inputs_outside(out, in);
     if (fs::exists(where) && !fs::is_empty(where) && !force)
         throw Error(ErrorKind::Usage, fmt::format("output folder {} exists and is not empty; use --force to write into it", out));
-    for (const char* sub : {"", "textures", "maps", "meshes"}) output::make_folders((fs::path(out) / sub).string());
+    output::make_folders(out);
+    output::lock_folder(out);  // before anything is written into it
+    for (const char* sub : {"textures", "maps", "meshes"}) output::make_folders((fs::path(out) / sub).string());
 }
 
 RecoverResult recover(const RecoverOptions& o) {

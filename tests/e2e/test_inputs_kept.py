@@ -135,7 +135,7 @@ class InputsKept(unittest.TestCase):
             with self.subTest(name=name):
                 (d / f"{name}.xml").write_text(scene_xml(sensors=sensors))
                 out = d / f"{name}-views"
-                proc = self.run_delight("render", str(d / f"{name}.xml"), "-o", str(out), "--spp", "1", *extra)
+                proc = self.run_delight("render", str(d / f"{name}.xml"), "-o", str(out), "--spp", "2", *extra)
                 self.assert_one_line(proc, 1, "would both be written to")
                 self.assertFalse(out.exists(), f"{out} was created")
 
@@ -294,6 +294,28 @@ class InputsKept(unittest.TestCase):
                 self.assertGreater(far, observed // 2)
             else:
                 self.assertLess(far, max(1, observed // 100))
+
+    def test_one_run_at_a_time_writes_into_an_output_folder(self):
+        # Two `recover --force` runs into one OUT mixed their files. A run holds a lock on OUT
+        # (flock) while it writes; here this test holds it, as another run would.
+        import fcntl
+        out = self.case("locked")
+        (out / "keep.txt").write_text("another run's")
+        fd = os.open(out, os.O_RDONLY)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            for cmd in (["recover", str(self.base / "scene.xml"), "--images", str(self.base / "views"), *FAST, "-o", str(out),
+                         "--force"], ["evaluate", str(out), "--spp", "1", "-q"]):
+                with self.subTest(command=cmd[0]):
+                    proc = self.run_delight(*cmd)
+                    self.assert_one_line(proc, 1, "in use by another delight run")
+                    self.assertEqual(sorted(p.name for p in out.iterdir()), ["keep.txt"])
+        finally:
+            os.close(fd)
+        # Released (the other run ended): it goes on.
+        proc = self.run_delight("recover", str(self.base / "scene.xml"), "--images", str(self.base / "views"), *FAST, "-o",
+                                str(out), "--force")
+        self.assertEqual(proc.returncode, 0, proc.stderr)
 
 if __name__ == "__main__":
     if not os.environ.get("DELIGHT_BIN") or not os.path.exists(os.environ["DELIGHT_BIN"]):

@@ -50,6 +50,11 @@ void make_folders(const std::string& path);
 /// Removes the files recorded, then the recorded folders that are left empty (deepest first);
 /// returns how many files it removed. Errors are ignored (it runs on the way out).
 std::size_t remove_created();
+/// Takes an exclusive advisory lock (flock) on the folder for the rest of the process, so that
+/// two runs cannot write into one output folder at once (with --force they mixed their files).
+/// Throws Error(Usage) naming the folder when another process holds it; a file system without
+/// locks is not an error.
+void lock_folder(const std::string& path);
 }  // namespace output
 
 namespace progress {
