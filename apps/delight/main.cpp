@@ -294,6 +294,10 @@ void add_job_options(CLI::App* cmd, JobArgs& a, bool solving) {
     cmd->add_option("--solver", a.solver, "gather (default), fixed-point or paper");
     cmd->add_flag("!--one-pass", o.solve.model_unseen,
                   "gather: one pass, the radiance of surfaces no camera saw inpainted (default: modelled, in a second pass)");
+    cmd->add_option("--max-depth", o.max_depth,
+                    "Longest light path in the images, in segments as Mitsuba's max_depth (-1: unlimited, as a photograph; "
+                    "default: the scene integrator's)")
+        ->check(CLI::Range(-1, 1 << 30));
     cmd->add_option("--iterations", o.solve.iterations, "paper / fixed-point: most iterations (default 5)");
     cmd->add_option("--tolerance", o.solve.tolerance, "Stop below this (paper: max relative L error; fixed-point: albedo change)");
     a.photons_option = cmd->add_option("--photons", a.photons, "Light paths per light-tracing pass (default 1e8)");

@@ -74,7 +74,7 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
     for (std::size_t s = 0; s < scene.meshes.size(); ++s) {
         const auto& m = scene.meshes[s];
         twosided[s] = m.bsdf >= 0 && scene.bsdfs[std::size_t(m.bsdf)].twosided;
-        if (m.emitter >= 0) emission[s] = scene.emitters[std::size_t(m.emitter)].radiance;
+        if (m.emitter >= 0 && field.minus_emission) emission[s] = scene.emitters[std::size_t(m.emitter)].radiance;
     }
     // Per shape, what a hit on it reads.
     struct Source {
@@ -91,7 +91,7 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
     for (std::size_t s = 0; s < scene.meshes.size(); ++s) {
         Source& sr = sources[s];
         sr.twosided = twosided[s];
-        sr.emits = scene.meshes[s].emitter >= 0;
+        sr.emits = scene.meshes[s].emitter >= 0 && field.minus_emission;
         sr.emission = emission[s];
         const image::Image* map = s < field.radiance.size() ? field.radiance[s] : nullptr;
         const atlas::Atlas* at = s < field.atlases.size() ? field.atlases[s] : nullptr;

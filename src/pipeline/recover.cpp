@@ -149,6 +149,19 @@ void warn_far_above_max(const scene::Scene& sc, const std::vector<solve::ShapeDa
         if (share <= kFarShare) continue;
         if (++count <= 5) named.push_back(fmt::format("{} ({:.0f} %)", sc.meshes[sd.shape].id, 100.0 * share));
     }
+    // Seen but dark, and no light reaches them in the scene (a shadowed or closed-off surface,
+    // or images of direct light only): nothing says what their albedo is.
+    std::vector<std::string> dark;
+    for (const auto& sd : shapes) {
+        const std::size_t seen = sd.observed_texels + sd.unlit_texels;
+        if (sd.solved && seen > 0 && double(sd.unlit_texels) > 0.5 * double(seen))
+            dark.push_back(fmt::format("{} ({:.0f} %)", sc.meshes[sd.shape].id, 100.0 * double(sd.unlit_texels) / double(seen)));
+    }
+    if (!dark.empty())
+        log::warn("{}{}: most of what the cameras saw of it receives no light in the scene and looks black, so its albedo there is "
+                  "not known (filled from its lit texels, or 0 where none is lit)",
+                  fmt::join(dark.begin(), dark.begin() + std::ptrdiff_t(std::min<std::size_t>(dark.size(), 5)), ", "),
+                  dark.size() > 5 ? fmt::format(" and {} more shapes", dark.size() - 5) : "");
     if (count == 0) return;
     log::warn("{}{}: the images show more light than the scene's emitters can put there on that share of the observed texels "
               "(their albedo came out above {:g} and was clamped to --albedo-max {:g}, so it is wrong there): check the "
@@ -214,20 +227,34 @@ void require_light_and_shapes(const scene::Scene& sc) {
     bool any = false;
     for (const scene::Mesh& m : sc.meshes) any |= m.emitter < 0 && !m.triangles.empty();
     if (!any) throw Error(ErrorKind::Input, Location{sc.path}, "the scene has no shape to recover (every shape emits, or there is none)");
-    // The integrator the images were rendered with: max_depth 0 or 1 shows no light reflected by
-    // any surface; a finite depth cuts paths that recover's model (all bounces) counts, so E_i,
-    // gathered from the images' radiance (which has one bounce more than the light arriving at
-    // a texel may have), comes out too high and the albedo too low (measured: 0.5 read as
-    // 0.17-0.39 at max_depth 2).
-    const int depth = sc.integrator.max_depth;
+}
+
+/// The images' path depth: --max-depth, else the scene integrator's max_depth. 0 or 1 shows no
+/// light reflected by any surface. A finite depth cuts paths that a model of every bounce counts
+/// (E_i gathered from the images' radiance has one segment more than the light reaching a texel
+/// may have: 0.5 read as 0.17-0.39 at max_depth 2, cbox −1.7 % at 6), so the solvers are told.
+int images_depth(const scene::Scene& sc, const RecoverOptions& o) {
+    const bool given = o.max_depth != -2;
+    const int depth = given ? o.max_depth : sc.integrator.max_depth;
+    if (depth < -1) throw Error(ErrorKind::Usage, fmt::format("--max-depth must be -1 (unlimited) or at least 2, got {}", depth));
+    if ((depth == 0 || depth == 1) && given)
+        throw Error(ErrorKind::Usage, fmt::format("--max-depth {}: such images show no light reflected by a surface, so there is "
+                                                  "no albedo to recover (-1: unlimited, or at least 2)", depth));
     if (depth == 0 || depth == 1)
         throw Error(ErrorKind::Input, Location{sc.path},
                     fmt::format("the scene's integrator has max_depth {}: its images show no light reflected by a surface, "
-                                "so there is no albedo to recover (use -1, all bounces)", depth));
-    if (depth > 1)
-        log::warn("{}: the integrator has max_depth {}, recover models every bounce (max_depth -1): where light bounces more "
-                  "than {} time(s) the albedo comes out too low",
-                  sc.path, depth, depth - 2);
+                                "so there is no albedo to recover (use -1, all bounces, or give --max-depth)", depth));
+    if (depth >= 2) {
+        if (o.solve.solver == solve::Solver::FixedPoint && o.solve.fixed_point_source == solve::IndirectSource::Gather)
+            log::warn("{}: the images have paths of at most {} segments (max_depth); fixed-point with gathered E_i models every "
+                      "bounce, so where light bounces more than {} time(s) its albedo comes out too low (the gather and "
+                      "light-traced solvers model the depth)",
+                      given ? "--max-depth" : sc.path, depth, depth - 2);
+        else
+            log::info("{}: the images have paths of at most {} segments (max_depth): E_i is that of at most {} bounce(s)",
+                      given ? "--max-depth" : sc.path, depth, depth - 2);
+    }
+    return depth;
 }
 
 void prepare_output(const std::string& out, bool force, const Inputs& in) {
@@ -256,6 +283,8 @@ RecoverResult recover(const RecoverOptions& o) {
     Inputs in = load_inputs(o);
     const scene::Scene& sc = in.scene;
     require_light_and_shapes(sc);
+    solve::SolveOptions so = o.solve;
+    so.max_depth = images_depth(sc, o);
     prepare_output(o.out, o.force, in);
     result.timings["load"] = since(t0);
 
@@ -272,7 +301,7 @@ RecoverResult recover(const RecoverOptions& o) {
     result.timings["bake"] = since(t0) - atlas_seconds;
 
     t0 = Clock::now();
-    result.report = solve::solve(sc, tracer, shapes, o.solve, [&](const solve::IterationStats& it) {
+    result.report = solve::solve(sc, tracer, shapes, so, [&](const solve::IterationStats& it) {
         log::info("{} iteration {}: L error mean {:.4f} max {:.4f}, albedo change {:.5f}, {:.2f} s, {:.3g} rays",
                   solve::solver_name(o.solve.solver), it.iteration, it.mean_rel_error, it.max_rel_error, it.rho_change,
                   it.seconds, double(it.rays));
@@ -337,7 +366,7 @@ RecoverResult recover(const RecoverOptions& o) {
                       {"reject_mixed", o.bake.reject_mixed},  {"noise_budget", o.solve.noise_budget},
                       {"irradiance_noise", o.solve.direct_sampling.target_noise},
                       {"indirect_smoothing", o.solve.indirect_smoothing}, {"albedo_max", o.solve.albedo_max}, {"direct_samples", o.solve.direct_sampling.max_samples},
-                      {"gather_samples", o.solve.gather_sampling.max_samples}};
+                      {"gather_samples", o.solve.gather_sampling.max_samples}, {"max_depth", so.max_depth}};
     rep["captures"] = nlohmann::json::array();
     for (const auto& c : in.captures) rep["captures"].push_back({{"sensor", c.name}, {"file", fs::absolute(c.file).string()}, {"masked_pixels", c.masked}});
     rep["shapes"] = nlohmann::json::object();
@@ -350,6 +379,7 @@ RecoverResult recover(const RecoverOptions& o) {
             j["observation_noise"] = sd.observation_noise;  // median relative std error of L_obs (0: unknown)
             j["irradiance_noise_target"] = sd.target_noise;
             j["albedo_far_above_max"] = sd.far_above_max;  // observed texels clamped from > kFarAboveMax × albedo_max
+            j["unlit"] = sd.unlit_texels;                   // observed texels with no light in the scene and none seen
         }
     rep["iterations"] = nlohmann::json::array();
     for (const auto& it : result.report.iterations) rep["iterations"].push_back(iteration_json(it));

@@ -53,7 +53,7 @@ void albedo_from(ShapeData& s, float rho_max) {
     const int n = s.texels.size;
     s.albedo = image::Image(n, n, 3);
     std::vector<uint8_t> known(std::size_t(n) * n, 0);
-    s.far_above_max = s.observed_texels = 0;
+    s.far_above_max = s.observed_texels = s.unlit_texels = 0;
     for (std::size_t i = 0; i < known.size(); ++i) {
         if (!observed(s, i)) continue;
         int x = int(i % std::size_t(n)), y = int(i / std::size_t(n));
@@ -77,6 +77,7 @@ void albedo_from(ShapeData& s, float rho_max) {
         }
         if (!any) {  // no light reaches it at all: a hole for the albedo
             if (far) ++s.observed_texels, ++s.far_above_max;  // …though the cameras saw light there
+            else ++s.unlit_texels;
             continue;
         }
         ++s.observed_texels;
@@ -181,6 +182,25 @@ image::Image model_radiance(const ShapeData& s) {
     return m;
 }
 
+/// ρ/π E on the surface of a shape (ρ, E maps of its atlas), dilated into the gutters
+/// for bilinear lookups; and Σ of its luminance over the surface texels in `sum`.
+image::Image reflected(const ShapeData& s, const image::Image& albedo, const image::Image& E, double* sum) {
+    const int n = s.texels.size;
+    image::Image m(n, n, 3);
+    std::vector<uint8_t> known(std::size_t(n) * n, 0);
+    for (std::size_t i = 0; i < known.size(); ++i) {
+        if (!on_surface(s, i)) continue;
+        int x = int(i % std::size_t(n)), y = int(i / std::size_t(n));
+        const Color L = albedo.rgb(x, y) * E.rgb(x, y) * kInvPiF;
+        m.set_rgb(x, y, L);
+        *sum += double(image::luminance(L));
+        known[i] = 1;
+    }
+    const std::vector<uint8_t> needed = atlas::lookup_texels(s.texels);
+    image::inpaint(m, known, 3.0, &needed);
+    return m;
+}
+
 light::RadianceField field_of(const std::vector<ShapeData>& shapes, const std::vector<const image::Image*>& maps,
                               std::size_t mesh_count) {
     light::RadianceField f;
@@ -198,7 +218,8 @@ light::RadianceField field_of(const std::vector<ShapeData>& shapes, const std::v
 using Gains = std::vector<std::vector<float>>;
 
 uint64_t gather_all(const scene::Scene& scene, const trace::Tracer& tracer, std::vector<ShapeData>& shapes,
-                    const light::RadianceField& field, const SolveOptions& o, int round, Gains& gains, bool add = false) {
+                    const light::RadianceField& field, const SolveOptions& o, int round, Gains& gains, bool add = false,
+                    bool few = false) {
     uint64_t rays = 0;
     gains.resize(shapes.size());
     for (std::size_t k = 0; k < shapes.size(); ++k) {
@@ -208,7 +229,7 @@ uint64_t gather_all(const scene::Scene& scene, const trace::Tracer& tracer, std:
         so.seed = mix64(o.seed ^ (uint64_t(round) << 32) ^ 0x51ed2701u);
         // The second pass's difference is zero in most directions: one point per replicate to
         // start (the counts come from the neighbours' pilots), more only where it varies.
-        if (add) so.batch = so.min_samples = std::min(so.min_samples, o.unseen_min_samples);
+        if (add || few) so.batch = so.min_samples = std::min(so.min_samples, o.unseen_min_samples);
         if (s.target_noise > 0.0) so.target_noise = float(s.target_noise);
         light::EstimatorStats st;
         // The noise scale: E_d, or π L_obs where more (a lower bound of E_d + E_i since ρ ≤ 1).
@@ -249,6 +270,9 @@ uint64_t trace_all(const scene::Scene& scene, const trace::Tracer& tracer, std::
     light::LightTracerOptions lo;
     lo.photons = o.photons;
     lo.seed = mix64(o.seed ^ (uint64_t(round) << 32) ^ 0x7ace7ace);
+    // Images of paths of at most D segments: light reaching a texel by at most D − 1, i.e. at most
+    // D − 2 bounces before it.
+    if (o.max_depth >= 2) lo.max_bounces = o.max_depth - 2;
     ProgressScope scope("light tracing", "batches");
     light::LightTracerResult r = light::trace_light(scene, tracer, targets, lo);
     for (auto& s : shapes)
@@ -289,6 +313,195 @@ std::vector<uint8_t> fences(const ShapeData& s, const std::vector<float>& err) {
     float lo = q1 - 1.5f * iqr, hi = q3 + 1.5f * iqr;
     for (std::size_t i = 0; i < err.size(); ++i) out[i] = observed(s, i) && (err[i] < lo || err[i] > hi);
     return out;
+}
+
+/// The gather solver's E_i for images of paths of at most D = max_depth segments. A texel's
+/// observed radiance holds the light that reached it by at most D − 1 segments; the gather
+/// reads that radiance at the surfaces a texel sees, one segment further, so E_i from the
+/// images holds light of up to D segments, where the texel's own radiance has D − 1. With
+/// Δ_1 = ρ/π E_d and Δ_k = ρ/π G(Δ_{k−1}) (the radiance of exactly k segments, G the gather),
+/// E_i = G(F), F = L_obs − Δ_{D−1} where a camera saw and Δ_1 + … + Δ_{D−2} where none did
+/// (there the second pass's model has every bounce), found as E_i from the images less the
+/// gather of the difference between their field and F. ρ is found again, and the whole done again
+/// with it until ρ settles (6 rounds at most; the third step stretched, see below). D = 2
+/// (direct light only): E_i = 0. Where Δ_{D−1} is predicted below 5·10⁻⁴ of Δ_1 (from the decay
+/// of the first step), nothing is changed: deep paths carry too little light to matter.
+/// Emitters' own reflection is left as the images show it (their albedo is not known).
+template <class Finish, class Emit>
+void correct_depth(const scene::Scene& scene, const trace::Tracer& tracer, std::vector<ShapeData>& shapes,
+                   const std::vector<image::Image>& e_images, const std::vector<image::Image>& e_fields, const SolveOptions& o,
+                   Gains& gains, Finish&& finish, Emit&& emit) {
+    const int D = o.max_depth;
+    constexpr int kRounds = 6;
+    constexpr double kNegligible = 5e-4;
+    // E_i of the current round as computed (albedo_from raises s.indirect where ρ is clamped).
+    std::vector<image::Image> e_cur = e_images;
+    double change_before = 0.0, omega = 1.0;
+    // Emitters reflect too, with the albedo the scene gives them (not solved; Mitsuba's default 0.5
+    // where none): their E_d and ρ maps for the Δ (ρ and E_d of the others are theirs).
+    std::vector<image::Image> em_albedo(shapes.size()), em_direct(shapes.size());
+    if (D > 2) {
+        light::EmitterSampler lights(scene);
+        for (std::size_t j = 0; j < shapes.size(); ++j) {
+            const ShapeData& s = shapes[j];
+            const scene::Mesh& m = scene.meshes[s.shape];
+            if (s.solved || m.emitter < 0 || s.texels.size <= 0) continue;
+            const scene::Bsdf* b = m.bsdf >= 0 && std::size_t(m.bsdf) < scene.bsdfs.size() ? &scene.bsdfs[std::size_t(m.bsdf)] : nullptr;
+            if (b && !b->is_diffuse()) continue;
+            const scene::Texture tex = b ? b->reflectance : scene::Texture::constant(Color{0.5f});
+            const int n = s.texels.size;
+            em_albedo[j] = image::Image(n, n, 3);
+            for (std::size_t i = 0; i < s.texels.kind.size(); ++i) {
+                if (!on_surface(s, i) || s.texels.triangle[i] < 0) continue;
+                const auto& t = m.triangles[std::size_t(s.texels.triangle[i])];
+                const Vec2f bc = s.texels.bary[i];
+                const Vec2f uv = m.uvs.empty() ? Vec2f{0.0f, 0.0f}
+                                               : m.uvs[t[0]] * (1.0f - bc.x - bc.y) + m.uvs[t[1]] * bc.x + m.uvs[t[2]] * bc.y;
+                em_albedo[j].set_rgb(int(i % std::size_t(n)), int(i / std::size_t(n)), vmax(tex.eval(uv), Color{0.0f}));
+            }
+            light::SamplingOptions so = o.direct_sampling;
+            so.seed = mix64(o.seed ^ 0xd1ec7e);
+            so.target_noise = std::max(so.target_noise, 0.01f);  // a small correction: 1 % will do
+            em_direct[j] = light::direct_irradiance(scene, tracer, lights, s.shape, s.texels, so);
+        }
+    }
+    auto reflects = [&](std::size_t j) { return (shapes[j].solved && scene.meshes[shapes[j].shape].emitter < 0) || !em_albedo[j].empty(); };
+    auto albedo_of = [&](std::size_t j) -> const image::Image& { return em_albedo[j].empty() ? shapes[j].albedo : em_albedo[j]; };
+    auto direct_of = [&](std::size_t j) -> const image::Image& { return em_direct[j].empty() ? shapes[j].direct : em_direct[j]; };
+    for (int round = 0; round < kRounds; ++round) {
+        auto t0 = Clock::now();
+        IterationStats it;
+        it.iteration = int(2 + round);
+        std::vector<image::Image> before;
+        for (auto& s : shapes) before.push_back(s.solved ? s.albedo : image::Image());
+        if (D == 2) {
+            for (auto& s : shapes)
+                if (s.solved) s.indirect = image::Image(s.direct.width(), s.direct.height(), 3, 0.0f);
+        } else {
+            // Δ_1, then Δ_2 … Δ_{D−1}; `shorter` sums Δ_1 … Δ_{D−2}.
+            std::vector<image::Image> delta(shapes.size()), shorter(shapes.size());
+            double first = 0.0, last = 0.0;
+            for (std::size_t j = 0; j < shapes.size(); ++j)
+                if (reflects(j)) delta[j] = shorter[j] = reflected(shapes[j], albedo_of(j), direct_of(j), &first);
+            last = first;
+            // Fields of reflected light alone: no emission to take off.
+            auto gather = [&](const std::vector<const image::Image*>& maps, int pass, bool few) {
+                light::RadianceField f = field_of(shapes, maps, scene.meshes.size());
+                f.minus_emission = false;
+                it.rays += gather_all(scene, tracer, shapes, f, o, pass, gains, false, few);
+            };
+            bool negligible = false;
+            for (int k = 2; k <= D - 1 && !negligible; ++k) {
+                std::vector<const image::Image*> maps(shapes.size(), nullptr);
+                for (std::size_t j = 0; j < shapes.size(); ++j)
+                    if (!delta[j].empty()) maps[j] = &delta[j];
+                const int pass = 100 + k;  // the same numbers every round: the changes are ρ's, not noise
+                gather(maps, pass, true);  // G(Δ_{k−1}) into the solved shapes' s.indirect
+                std::vector<image::Image> next(shapes.size());
+                double sum = 0.0;
+                for (std::size_t j = 0; j < shapes.size(); ++j) {
+                    if (delta[j].empty()) continue;
+                    if (shapes[j].solved) {
+                        next[j] = reflected(shapes[j], albedo_of(j), shapes[j].indirect, &sum);
+                    } else {  // an emitter: gather_all does not gather for it
+                        light::RadianceField f = field_of(shapes, maps, scene.meshes.size());
+                        f.minus_emission = false;
+                        light::SamplingOptions so = o.gather_sampling;
+                        so.seed = mix64(o.seed ^ (uint64_t(pass) << 32) ^ 0x51ed2701u ^ j);
+                        so.batch = so.min_samples = std::min(so.min_samples, o.unseen_min_samples);
+                        // Its E_d may be 0 (a luminaire facing away from the others): no noise scale to
+                        // stop at, so a cap; what it reflects is a small part of anyone's light.
+                        so.max_samples = std::min(so.max_samples, 64);
+                        so.target_noise = std::max(so.target_noise, 0.01f);
+                        light::EstimatorStats st;
+                        const image::Image e = light::gather_indirect(scene, tracer, f, shapes[j].shape, shapes[j].texels, so, &em_direct[j], &st);
+                        it.rays += st.rays;
+                        next[j] = reflected(shapes[j], albedo_of(j), e, &sum);
+                    }
+                    if (k <= D - 2)
+                        for (std::size_t i = 0; i < next[j].data().size(); ++i) shorter[j].data()[i] += next[j].data()[i];
+                }
+                delta = std::move(next);
+                // Δ_{D−1} predicted from the decay of this step; decided once (later rounds refine ρ).
+                const double ratio = last > 0.0 ? sum / last : 0.0;
+                if (round == 0)
+                    negligible = !(first > 0.0) || sum * std::pow(std::min(ratio, 1.0), double(D - 1 - k)) < kNegligible * first;
+                last = sum;
+            }
+            if (negligible) {
+                for (std::size_t j = 0; j < shapes.size(); ++j)
+                    if (shapes[j].solved) shapes[j].indirect = e_images[j];
+                log::info("max_depth {}: light of {} or more segments is below {:g} of the direct light here; E_i left as gathered",
+                          D, D, kNegligible);
+                finish(it);
+                return;
+            }
+            // E_i = G(F), as E_i from the images less G(their field − F): a difference small
+            // enough for the cheap sampling of the second pass. F is the observed radiance less
+            // Δ_{D−1} where seen, Δ_1 … Δ_{D−2} where not; emitters keep theirs (difference 0).
+            std::vector<image::Image> diff(shapes.size());
+            std::vector<const image::Image*> maps(shapes.size(), nullptr);
+            for (std::size_t j = 0; j < shapes.size(); ++j) {
+                ShapeData& s = shapes[j];
+                if (!reflects(j)) continue;
+                if (!s.solved) {  // an emitter: its observed map less Δ_{D−1}, seen or not
+                    diff[j] = delta[j];
+                    maps[j] = &diff[j];
+                    continue;
+                }
+                const image::Image& used = e_fields[j].empty() ? s.observed.radiance : e_fields[j];
+                const int n = s.texels.size;
+                diff[j] = image::Image(n, n, 3);
+                std::vector<uint8_t> known(std::size_t(n) * n, 0);
+                for (std::size_t i = 0; i < known.size(); ++i) {
+                    if (!on_surface(s, i)) continue;
+                    const int x = int(i % std::size_t(n)), y = int(i / std::size_t(n));
+                    const Color F = observed(s, i) ? vmax(s.observed.radiance.rgb(x, y) - delta[j].rgb(x, y), Color{0.0f})
+                                                   : shorter[j].rgb(x, y);
+                    diff[j].set_rgb(x, y, used.rgb(x, y) - F);
+                    known[i] = 1;
+                }
+                const std::vector<uint8_t> needed = atlas::lookup_texels(s.texels);
+                image::inpaint(diff[j], known, 3.0, &needed);
+                maps[j] = &diff[j];
+            }
+            gather(maps, 100, true);  // G(field − F) into s.indirect
+            for (std::size_t j = 0; j < shapes.size(); ++j) {
+                ShapeData& s = shapes[j];
+                if (!s.solved) continue;
+                auto& e = s.indirect.data();
+                const auto& g = e_images[j].data();
+                for (std::size_t i = 0; i < e.size(); ++i) e[i] = std::max(0.0f, g[i] - e[i]);
+            }
+            // The rounds converge linearly (ρ changed 0.055, 0.016, 0.006 on cbox at D = 3): the
+            // step after the second round is stretched by 1 / (1 − q), q the ratio of the last two
+            // changes (at most 2.5 times), which lands near the fixed point of such a sequence.
+            for (std::size_t j = 0; j < shapes.size(); ++j) {
+                ShapeData& s = shapes[j];
+                if (!s.solved) continue;
+                auto& e = s.indirect.data();
+                auto& c = e_cur[j].data();
+                for (std::size_t i = 0; i < e.size(); ++i) {
+                    c[i] = std::max(0.0f, c[i] + float(omega) * (e[i] - c[i]));
+                    e[i] = c[i];
+                }
+            }
+        }
+        finish(it);
+        it.rho_change = albedo_change(before, shapes);
+        it.seconds = since(t0);
+        log::info("max_depth {}: E_i without the light of more than {} segments (round {}{}): {:.2f} s, albedo change {:.5f}", D,
+                  D, round + 1, omega > 1.0 ? fmt::format(", step × {:.2f}", omega) : std::string(), it.seconds, it.rho_change);
+        emit(it);
+        if (D == 2 || it.rho_change < o.tolerance) return;
+        if (round >= 1 && change_before > 0.0 && omega == 1.0) {
+            const double q = it.rho_change / change_before;
+            omega = q < 1.0 ? std::clamp(1.0 / (1.0 - q), 1.0, 2.5) : 1.0;
+        } else if (omega > 1.0) {
+            omega = 1.0;  // one stretched step, then plain rounds (a second could overshoot)
+        }
+        change_before = it.rho_change;
+    }
 }
 
 }  // namespace
@@ -352,6 +565,8 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
         // E_i as gathered (albedo_from raises it where ρ would pass albedo_max): the second pass adds to it.
         std::vector<image::Image> gathered;
         for (auto& s : shapes) gathered.push_back(s.solved ? s.indirect : image::Image());
+        std::vector<image::Image> e_images = gathered;  // E_i from the images' radiance, both passes
+        std::vector<image::Image> e_fields(shapes.size());  // …gathered from: the model where unseen (empty: the observed map)
         auto finish = [&](IterationStats& stats) {
             ErrorFigures ef;
             for (auto& s : shapes) {
@@ -378,6 +593,7 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
                 ShapeData& s = shapes[j];
                 if (!s.solved || scene.meshes[s.shape].emitter >= 0) continue;
                 deltas[j] = model_radiance(s);
+                e_fields[j] = deltas[j];
                 auto& d = deltas[j].data();
                 const auto& l = s.observed.radiance.data();
                 for (std::size_t i = 0; i < d.size(); ++i) d[i] -= l[i];
@@ -395,6 +611,8 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
                 IterationStats it2;
                 it2.iteration = 1;
                 it2.rays = gather_all(scene, tracer, shapes, field_of(shapes, dmaps, scene.meshes.size()), o, 1, gains, true);
+                for (std::size_t j = 0; j < shapes.size(); ++j)
+                    if (shapes[j].solved) e_images[j] = shapes[j].indirect;
                 std::vector<image::Image> before;
                 for (auto& s : shapes) before.push_back(s.solved ? s.albedo : image::Image());
                 finish(it2);
@@ -404,8 +622,11 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
                           "(per texel, summed); second gather {:.2f} s, albedo change {:.5f}",
                           seen > 0.0 ? 100.0 * unseen / seen : 0.0, it2.seconds, it2.rho_change);
                 emit(it2);
+            } else {
+                e_fields.assign(shapes.size(), image::Image());  // no second pass: the observed maps alone
             }
         }
+        if (o.max_depth >= 2) correct_depth(scene, tracer, shapes, e_images, e_fields, o, gains, finish, emit);
     } else {
         // First guess (METHOD steps 6-7), then iterations.
         first_guess(shapes, o.first_guess_share);

@@ -163,17 +163,55 @@ class InputsKept(unittest.TestCase):
 
     def test_recover_reads_the_integrators_depth(self):
         # max_depth was ignored: images rendered with max_depth 2 gave albedo 0.17-0.39 for 0.5,
-        # silently. 0 and 1 show no reflected light at all; a finite depth is said.
+        # silently. 0 and 1 show no reflected light at all: refused, from the scene or --max-depth.
         d = self.case("depth")
-        for depth, code in ((1, 2), (0, 2), (3, 0)):
+        for depth, code in ((1, 2), (0, 2)):
             with self.subTest(depth=depth):
                 xml = scene_xml().replace('<scene version="3.0.0">\n', '<scene version="3.0.0">\n  <integrator type="path">'
                                           f'<integer name="max_depth" value="{depth}"/></integrator>\n')
                 (d / f"d{depth}.xml").write_text(xml)
                 proc = self.run_delight("recover", str(d / f"d{depth}.xml"), "--images", str(self.base / "views"), "-o",
                                         str(d / f"out{depth}"), *FAST)
-                self.assertEqual(proc.returncode, code, proc.stderr)
-                self.assertIn(f"max_depth {depth}", proc.stderr)
+                self.assert_one_line(proc, code, f"max_depth {depth}")
+                self.assertFalse((d / f"out{depth}").exists())
+        proc = self.run_delight("recover", str(self.base / "scene.xml"), "--images", str(self.base / "views"), "-o",
+                                str(d / "out_opt"), "--max-depth", "1", *FAST)
+        self.assert_one_line(proc, 1, "--max-depth 1")
+
+    def test_a_finite_depth_is_modelled(self):
+        # A closed room (the light in its ceiling) rendered at max_depth 2 (direct light only) and
+        # 3 (one bounce more): recovered with the depth the scene says, the albedo is the true
+        # 0.5; read as all bounces (--max-depth -1) it comes out far too low.
+        d = self.case("finite_depth")
+        walls = "".join(f'''  <shape type="rectangle" id="{name}">
+    <transform name="to_world"><scale value="2"/>{t}</transform><ref id="grey"/>
+  </shape>
+''' for name, t in (("back", '<translate z="-2" y="2"/>'), ("left", '<rotate y="1" angle="90"/><translate x="-2" y="2"/>'),
+                     ("right", '<rotate y="1" angle="-90"/><translate x="2" y="2"/>'),
+                     ("front", '<rotate y="1" angle="180"/><translate z="2" y="2"/>'),
+                     ("top", '<rotate x="1" angle="90"/><translate y="4"/>')))
+        results = {}
+        for depth in (2, 3):
+            xml = scene_xml(extra=walls).replace('<scene version="3.0.0">\n', '<scene version="3.0.0">\n  <integrator type="path">'
+                                                 f'<integer name="max_depth" value="{depth}"/></integrator>\n')
+            xml = xml.replace('<translate y="2"/></transform>\n    <emitter', '<translate y="3.99"/></transform>\n    <emitter')
+            xml = xml.replace('origin="0, 3, 3"', 'origin="0, 3, 1.9"').replace('origin="3, 2.5, -1"', 'origin="1.9, 2.5, -1"')
+            (d / f"d{depth}.xml").write_text(xml)
+            views = d / f"views{depth}"
+            proc = self.run_delight("render", str(d / f"d{depth}.xml"), "-o", str(views), "--spp", "64", "-q")
+            self.assertEqual(proc.returncode, 0, proc.stderr)
+            for given in ([], ["--max-depth", "-1"]):
+                out = d / f"out{depth}{'_all' if given else ''}"
+                proc = self.run_delight("recover", str(d / f"d{depth}.xml"), "--images", str(views), "-o", str(out), *FAST, *given)
+                self.assertEqual(proc.returncode, 0, proc.stderr)
+                proc = self.run_delight("evaluate", str(out), "--truth", str(d / f"d{depth}.xml"), "--no-render", "-q")
+                self.assertEqual(proc.returncode, 0, proc.stderr)
+                ev = json.loads((out / "evaluation.json").read_text())
+                results[(depth, bool(given))] = ev["albedo"]["observed"]["bias"]
+        # Measured: modelled +0.2 % (2), +0.4 % (3); as all bounces −25.8 % and −9.8 %.
+        for depth in (2, 3):
+            self.assertLess(abs(results[(depth, False)]), 0.03, results)
+            self.assertLess(results[(depth, True)], -0.08, results)
 
     def test_a_deeply_nested_report_is_shown_not_a_crash(self):
         # `report` on a report.json edited to nest 50 000 levels overflowed the stack (SIGSEGV).

@@ -61,6 +61,9 @@ struct RadianceField {
     /// known emission is subtracted.
     std::vector<const image::Image*> radiance;
     std::vector<const atlas::Atlas*> atlases;
+    /// The emitters' maps hold what the cameras saw, their emission included, which is taken off
+    /// (E_d has it); false for fields of reflected light only (differences, single bounces).
+    bool minus_emission = true;
 };
 
 /// E_i per texel = ∫ L(hit(p, ω)) cos θ dω over the hemisphere of the texel's normal, by

@@ -22,6 +22,7 @@ struct RecoverOptions {
     bool force = false;                                          ///< write into an existing, non-empty folder
     bool as_diffuse = false;                                     ///< opaque non-diffuse BSDFs read as diffuse (warned)
     double max_memory_gb = 0.0;                                  ///< --max-memory (0: what is available)
+    int max_depth = -2;  ///< longest path of the images in segments (Mitsuba's max_depth; −1: unlimited); −2: the scene integrator's
     atlas::AtlasOptions atlas;
     bake::BakeOptions bake;
     solve::SolveOptions solve;

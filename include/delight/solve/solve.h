@@ -73,6 +73,12 @@ struct SolveOptions {
     /// directions. On datasets/cbox 8 instead of the first pass's 32: 14.8 M → 4.1 M rays,
     /// 2.2 → 1.2 s, the same albedo error (3.12 %).
     int unseen_min_samples = 8;
+    /// The longest light path in the images, in segments from the camera (Mitsuba's max_depth of
+    /// the integrator that rendered them; −1: unlimited, as a photograph). A finite depth D cuts
+    /// light of more than D segments: the gather solver then removes from its E_i the light of
+    /// exactly D segments that the images' radiance (one segment shorter at the surface seen)
+    /// still brings (see `solve`); the light tracer stops paths after D − 2 bounces. 2: no E_i.
+    int max_depth = -1;
     /// …with σ at most this share κ of the harmonic mean distance to the surfaces the gather hit
     /// (Ward's R: E_i bends near other surfaces).
     double smoothing_reach = 0.1;
@@ -98,6 +104,7 @@ struct ShapeData {
     /// clamps texels just above the bound, not these.
     std::size_t far_above_max = 0;
     std::size_t observed_texels = 0;  ///< observed texels with some irradiance or radiance (the share's denominator)
+    std::size_t unlit_texels = 0;     ///< observed texels that neither receive light (E_d + E_i = 0) nor show any: albedo unknown
 };
 
 /// How far above albedo_max a texel's albedo must come out to count in far_above_max.
