@@ -163,18 +163,16 @@ void first_guess(std::vector<ShapeData>& shapes, double share) {
     }
 }
 
-/// Radiance of the current model on the surface: what the cameras saw where they saw it (there
-/// ρ/π (E_d + E_i) equals it by construction of ρ), ρ/π (E_d + E_i) on the texels they did not
-/// see; dilated into the gutters for bilinear lookups.
-image::Image model_radiance(const ShapeData& s) {
+/// A map of a shape's atlas with value(i, x, y) on its surface texels, dilated into the gutters
+/// for bilinear lookups.
+template <class Value> image::Image surface_map(const ShapeData& s, Value&& value) {
     const int n = s.texels.size;
     image::Image m(n, n, 3);
     std::vector<uint8_t> known(std::size_t(n) * n, 0);
     for (std::size_t i = 0; i < known.size(); ++i) {
         if (!on_surface(s, i)) continue;
-        int x = int(i % std::size_t(n)), y = int(i / std::size_t(n));
-        m.set_rgb(x, y, observed(s, i) ? s.observed.radiance.rgb(x, y)
-                                        : s.albedo.rgb(x, y) * (s.direct.rgb(x, y) + s.indirect.rgb(x, y)) * kInvPiF);
+        const int x = int(i % std::size_t(n)), y = int(i / std::size_t(n));
+        m.set_rgb(x, y, value(i, x, y));
         known[i] = 1;
     }
     const std::vector<uint8_t> needed = atlas::lookup_texels(s.texels);
@@ -182,23 +180,24 @@ image::Image model_radiance(const ShapeData& s) {
     return m;
 }
 
-/// ρ/π E on the surface of a shape (ρ, E maps of its atlas), dilated into the gutters
-/// for bilinear lookups; and Σ of its luminance over the surface texels in `sum`.
+/// Radiance of the current model on the surface: what the cameras saw where they saw it (there
+/// ρ/π (E_d + E_i) equals it by construction of ρ), ρ/π (E_d + E_i) on the texels they did not
+/// see.
+image::Image model_radiance(const ShapeData& s) {
+    return surface_map(s, [&](std::size_t i, int x, int y) {
+        return observed(s, i) ? s.observed.radiance.rgb(x, y)
+                              : s.albedo.rgb(x, y) * (s.direct.rgb(x, y) + s.indirect.rgb(x, y)) * kInvPiF;
+    });
+}
+
+/// ρ/π E on the surface of a shape (ρ, E maps of its atlas); Σ of its luminance over the surface
+/// texels added to `sum`.
 image::Image reflected(const ShapeData& s, const image::Image& albedo, const image::Image& E, double* sum) {
-    const int n = s.texels.size;
-    image::Image m(n, n, 3);
-    std::vector<uint8_t> known(std::size_t(n) * n, 0);
-    for (std::size_t i = 0; i < known.size(); ++i) {
-        if (!on_surface(s, i)) continue;
-        int x = int(i % std::size_t(n)), y = int(i / std::size_t(n));
+    return surface_map(s, [&](std::size_t, int x, int y) {
         const Color L = albedo.rgb(x, y) * E.rgb(x, y) * kInvPiF;
-        m.set_rgb(x, y, L);
         *sum += double(image::luminance(L));
-        known[i] = 1;
-    }
-    const std::vector<uint8_t> needed = atlas::lookup_texels(s.texels);
-    image::inpaint(m, known, 3.0, &needed);
-    return m;
+        return L;
+    });
 }
 
 light::RadianceField field_of(const std::vector<ShapeData>& shapes, const std::vector<const image::Image*>& maps,
@@ -438,31 +437,24 @@ void correct_depth(const scene::Scene& scene, const trace::Tracer& tracer, std::
             }
             // E_i = G(F), as E_i from the images less G(their field − F): a difference small
             // enough for the cheap sampling of the second pass. F is the observed radiance less
-            // Δ_{D−1} where seen, Δ_1 … Δ_{D−2} where not; emitters keep theirs (difference 0).
+            // Δ_{D−1} where seen, Δ_1 … Δ_{D−2} where not; an emitter's, its observed map less its
+            // Δ_{D−1} (the gather takes its emission off the observed map only).
             std::vector<image::Image> diff(shapes.size());
             std::vector<const image::Image*> maps(shapes.size(), nullptr);
             for (std::size_t j = 0; j < shapes.size(); ++j) {
                 ShapeData& s = shapes[j];
                 if (!reflects(j)) continue;
-                if (!s.solved) {  // an emitter: its observed map less Δ_{D−1}, seen or not
+                if (!s.solved) {  // an emitter: the difference is its Δ_{D−1}, seen or not
                     diff[j] = delta[j];
                     maps[j] = &diff[j];
                     continue;
                 }
                 const image::Image& used = e_fields[j].empty() ? s.observed.radiance : e_fields[j];
-                const int n = s.texels.size;
-                diff[j] = image::Image(n, n, 3);
-                std::vector<uint8_t> known(std::size_t(n) * n, 0);
-                for (std::size_t i = 0; i < known.size(); ++i) {
-                    if (!on_surface(s, i)) continue;
-                    const int x = int(i % std::size_t(n)), y = int(i / std::size_t(n));
+                diff[j] = surface_map(s, [&](std::size_t i, int x, int y) {
                     const Color F = observed(s, i) ? vmax(s.observed.radiance.rgb(x, y) - delta[j].rgb(x, y), Color{0.0f})
                                                    : shorter[j].rgb(x, y);
-                    diff[j].set_rgb(x, y, used.rgb(x, y) - F);
-                    known[i] = 1;
-                }
-                const std::vector<uint8_t> needed = atlas::lookup_texels(s.texels);
-                image::inpaint(diff[j], known, 3.0, &needed);
+                    return used.rgb(x, y) - F;
+                });
                 maps[j] = &diff[j];
             }
             gather(maps, 100, true);  // G(field − F) into s.indirect
