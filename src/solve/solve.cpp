@@ -248,7 +248,8 @@ uint64_t gather_all(const scene::Scene& scene, const trace::Tracer& tracer, std:
         // E_i bends where other surfaces are close: there the kernel narrows to a share κ of the
         // harmonic mean distance R to the gather's hits.
         for (float& r : reach) r *= float(o.smoothing_reach);
-        image::Image smooth = light::smooth_on_surface(raw, s.texels, sigma, &reach, add);
+        // Differences (the second pass, the depth rounds) keep their sign through the smoothing.
+        image::Image smooth = light::smooth_on_surface(raw, s.texels, sigma, &reach, add || few);
         if (add && s.indirect.width() == smooth.width() && s.indirect.height() == smooth.height())
             for (std::size_t i = 0; i < smooth.data().size(); ++i) s.indirect.data()[i] = std::max(0.0f, s.indirect.data()[i] + smooth.data()[i]);
         else
