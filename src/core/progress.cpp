@@ -131,7 +131,7 @@ std::size_t remove_created() {
     return removed;
 }
 
-void lock_folder(const std::string& path) {
+FolderLock::FolderLock(const std::string& path) {
     const int fd = ::open(path.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
     if (fd < 0) throw Error(ErrorKind::IO, Location{path}, std::string("cannot open folder: ") + std::strerror(errno));
     if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
@@ -142,7 +142,11 @@ void lock_folder(const std::string& path) {
                                                       "choose another -o", path));
         return;  // no locks on this file system (ENOLCK, EINVAL…): go on unlocked
     }
-    // Held, with the descriptor, until the process ends.
+    m_fd = fd;
+}
+
+FolderLock::~FolderLock() {
+    if (m_fd >= 0) ::close(m_fd);  // closing the descriptor releases the lock
 }
 
 }  // namespace output

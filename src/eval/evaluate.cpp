@@ -244,7 +244,7 @@ EvaluationResult evaluate_unchecked(const EvaluateOptions& o) {
     const fs::path out(o.out);
     if (!fs::is_directory(out))
         throw Error(ErrorKind::Input, Location{o.out}, "not a folder (expected the output folder of `delight recover`)");
-    output::lock_folder(o.out);  // one run at a time writes into OUT
+    const output::FolderLock lock(o.out);  // one run at a time writes into OUT
     const fs::path report_path = out / "report.json", scene_path = out / "scene.xml";
     const json report = read_report(report_path);
     if (!fs::is_regular_file(scene_path))

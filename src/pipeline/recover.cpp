@@ -257,7 +257,8 @@ int images_depth(const scene::Scene& sc, const RecoverOptions& o) {
     return depth;
 }
 
-void prepare_output(const std::string& out, bool force, const Inputs& in) {
+/// Makes OUT and its folders, checked; the lock it returns is held while the run writes.
+output::FolderLock prepare_output(const std::string& out, bool force, const Inputs& in) {
     // The folder the path names once made: "A/missing/.." is A, which a check of the path as
     // written would call absent (its "missing" does not resolve).
     const fs::path where = resolved_path(out);
@@ -266,8 +267,9 @@ void prepare_output(const std::string& out, bool force, const Inputs& in) {
     if (fs::exists(where) && !fs::is_empty(where) && !force)
         throw Error(ErrorKind::Usage, fmt::format("output folder {} exists and is not empty; use --force to write into it", out));
     output::make_folders(out);
-    output::lock_folder(out);  // before anything is written into it
+    output::FolderLock lock(out);  // before anything is written into it
     for (const char* sub : {"textures", "maps", "meshes"}) output::make_folders((fs::path(out) / sub).string());
+    return lock;
 }
 
 RecoverResult recover(const RecoverOptions& o) {
@@ -285,7 +287,7 @@ RecoverResult recover(const RecoverOptions& o) {
     require_light_and_shapes(sc);
     solve::SolveOptions so = o.solve;
     so.max_depth = images_depth(sc, o);
-    prepare_output(o.out, o.force, in);
+    const output::FolderLock lock = prepare_output(o.out, o.force, in);
     result.timings["load"] = since(t0);
 
     t0 = Clock::now();
@@ -400,7 +402,7 @@ RecoverResult recover(const RecoverOptions& o) {
 
 std::vector<ShapeSummary> bake(const RecoverOptions& o) {
     Inputs in = load_inputs(o);
-    prepare_output(o.out, o.force, in);
+    const output::FolderLock lock = prepare_output(o.out, o.force, in);
     trace::Tracer tracer(in.scene);
     std::vector<ShapeSummary> summaries;
     double atlas_seconds = 0;

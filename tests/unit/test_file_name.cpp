@@ -1,10 +1,13 @@
-// File names from scene ids: inside their folder, one to one.
+// File names from scene ids: inside their folder, one to one; the output folder's lock.
+#include <filesystem>
 #include <set>
 #include <string>
 
 #include <gtest/gtest.h>
 
+#include "delight/core/error.h"
 #include "delight/core/file_name.h"
+#include "delight/core/progress.h"
 
 using namespace delight;
 
@@ -48,4 +51,26 @@ TEST(FileName, LongIdsAreCutAndHashed) {
     for (int i = 0; i < 120; ++i) u += "ü";  // 240 bytes of two-byte characters: cut between characters
     const std::string su = file_stem(u);
     EXPECT_EQ(su.substr(0, su.find('~')).size() % 2, 0u);
+}
+
+TEST(FolderLock, OneHolderAtATimeAndReleasedWithIt) {
+    // recover and evaluate lock OUT while they write: a second holder is refused, in this
+    // process too (a library user running two recovers into one folder), and the lock ends with
+    // its holder (it was held to the end of the process, so a second call in one process failed).
+    const std::string dir = ::testing::TempDir() + "delight_lock_test";
+    std::filesystem::create_directories(dir);
+    {
+        output::FolderLock first(dir);
+        try {
+            output::FolderLock second(dir);
+            ADD_FAILURE() << "a second lock was taken";
+        } catch (const Error& e) {
+            EXPECT_EQ(e.kind(), ErrorKind::Usage);
+            EXPECT_NE(std::string(e.what()).find("in use by another delight run"), std::string::npos) << e.what();
+        }
+    }
+    EXPECT_NO_THROW(output::FolderLock again(dir));
+    output::FolderLock moved = output::FolderLock(dir);  // held through a move
+    EXPECT_THROW(output::FolderLock other(dir), Error);
+    std::filesystem::remove_all(dir);
 }

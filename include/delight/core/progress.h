@@ -1,4 +1,5 @@
 #pragma once
+#include <utility>
 /// Progress bars for long stages (stderr, only when it is a terminal) and Ctrl-C handling.
 ///
 /// A `ProgressScope` names what runs; every `parallel_for` inside it advances the bar by the
@@ -50,11 +51,26 @@ void make_folders(const std::string& path);
 /// Removes the files recorded, then the recorded folders that are left empty (deepest first);
 /// returns how many files it removed. Errors are ignored (it runs on the way out).
 std::size_t remove_created();
-/// Takes an exclusive advisory lock (flock) on the folder for the rest of the process, so that
-/// two runs cannot write into one output folder at once (with --force they mixed their files).
-/// Throws Error(Usage) naming the folder when another process holds it; a file system without
-/// locks is not an error.
-void lock_folder(const std::string& path);
+/// An exclusive advisory lock (flock) on a folder while it lives, so that two runs cannot write
+/// into one output folder at once (with --force they mixed their files). Throws Error(Usage)
+/// naming the folder when another holder has it (another process, or another lock of this
+/// one); a file system without locks is not an error.
+class FolderLock {
+public:
+    FolderLock() = default;
+    explicit FolderLock(const std::string& path);
+    FolderLock(FolderLock&& o) noexcept : m_fd(o.m_fd) { o.m_fd = -1; }
+    FolderLock& operator=(FolderLock&& o) noexcept {
+        std::swap(m_fd, o.m_fd);
+        return *this;
+    }
+    FolderLock(const FolderLock&) = delete;
+    FolderLock& operator=(const FolderLock&) = delete;
+    ~FolderLock();
+
+private:
+    int m_fd = -1;
+};
 }  // namespace output
 
 namespace progress {

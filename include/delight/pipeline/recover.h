@@ -54,7 +54,4 @@ RecoverResult recover(const RecoverOptions& options);
 /// OUT/meshes/<shape>.obj for every shape that is not an emitter (the solve options are unused).
 std::vector<ShapeSummary> bake(const RecoverOptions& options);
 
-/// Creates OUT and its sub-folders; refuses an existing non-empty OUT unless `force`.
-void prepare_output(const std::string& out, bool force);
-
 }  // namespace delight::pipeline
