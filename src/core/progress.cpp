@@ -4,6 +4,7 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -147,6 +148,67 @@ FolderLock::FolderLock(const std::string& path) {
 
 FolderLock::~FolderLock() {
     if (m_fd >= 0) ::close(m_fd);  // closing the descriptor releases the lock
+}
+
+Staging::Staging(const std::string& out) : m_out(out), m_path((std::filesystem::path(out) / kName).string()) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    if (fs::exists(fs::symlink_status(m_path, ec))) {
+        fs::remove_all(m_path, ec);
+        if (ec) throw Error(ErrorKind::IO, Location{m_path}, "cannot remove the staging folder a stopped run left: " + ec.message());
+    }
+    fs::create_directories(m_path, ec);
+    if (ec) throw Error(ErrorKind::IO, Location{m_path}, "cannot create the staging folder: " + ec.message());
+}
+
+Staging::~Staging() {
+    if (m_done) return;
+    std::error_code ec;
+    std::filesystem::remove_all(m_path, ec);  // on the way out: errors ignored
+}
+
+std::vector<std::string> Staging::commit(const std::vector<std::string>& last, const std::vector<std::string>& stale) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    std::vector<std::string> files, tail;  // relative to the staging folder
+    for (auto it = fs::recursive_directory_iterator(m_path, ec); !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+        if (!it->is_regular_file(ec)) continue;
+        const std::string rel = fs::relative(it->path(), m_path, ec).generic_string();
+        (std::find(last.begin(), last.end(), rel) != last.end() ? tail : files).push_back(rel);
+    }
+    if (ec) throw Error(ErrorKind::IO, Location{m_path}, "cannot list the staging folder: " + ec.message());
+    std::sort(files.begin(), files.end());
+    std::sort(tail.begin(), tail.end(), [&](const std::string& a, const std::string& b) {
+        return std::find(last.begin(), last.end(), a) < std::find(last.begin(), last.end(), b);
+    });
+    files.insert(files.end(), tail.begin(), tail.end());
+    // Everything that could stop the moves half way, checked first.
+    for (const std::string& rel : files) {
+        const fs::path target = fs::path(m_out) / rel;
+        for (fs::path p = target.parent_path(); p != fs::path(m_out) && !p.empty(); p = p.parent_path()) {
+            const fs::file_status st = fs::symlink_status(p, ec);
+            if (fs::exists(st) && !fs::is_directory(fs::status(p, ec)))
+                throw Error(ErrorKind::IO, Location{p.string()}, "is in the way of the output (a folder is needed there); nothing was replaced");
+        }
+        const fs::file_status st = fs::symlink_status(target, ec);
+        if (fs::exists(st) && !fs::is_regular_file(st))
+            throw Error(ErrorKind::IO, Location{target.string()}, "is in the way of the output (not a plain file); nothing was replaced");
+    }
+    for (const std::string& rel : stale) {
+        fs::remove(fs::path(m_out) / rel, ec);
+        if (ec) throw Error(ErrorKind::IO, Location{(fs::path(m_out) / rel).string()}, "cannot remove: " + ec.message());
+    }
+    for (const std::string& rel : files) {
+        const fs::path from = fs::path(m_path) / rel, to = fs::path(m_out) / rel;
+        if (to.has_parent_path()) make_folders(to.parent_path().string());
+        const bool existed = fs::exists(fs::symlink_status(to, ec));
+        fs::rename(from, to, ec);
+        if (ec) throw Error(ErrorKind::IO, Location{to.string()}, "cannot move the new file into place: " + ec.message());
+        if (!existed) created_file(to.string());
+    }
+    m_done = true;
+    fs::remove_all(m_path, ec);
+    return files;
 }
 
 }  // namespace output

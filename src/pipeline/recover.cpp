@@ -208,6 +208,22 @@ void warn_stale(const fs::path& out, const std::set<std::string>& written) {
               names, stale.size() > 3 ? ", …" : "");
 }
 
+/// Moves the staged files into OUT (report.json and report.html last). The earlier evaluation
+/// of OUT, if any, describes the textures just replaced: its evaluation.json is removed first
+/// (evaluate writes it again). Then the files of an earlier run that this one did not replace
+/// are named (--force).
+void commit_outputs(output::Staging& staging, const std::string& out, bool force) {
+    const fs::path dir(out);
+    std::error_code ec;
+    const bool evaluated = fs::exists(fs::symlink_status(dir / "evaluation.json", ec));
+    const std::vector<std::string> moved = staging.commit({"scene.xml", "report.json", "report.html"},
+                                                          evaluated ? std::vector<std::string>{"evaluation.json"} : std::vector<std::string>{});
+    if (evaluated)
+        log::warn("{}: evaluation.json of an earlier evaluate removed (it measured the textures now replaced); run delight "
+                  "evaluate again", out);
+    if (force) warn_stale(dir, std::set<std::string>(moved.begin(), moved.end()));
+}
+
 /// The albedo is the observed radiance over the known irradiance: a scene with no light (no
 /// emitter, or each one dark) or with no shape to recover has none to give.
 void require_light_and_shapes(const scene::Scene& sc) {
@@ -268,7 +284,6 @@ output::FolderLock prepare_output(const std::string& out, bool force, const Inpu
         throw Error(ErrorKind::Usage, fmt::format("output folder {} exists and is not empty; use --force to write into it", out));
     output::make_folders(out);
     output::FolderLock lock(out);  // before anything is written into it
-    for (const char* sub : {"textures", "maps", "meshes"}) output::make_folders((fs::path(out) / sub).string());
     return lock;
 }
 
@@ -312,13 +327,15 @@ RecoverResult recover(const RecoverOptions& o) {
     result.timings["solve"] = result.report.solve_seconds;
     warn_far_above_max(sc, shapes, o.solve.albedo_max);
 
-    // Outputs.
+    // Outputs: all written into a staging folder, then moved into OUT at once (a run that fails
+    // or is interrupted while writing leaves OUT as it was).
     t0 = Clock::now();
-    fs::path out(o.out);
+    output::Staging staging(o.out);
+    const fs::path out(staging.path());
+    for (const char* sub : {"textures", "maps", "meshes"}) output::make_folders((out / sub).string());
     // One file per task (each written atomically; EXR compression dominates), so that one big
     // shape's seven images and mesh are written side by side too.
     std::vector<exporter::ExportedShape> exported(shapes.size());
-    std::vector<std::vector<std::string>> files(shapes.size());  // per shape, what it wrote (relative to OUT)
     std::vector<std::function<void()>> tasks;
     for (std::size_t k = 0; k < shapes.size(); ++k) {
         const solve::ShapeData& sd = shapes[k];
@@ -326,13 +343,11 @@ RecoverResult recover(const RecoverOptions& o) {
         const std::string stem = file_stem(m.id);
         const std::string mesh_rel = "meshes/" + stem + ".obj";
         tasks.push_back([&out, &m, &sd, mesh_rel] { exporter::write_obj((out / mesh_rel).string(), m, sd.atlas); });
-        files[k].push_back(mesh_rel);
         exporter::ExportedShape es{sd.shape, mesh_rel, ""};
         if (sd.solved) {
             es.texture_file = "textures/" + stem + ".exr";
             auto put = [&](const image::Image* img, const std::string& rel) {
                 tasks.push_back([&out, img, rel] { image::write(*img, (out / rel).string()); });
-                files[k].push_back(rel);
             };
             put(&sd.albedo, es.texture_file);
             put(&sd.albedo, "textures/" + stem + ".png");
@@ -342,7 +357,6 @@ RecoverResult recover(const RecoverOptions& o) {
             put(&sd.error, "maps/" + stem + "_error.exr");
             const std::string cov = "maps/" + stem + "_coverage.exr";
             tasks.push_back([&out, &sd, cov] { image::write(coverage_image(sd.observed), (out / cov).string()); });
-            files[k].push_back(cov);
         }
         exported[k] = es;
     }
@@ -350,11 +364,6 @@ RecoverResult recover(const RecoverOptions& o) {
         for (std::size_t t = t0_; t < t1_; ++t) tasks[t]();
     });
     exporter::write_atomically((out / "scene.xml").string(), exporter::mitsuba_scene_xml(sc, exported));
-    if (o.force) {
-        std::set<std::string> written;
-        for (const auto& f : files) written.insert(f.begin(), f.end());
-        warn_stale(out, written);
-    }
     result.timings["write"] = since(t0);
     result.timings["total"] = since(t_all);
 
@@ -392,11 +401,22 @@ RecoverResult recover(const RecoverOptions& o) {
 
     // Last, so that whatever goes wrong here leaves every other output complete.
     try {
-        report::write_report_html(o.out);
+        report::ReportOptions ro;
+        ro.shown_dir = o.out;
+        report::write_report_html(staging.path(), ro);
+        // A folder (or other non-file) where it must go costs the report, not the rest.
+        std::error_code ec;
+        const fs::path html = fs::path(o.out) / "report.html";
+        const fs::file_status st = fs::symlink_status(html, ec);
+        if (fs::exists(st) && !fs::is_regular_file(st)) {
+            fs::remove(out / "report.html", ec);
+            throw Error(ErrorKind::IO, Location{html.string()}, "is in the way (not a plain file)");
+        }
     } catch (const std::exception& e) {
         result.report_error = e.what();
         log::warn("report.html not written ({}); the other outputs are complete", e.what());
     }
+    commit_outputs(staging, o.out, o.force);
     return result;
 }
 
@@ -407,12 +427,10 @@ std::vector<ShapeSummary> bake(const RecoverOptions& o) {
     std::vector<ShapeSummary> summaries;
     double atlas_seconds = 0;
     std::vector<solve::ShapeData> shapes = bake_shapes(in, tracer, o, &summaries, &atlas_seconds);
-    const fs::path out(o.out);
-    std::set<std::string> written;  // relative to OUT
-    auto put = [&](const image::Image& img, const std::string& rel) {
-        image::write(img, (out / rel).string());
-        written.insert(rel);
-    };
+    output::Staging staging(o.out);
+    const fs::path out(staging.path());
+    for (const char* sub : {"maps", "meshes"}) output::make_folders((out / sub).string());
+    auto put = [&](const image::Image& img, const std::string& rel) { image::write(img, (out / rel).string()); };
     for (std::size_t k = 0; k < shapes.size(); ++k) {
         const auto& sd = shapes[k];
         if (!sd.solved) continue;
@@ -422,9 +440,8 @@ std::vector<ShapeSummary> bake(const RecoverOptions& o) {
         put(sd.observed.count, "maps/" + id + "_count.exr");
         put(coverage_image(sd.observed), "maps/" + id + "_coverage.exr");
         exporter::write_obj((out / "meshes" / (id + ".obj")).string(), in.scene.meshes[sd.shape], sd.atlas);
-        written.insert("meshes/" + id + ".obj");
     }
-    if (o.force) warn_stale(out, written);
+    commit_outputs(staging, o.out, o.force);
     return summaries;
 }
 

@@ -91,7 +91,8 @@ std::string swatch(const Color& c) {
 // --- the page ---------------------------------------------------------------------------------
 
 struct Page {
-    fs::path out;
+    fs::path out;    // the folder read
+    fs::path shown;  // the folder named (ReportOptions::shown_dir)
     ReportOptions opt;
     json rep;
     std::optional<json> eval;
@@ -185,7 +186,7 @@ std::string header_and_overview(Page& pg) {
     auto fact = [&](const std::string& k, const std::string& v) { s += "<dt>" + escape(k) + "</dt><dd>" + v + "</dd>\n"; };
     fact("scene", "<code>" + escape(scene) + "</code>");
     fact("images", "<code>" + escape(text(at(r, {"images"}), "–")) + "</code>");
-    fact("output", "<code>" + escape(fs::absolute(pg.out).string()) + "</code>");
+    fact("output", "<code>" + escape(fs::absolute(pg.shown).string()) + "</code>");
     fact("solver", escape(text(at(r, {"solver"}), "?")));
     const json* caps = at(r, {"captures"});
     const json* shapes = at(r, {"shapes"});
@@ -228,7 +229,7 @@ std::string header_and_overview(Page& pg) {
 
     s += "<h3>Evaluation against the truth</h3>\n";
     if (!pg.eval) {
-        s += "<p class=\"note\">" + not_evaluated(pg.out) +
+        s += "<p class=\"note\">" + not_evaluated(pg.shown) +
              (pg.eval_problem.empty() || pg.eval_problem == "not found" ? "" : " (evaluation.json: " + escape(pg.eval_problem) + ")") +
              ".</p>\n";
     } else {
@@ -534,12 +535,15 @@ std::string view_figures(Page& pg, const std::string& name, const std::string& f
     } else {
         s += figure(missing_box("input image not found: " + file), "<b>" + escape(name) + "</b> · input");
     }
+    // evaluate's images, shown only with the evaluation.json that goes with them (a recover into
+    // the folder since removed it: they show the textures it replaced).
     fs::path vd = pg.out / "views";
     const std::string stem = file_stem(name);
-    auto render = try_read(pg.out / "eval" / (stem + "_render.exr"), &pg.notes, false);
-    auto alb = try_read(vd / (stem + "_albedo.exr"), &pg.notes, false);
-    auto sh = try_read(vd / (stem + "_shading.exr"), &pg.notes, false);
-    auto er = try_read(vd / (stem + "_error.png"), &pg.notes, false);
+    auto eval_image = [&](const fs::path& p) { return pg.eval ? try_read(p, &pg.notes, false) : std::nullopt; };
+    auto render = eval_image(pg.out / "eval" / (stem + "_render.exr"));
+    auto alb = eval_image(vd / (stem + "_albedo.exr"));
+    auto sh = eval_image(vd / (stem + "_shading.exr"));
+    auto er = eval_image(vd / (stem + "_error.png"));
     if (render || alb || sh || er) *any_extra = true;
     if (render) {
         image::Image d = downscale(*render, side);
@@ -628,7 +632,7 @@ std::string views_section(Page& pg) {
                      "px are downscaled for display.</p>\n",
                      kEmitterRatio, side);
     if (!any_extra) {
-        s += "<p class=\"note\">No re-renders yet: " + not_evaluated(pg.out) + ".</p>\n<div class=\"gallery\">\n";
+        s += "<p class=\"note\">No re-renders yet: " + not_evaluated(pg.shown) + ".</p>\n<div class=\"gallery\">\n";
         for (const auto& g : gallery) s += g;
         return s + "</div></section>\n";
     }
@@ -664,7 +668,7 @@ std::string y_text(std::optional<double> mean, std::optional<double> sd) {
 std::string regions_section(Page& pg) {
     std::string s = "<section class=\"card\" id=\"regions\"><h2>Region statistics</h2>\n";
     const json* regs = pg.eval ? at(*pg.eval, {"regions"}) : nullptr;
-    if (!pg.eval) return s + "<p class=\"note\">" + not_evaluated(pg.out) + ".</p></section>\n";
+    if (!pg.eval) return s + "<p class=\"note\">" + not_evaluated(pg.shown) + ".</p></section>\n";
     if (!regs || !regs->is_array() || regs->empty())
         return s + "<p class=\"note\">evaluation.json has no region statistics.</p></section>\n";
     s += "<p class=\"note\">As in the paper's tables: over image regions of the input (original) and of the re-render with the "
@@ -708,6 +712,7 @@ std::string options_section(Page& pg) {
 std::string report_html(const std::string& out_dir, const ReportOptions& options) {
     Page pg;
     pg.out = fs::path(out_dir);
+    pg.shown = options.shown_dir.empty() ? pg.out : fs::path(options.shown_dir);
     pg.opt = options;
     std::string problem;
     auto rep = read_json(pg.out / "report.json", &problem);
@@ -735,7 +740,8 @@ void write_report_html(const std::string& out_dir, const ReportOptions& options)
     std::string html = report_html(out_dir, options);
     fs::path target = fs::path(out_dir) / "report.html";
     exporter::write_atomically(target.string(), html);
-    log::info("report: {} ({:.1f} MB)", target.string(), double(html.size()) / 1e6);
+    const fs::path shown = options.shown_dir.empty() ? target : fs::path(options.shown_dir) / "report.html";
+    log::info("report: {} ({:.1f} MB)", shown.string(), double(html.size()) / 1e6);
 }
 
 }  // namespace delight::report

@@ -296,6 +296,47 @@ class InputsKept(unittest.TestCase):
         self.assert_one_line(proc, 3, "cannot write")
         self.assertEqual(sorted(p.relative_to(out).as_posix() for p in out.rglob("*")), ["keep.txt"])
 
+    def test_a_failed_force_run_keeps_the_earlier_result(self):
+        # `recover --force` overwrote the earlier result file by file: a run that failed or was
+        # stopped while writing left a mix of old and new files, described by the old report.json.
+        # Now the new files are written into OUT/.delight-writing and moved in once all are there.
+        import resource
+        import signal
+
+        def small_files():
+            signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+            resource.setrlimit(resource.RLIMIT_FSIZE, (3000, 3000))
+
+        out = self.case("force_fails")
+        recover = [self.bin, "recover", str(self.base / "scene.xml"), "--images", str(self.base / "views"), *FAST[2:], "-o", str(out)]
+        self.assertEqual(subprocess.run([*recover, "--texture-size", "32"], capture_output=True, text=True, timeout=300).returncode, 0)
+        before = {p.relative_to(out).as_posix(): digest(p) for p in out.rglob("*") if p.is_file()}
+        self.assertIn("report.json", before)
+        # Different options, so that every file would change; the writes fail (files ≤ 3000 bytes).
+        proc = subprocess.run([*recover, "--force", "--texture-size", "40"], capture_output=True, text=True, timeout=300,
+                              preexec_fn=small_files)
+        self.assert_one_line(proc, 3, "cannot write")
+        after = {p.relative_to(out).as_posix(): digest(p) for p in out.rglob("*") if p.is_file()}
+        self.assertEqual(after, before)
+        self.assertFalse((out / ".delight-writing").exists())
+        # A folder where a new file must go: refused before anything is replaced.
+        (out / "textures" / "floor.png").unlink()
+        (out / "textures" / "floor.png").mkdir()
+        before = {p.relative_to(out).as_posix(): digest(p) for p in out.rglob("*") if p.is_file()}
+        proc = subprocess.run([*recover, "--force", "--texture-size", "40"], capture_output=True, text=True, timeout=300)
+        self.assert_one_line(proc, 3, "floor.png", "nothing was replaced")
+        self.assertEqual({p.relative_to(out).as_posix(): digest(p) for p in out.rglob("*") if p.is_file()}, before)
+        (out / "textures" / "floor.png").rmdir()
+        # An evaluation of the earlier textures does not survive their replacement.
+        proc = self.run_delight("evaluate", str(out), "--spp", "1", "-q")
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertTrue((out / "evaluation.json").exists())
+        proc = subprocess.run([*recover, "--force", "--texture-size", "40"], capture_output=True, text=True, timeout=300)
+        self.assertEqual(proc.returncode, 0, proc.stderr)
+        self.assertIn("evaluation.json of an earlier evaluate removed", proc.stderr)
+        self.assertFalse((out / "evaluation.json").exists())
+        self.assertIn("not evaluated", (out / "report.html").read_text())
+
     def test_an_output_path_through_a_missing_folder_is_the_folder_it_names(self):
         # OUT/missing/.. is OUT: the emptiness check read it as absent (its "missing" does not
         # resolve), so a run wrote into a non-empty folder without --force.

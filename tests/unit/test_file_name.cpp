@@ -1,5 +1,7 @@
 // File names from scene ids: inside their folder, one to one; the output folder's lock.
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <set>
 #include <string>
 
@@ -73,4 +75,78 @@ TEST(FolderLock, OneHolderAtATimeAndReleasedWithIt) {
     output::FolderLock moved = output::FolderLock(dir);  // held through a move
     EXPECT_THROW(output::FolderLock other(dir), Error);
     std::filesystem::remove_all(dir);
+}
+
+namespace {
+std::string slurp(const std::filesystem::path& p) {
+    std::ifstream f(p);
+    return std::string(std::istreambuf_iterator<char>(f), {});
+}
+void put(const std::filesystem::path& p, const std::string& text) {
+    std::filesystem::create_directories(p.parent_path());
+    std::ofstream(p) << text;
+}
+}  // namespace
+
+TEST(Staging, CommitReplacesTheFilesAndRemovesWhatDescribedTheOldOnes) {
+    namespace fs = std::filesystem;
+    const fs::path out = fs::path(::testing::TempDir()) / "delight_staging_commit";
+    fs::remove_all(out);
+    put(out / "textures" / "a.exr", "old a");
+    put(out / "textures" / "old_only.exr", "kept");
+    put(out / "report.json", "old report");
+    put(out / "evaluation.json", "old evaluation");
+    put(out / output::Staging::kName / "leftover", "of a killed run");
+    std::vector<std::string> moved;
+    {
+        output::Staging st(out.string());
+        EXPECT_FALSE(fs::exists(fs::path(st.path()) / "leftover"));  // a killed run's staging is not reused
+        put(fs::path(st.path()) / "textures" / "a.exr", "new a");
+        put(fs::path(st.path()) / "meshes" / "m.obj", "new mesh");
+        put(fs::path(st.path()) / "report.json", "new report");
+        EXPECT_EQ(slurp(out / "textures" / "a.exr"), "old a");  // nothing replaced before commit
+        moved = st.commit({"report.json"}, {"evaluation.json"});
+    }
+    EXPECT_EQ(moved, (std::vector<std::string>{"meshes/m.obj", "textures/a.exr", "report.json"}));  // report.json last
+    EXPECT_EQ(slurp(out / "textures" / "a.exr"), "new a");
+    EXPECT_EQ(slurp(out / "meshes" / "m.obj"), "new mesh");
+    EXPECT_EQ(slurp(out / "report.json"), "new report");
+    EXPECT_EQ(slurp(out / "textures" / "old_only.exr"), "kept");
+    EXPECT_FALSE(fs::exists(out / "evaluation.json"));
+    EXPECT_FALSE(fs::exists(out / output::Staging::kName));
+    fs::remove_all(out);
+}
+
+TEST(Staging, AFailedRunLeavesTheFolderAsItWas) {
+    namespace fs = std::filesystem;
+    const fs::path out = fs::path(::testing::TempDir()) / "delight_staging_fail";
+    fs::remove_all(out);
+    put(out / "textures" / "a.exr", "old a");
+    put(out / "report.json", "old report");
+    {  // a run that stops before its commit
+        output::Staging st(out.string());
+        put(fs::path(st.path()) / "textures" / "a.exr", "new a");
+    }
+    EXPECT_EQ(slurp(out / "textures" / "a.exr"), "old a");
+    EXPECT_FALSE(fs::exists(out / output::Staging::kName));
+    // A target that cannot be replaced by a file: refused before anything moves.
+    fs::create_directories(out / "textures" / "b.png");
+    {
+        output::Staging st(out.string());
+        put(fs::path(st.path()) / "textures" / "a.exr", "new a");
+        put(fs::path(st.path()) / "textures" / "b.png", "new b");
+        put(fs::path(st.path()) / "report.json", "new report");
+        try {
+            st.commit({"report.json"});
+            ADD_FAILURE() << "commit went on over a folder";
+        } catch (const Error& e) {
+            EXPECT_EQ(e.kind(), ErrorKind::IO);
+            EXPECT_NE(std::string(e.what()).find("b.png"), std::string::npos) << e.what();
+            EXPECT_NE(std::string(e.what()).find("nothing was replaced"), std::string::npos) << e.what();
+        }
+    }
+    EXPECT_EQ(slurp(out / "textures" / "a.exr"), "old a");
+    EXPECT_EQ(slurp(out / "report.json"), "old report");
+    EXPECT_FALSE(fs::exists(out / output::Staging::kName));
+    fs::remove_all(out);
 }

@@ -12,6 +12,7 @@
 /// name and renamed; registered temporaries are removed). A second signal exits at once (130).
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace delight {
 
@@ -70,6 +71,35 @@ public:
 
 private:
     int m_fd = -1;
+};
+
+/// A run's new files, written first into OUT/.delight-writing and moved into OUT only once all
+/// are complete (commit), so that a run that fails or is interrupted half way leaves OUT as it
+/// was: with --force, the earlier result whole rather than a mix of old and new files. Moving is
+/// a rename per file (the same file system). Needs the room of both results while it writes.
+class Staging {
+public:
+    /// Makes OUT/.delight-writing afresh (a leftover of a killed run is removed first). Throws
+    /// Error(IO) naming it.
+    explicit Staging(const std::string& out);
+    /// Not committed: removes the staging folder with everything in it.
+    ~Staging();
+    Staging(const Staging&) = delete;
+    Staging& operator=(const Staging&) = delete;
+    /// Where the files go until commit.
+    const std::string& path() const { return m_path; }
+    /// Moves every file under path() to the same place under OUT (its folders made as needed),
+    /// the names in `last` (relative, e.g. "report.json") after all others; first removes the
+    /// files of `stale` (relative to OUT: what would describe the files replaced). Checks
+    /// before moving anything that no target is a folder or other non-file, and throws
+    /// Error(IO) naming it. Returns the files moved, relative to OUT.
+    std::vector<std::string> commit(const std::vector<std::string>& last, const std::vector<std::string>& stale = {});
+    /// The staging folder's name inside OUT.
+    static constexpr const char* kName = ".delight-writing";
+
+private:
+    std::string m_out, m_path;
+    bool m_done = false;
 };
 }  // namespace output
 

@@ -9,6 +9,7 @@ namespace delight::report {
 struct ReportOptions {
     int max_image_side = 512;  ///< textures and views larger than this are downscaled for display
     int max_map_side = 256;    ///< the per-shape diagnostic maps (radiance, coverage, error, atlas)
+    std::string shown_dir;     ///< the output folder the report names (empty: the one it reads; recover writes into a staging folder)
 };
 
 /// The HTML of the report of OUT: reads OUT/report.json (required), OUT/evaluation.json,
