@@ -153,14 +153,17 @@ bool has_exr_ext(const std::string& p) {
     return e == ".exr";
 }
 
-/// A run's outputs: when the run fails (but not when it is interrupted: then the files already
-/// complete are kept, as the message says), what it created is removed again (output::
-/// remove_created: the files it wrote under new names, then the folders it made if left empty).
+/// A run's outputs: when the run fails, what it created is removed again (output::
+/// remove_created: the files it wrote under new names, then the folders it made if left empty);
+/// when it is interrupted the files already complete are kept, as the message says, and only
+/// the folders it made that are empty go.
 class RunOutput {
 public:
     RunOutput() = default;
     ~RunOutput() {
-        if (!m_kept && !interrupted()) output::remove_created();
+        if (m_kept) return;
+        if (interrupted()) output::remove_created_empty_folders();
+        else output::remove_created();
     }
     void keep() const { m_kept = true; }
     RunOutput(const RunOutput&) = delete;

@@ -107,7 +107,8 @@ void make_folders(const std::string& path) {
     std::error_code ec;
     std::vector<std::string> missing;  // innermost first
     for (fs::path p = fs::absolute(fs::path(path), ec).lexically_normal(); !ec && !p.empty(); p = p.parent_path()) {
-        if (fs::exists(fs::symlink_status(p, ec))) break;
+        std::error_code st_ec;  // set for a path that does not exist: not the loop's error
+        if (fs::exists(fs::symlink_status(p, st_ec))) break;
         missing.push_back(p.string());
         if (p == p.parent_path()) break;
     }
@@ -130,6 +131,14 @@ std::size_t remove_created() {
     g_created_files.clear();
     g_created_folders.clear();
     return removed;
+}
+
+void remove_created_empty_folders() {
+    namespace fs = std::filesystem;
+    std::lock_guard<std::mutex> lock(g_created_mutex);
+    std::error_code ec;
+    for (auto it = g_created_folders.rbegin(); it != g_created_folders.rend(); ++it)
+        if (fs::is_directory(fs::symlink_status(*it, ec)) && fs::is_empty(*it, ec)) fs::remove(*it, ec);
 }
 
 FolderLock::FolderLock(const std::string& path) {

@@ -283,6 +283,9 @@ void write(const Image& img, const std::string& path, bool half) {
         // at 5× RLE's time (a 285² RGB map: 70 vs 14 ms, 945 vs 980 KB); RLE still packs what
         // is constant (gutters, unlit maps, coverage).
         if (ext_is(path, {".exr"})) spec.attribute("compression", "rle");
+        // OIIO stamps EXRs (and TIFFs) with the time of writing when the spec has no date: the same
+        // run then gave other bytes each time. An empty date is written as none.
+        spec.attribute("DateTime", "");
         // OIIO picks the writer from the file name, so the temporary name keeps the extension.
         tmp = target.parent_path() / (".tmp-" + target.stem().string() + target.extension().string());
         check_interrupt();  // after Ctrl-C nothing more is written

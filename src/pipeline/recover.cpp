@@ -218,9 +218,16 @@ void commit_outputs(output::Staging& staging, const std::string& out, bool force
     const bool evaluated = fs::exists(fs::symlink_status(dir / "evaluation.json", ec));
     const std::vector<std::string> moved = staging.commit({"scene.xml", "report.json", "report.html"},
                                                           evaluated ? std::vector<std::string>{"evaluation.json"} : std::vector<std::string>{});
-    if (evaluated)
-        log::warn("{}: evaluation.json of an earlier evaluate removed (it measured the textures now replaced); run delight "
-                  "evaluate again", out);
+    if (evaluated) {
+        // evaluate's images (eval/, views/) stay, named: they show the textures replaced.
+        std::size_t images = 0;
+        for (const char* sub : {"eval", "views"})
+            for (auto it = fs::directory_iterator(dir / sub, ec); !ec && it != fs::directory_iterator(); it.increment(ec))
+                if (it->is_regular_file(ec)) ++images;
+        ec.clear();
+        log::warn("{}: evaluation.json of an earlier evaluate removed (it measured the textures now replaced){}; run delight "
+                  "evaluate again", out, images ? fmt::format("; its {} image(s) in eval/ and views/ show the old textures until then", images) : "");
+    }
     if (force) warn_stale(dir, std::set<std::string>(moved.begin(), moved.end()));
 }
 

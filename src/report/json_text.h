@@ -49,6 +49,12 @@ inline std::string text(const json* j, const std::string& fallback = "") {
 }
 
 inline std::optional<json> read_json(const std::filesystem::path& p, std::string* problem) {
+    std::error_code ec;
+    const auto st = std::filesystem::status(p, ec);
+    if (std::filesystem::exists(st) && !std::filesystem::is_regular_file(st)) {  // a folder: reading it threw
+        if (problem) *problem = "not a file";
+        return std::nullopt;
+    }
     std::ifstream f(p);
     if (!f) {
         if (problem) *problem = "not found";

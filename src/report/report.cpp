@@ -709,6 +709,55 @@ std::string options_section(Page& pg) {
 
 }  // namespace
 
+/// report.json as recover writes it, checked where the report reads it: the top level an object,
+/// each field it shows of the JSON type recover gives it. A hand-edited or foreign file is refused
+/// naming the field (it was shown as an empty report, exit 0).
+void check_report_json(const json& r, const fs::path& path) {
+    auto refuse = [&](const std::string& what) {
+        throw Error(ErrorKind::Input, Location{path.string()}, "not a report of `delight recover` (" + what + ")");
+    };
+    if (!r.is_object()) refuse("not a JSON object");
+    auto type_is = [](const json& v, char t) {
+        switch (t) {
+            case 's': return v.is_string();
+            case 'n': return v.is_number() || v.is_null();  // null: a number recover could not give (NaN)
+            case 'o': return v.is_object();
+            case 'a': return v.is_array();
+            default: return true;
+        }
+    };
+    auto type_name = [](char t) { return t == 's' ? "a string" : t == 'n' ? "a number" : t == 'o' ? "an object" : "an array"; };
+    auto check = [&](const json& obj, std::initializer_list<std::pair<const char*, char>> fields, const std::string& where) {
+        for (const auto& [name, t] : fields)
+            if (obj.contains(name) && !type_is(obj[name], t))
+                refuse(fmt::format("\"{}\"{} is not {}", name, where, type_name(t)));
+    };
+    if (!r.contains("shapes")) refuse("no \"shapes\"");
+    check(r, {{"scene", 's'}, {"images", 's'}, {"solver", 's'}, {"options", 'o'}, {"captures", 'a'}, {"shapes", 'o'},
+              {"iterations", 'a'}, {"rays", 'n'}, {"direct_rays", 'n'}, {"timings", 'o'}},
+          "");
+    for (const auto& [id, sh] : r["shapes"].items()) {
+        if (!sh.is_object()) refuse(fmt::format("shape \"{}\" is not an object", id));
+        check(sh, {{"texture_size", 'n'}, {"size_reason", 's'}, {"texels", 'n'}, {"observed", 'n'}, {"holes", 'n'},
+                   {"observation_noise", 'n'}, {"irradiance_noise_target", 'n'}, {"albedo_far_above_max", 'n'}, {"unlit", 'n'}},
+              fmt::format(" of shape \"{}\"", id));
+    }
+    if (r.contains("captures"))
+        for (const auto& c : r["captures"]) {
+            if (!c.is_object()) refuse("a \"captures\" entry is not an object");
+            check(c, {{"sensor", 's'}, {"file", 's'}, {"masked_pixels", 'n'}}, " of a capture");
+        }
+    if (r.contains("iterations"))
+        for (const auto& it : r["iterations"]) {
+            if (!it.is_object()) refuse("an \"iterations\" entry is not an object");
+            for (const auto& [k, v] : it.items())
+                if (!v.is_number() && !v.is_null()) refuse(fmt::format("\"{}\" of an iteration is not a number", k));
+        }
+    if (r.contains("timings"))
+        for (const auto& [k, v] : r["timings"].items())
+            if (!v.is_number() && !v.is_null()) refuse(fmt::format("timing \"{}\" is not a number", k));
+}
+
 std::string report_html(const std::string& out_dir, const ReportOptions& options) {
     Page pg;
     pg.out = fs::path(out_dir);
@@ -717,6 +766,7 @@ std::string report_html(const std::string& out_dir, const ReportOptions& options
     std::string problem;
     auto rep = read_json(pg.out / "report.json", &problem);
     if (!rep) throw Error(ErrorKind::Input, Location{(pg.out / "report.json").string()}, problem + "; run delight recover first");
+    check_report_json(*rep, pg.out / "report.json");
     pg.rep = std::move(*rep);
     pg.eval = read_json(pg.out / "evaluation.json", &pg.eval_problem);
 

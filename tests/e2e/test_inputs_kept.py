@@ -337,6 +337,25 @@ class InputsKept(unittest.TestCase):
         self.assertFalse((out / "evaluation.json").exists())
         self.assertIn("not evaluated", (out / "report.html").read_text())
 
+    def test_an_interrupted_run_leaves_no_empty_folder(self):
+        # Ctrl-C kept the files already complete, as it says, but also the empty OUT it had made.
+        import signal
+        import time
+        out = self.case("interrupted") / "new" / "out"
+        proc = subprocess.Popen([self.bin, "recover", str(self.base / "scene.xml"), "--images", str(self.base / "views"), "-o",
+                                 str(out), "--texture-size", "64", "--solver", "paper", "--photons", "1e9", "-q"],
+                                stderr=subprocess.PIPE, text=True)
+        deadline = time.time() + 60
+        while not out.exists() and time.time() < deadline and proc.poll() is None:
+            time.sleep(0.05)
+        time.sleep(0.5)  # into the solve
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+        self.assertNotEqual(proc.returncode, 0, err)
+        self.assertIn("interrupted", err)
+        self.assertFalse(out.exists(), f"{out} was left")
+        self.assertFalse(out.parent.exists(), f"{out.parent} was left")
+
     def test_an_output_path_through_a_missing_folder_is_the_folder_it_names(self):
         # OUT/missing/.. is OUT: the emptiness check read it as absent (its "missing" does not
         # resolve), so a run wrote into a non-empty folder without --force.

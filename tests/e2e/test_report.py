@@ -279,6 +279,26 @@ class Report(unittest.TestCase):
         self.assertEqual(proc.returncode, 2, proc.stderr)
         self.assertEqual(len(proc.stderr.strip().splitlines()), 1, proc.stderr)
         self.assertIn("report.json", proc.stderr)
+        # A report.json that is a folder gave "internal error" (exit 4); one that is no report
+        # of recover ([] or fields of other types) an empty report with exit 0.
+        good = json.loads((self.out / "report.json").read_text())
+        for name, content, says in (("folder", None, "not a file"), ("array", "[]", "not a JSON object"),
+                                    ("scene_number", dict(good, scene=5), '"scene" is not a string'),
+                                    ("shapes_list", dict(good, shapes=[]), '"shapes" is not an object'),
+                                    ("size_text", dict(good, shapes={k: dict(v, texture_size="64") for k, v in good["shapes"].items()}),
+                                     '"texture_size" of shape')):
+            with self.subTest(case=name):
+                d = self.root / f"bad_report_{name}"
+                d.mkdir(exist_ok=True)
+                if content is None:
+                    (d / "report.json").mkdir(exist_ok=True)
+                else:
+                    (d / "report.json").write_text(content if isinstance(content, str) else json.dumps(content))
+                proc = delight("report", d)
+                self.assertEqual(proc.returncode, 2, proc.stderr)
+                self.assertEqual(len(proc.stderr.strip().splitlines()), 1, proc.stderr)
+                self.assertIn(says, proc.stderr)
+                self.assertFalse((d / "report.html").exists())
 
     def test_failed_report_keeps_other_outputs(self):
         out = self.root / "blocked"

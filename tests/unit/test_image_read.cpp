@@ -185,3 +185,16 @@ TEST(ImageRead, BadPfmAndRadianceHeadersSayWhatIsWrong) {
     EXPECT_EQ(image::read(ok).width(), 2);
     std::remove(ok.c_str());
 }
+
+TEST(ImageWrite, NoTimeStampSoTheSameImageGivesTheSameBytes) {
+    // OIIO dates an EXR it writes (capDate) unless told otherwise: two runs of the same recover
+    // gave files that differed in that header alone.
+    image::Image img(4, 3, 3, 0.25f);
+    const std::string path = ::testing::TempDir() + "delight_no_date.exr";
+    image::write(img, path);
+    auto in = OIIO::ImageInput::open(path);
+    ASSERT_TRUE(in);
+    EXPECT_EQ(in->spec().get_string_attribute("DateTime"), "");
+    in->close();
+    std::remove(path.c_str());
+}

@@ -52,6 +52,9 @@ void make_folders(const std::string& path);
 /// Removes the files recorded, then the recorded folders that are left empty (deepest first);
 /// returns how many files it removed. Errors are ignored (it runs on the way out).
 std::size_t remove_created();
+/// Removes only the recorded folders that are empty (an interrupted run keeps its complete files
+/// but leaves no empty folder it made).
+void remove_created_empty_folders();
 /// An exclusive advisory lock (flock) on a folder while it lives, so that two runs cannot write
 /// into one output folder at once (with --force they mixed their files). Throws Error(Usage)
 /// naming the folder when another holder has it (another process, or another lock of this
