@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "delight/core/error.h"
 #include "delight/image/image.h"
@@ -137,11 +139,35 @@ TEST(ReportHtml, SaysWhatIsMissing) {
     EXPECT_EQ(html.find("<img"), std::string::npos);
 }
 
-TEST(ReportHtml, ReadsFieldsDefensively) {
+TEST(ReportHtml, RefusesAReportJsonOfOtherTypes) {
+    // It was read defensively and shown as a report of "?"s with exit 0; evaluate refused the same
+    // file. Now both refuse it, naming the field.
+    fs::path d = fresh_dir("odd_types");
+    for (const auto& [text, says] : std::vector<std::pair<std::string, std::string>>{
+             {R"([])", "not a JSON object"},
+             {R"({"scene": "s"})", "no \"shapes\""},
+             {R"({"scene": 3, "shapes": {}})", "\"scene\" is not a string"},
+             {R"({"shapes": {"a": {"texels": "many"}}})", "\"texels\" of shape \"a\" is not a number"},
+             {R"({"shapes": {}, "iterations": [{"iteration": 0, "mean_rel_L_error": "x"}]})", "of an iteration is not a number"},
+             {R"({"shapes": {}, "timings": [1, 2]})", "\"timings\" is not an object"},
+             {R"({"shapes": {}, "captures": {}})", "\"captures\" is not an array"}}) {
+        write_text(d / "report.json", text);
+        try {
+            report::report_html(d.string());
+            ADD_FAILURE() << "accepted " << text;
+        } catch (const Error& e) {
+            EXPECT_EQ(e.kind(), ErrorKind::Input);
+            EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
+        }
+    }
+}
+
+TEST(ReportHtml, ReadsEvaluationJsonDefensively) {
     fs::path d = fresh_dir("odd");
-    // Numbers where text is expected and the other way round, nulls, an evaluation.json of another layout.
-    write_text(d / "report.json", R"({"scene": 3, "shapes": {"a<b": {"texels": "many", "observed": null}},
-        "iterations": [{"iteration": 0, "mean_rel_L_error": "x"}, {"rays": 5}], "timings": [1, 2], "captures": {}})");
+    // Nulls where recover could give no number; an evaluation.json of another layout (the report
+    // reads it defensively: it is an extra).
+    write_text(d / "report.json", R"({"scene": "s.xml", "shapes": {"a<b": {"texels": 4, "observed": null}},
+        "iterations": [{"iteration": 0, "mean_rel_L_error": null}, {"rays": 5}], "timings": {}, "captures": []})");
     write_text(d / "evaluation.json", R"({"albedo": [1, 2], "views": 7, "regions": [{"original": 1}, 3], "shapes": {"a<b": 1}})");
     std::string html = report::report_html(d.string());
     EXPECT_NE(html.find("a&lt;b"), std::string::npos);
