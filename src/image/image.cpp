@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <new>
 
@@ -56,6 +57,15 @@ std::string png_structure_error(const std::string& path) {
     return why;
 }
 
+/// A name or header text from a file, fit for a one-line message: at most 40 characters, control
+/// and non-ASCII bytes as '?'.
+std::string printable(std::string t) {
+    if (t.size() > 40) t = t.substr(0, 40) + "…";
+    for (char& c : t)
+        if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';
+    return t;
+}
+
 /// For a .pfm or Radiance .hdr file that OIIO cannot open (or finds no pixels in): what is wrong
 /// with its header, at its line, or "" (then OIIO's own message stands). OIIO says "could not
 /// find a format reader" for any PFM header it does not like, and "no FORMAT specifier found"
@@ -68,12 +78,6 @@ std::string hdr_pfm_header_error(const std::string& path) {
     std::string head(4096, '\0');
     head.resize(std::fread(head.data(), 1, head.size(), f));
     std::fclose(f);
-    auto printable = [](std::string t) {
-        if (t.size() > 40) t = t.substr(0, 40) + "…";
-        for (char& c : t)
-            if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';
-        return t;
-    };
     auto positive_int = [](const std::string& t) {
         if (t.empty() || t.size() > 9) return false;
         for (char c : t)
@@ -154,6 +158,54 @@ std::string hdr_pfm_header_error(const std::string& path) {
     return "";
 }
 
+/// The channels that hold the picture, by name, where the names say: the unlayered R, G, B (or
+/// Y), with A after them; else the one layer ("diffuse.R", …) that has them. OIIO orders an EXR's
+/// channels its own way: a file of Y and a layer aaa.{R,G,B} was read from the layer, one of
+/// R, G, B and an AOV layer could be read from the AOV. Empty: the channels as they are (no
+/// names to go by). Several layers and no unlayered picture: refused, naming them.
+std::vector<int> chosen_channels(const OIIO::ImageSpec& spec, const std::string& path) {
+    struct Layer {
+        int r = -1, g = -1, b = -1, y = -1, a = -1;
+        bool rgb() const { return r >= 0 && g >= 0 && b >= 0; }
+        bool any() const { return rgb() || y >= 0; }
+        std::vector<int> pick() const {
+            std::vector<int> p = rgb() ? std::vector<int>{r, g, b} : std::vector<int>{y};
+            if (a >= 0) p.push_back(a);
+            return p;
+        }
+    };
+    std::map<std::string, Layer> layers;  // "" is the unlayered one
+    for (int c = 0; c < spec.nchannels; ++c) {
+        const std::string name = spec.channel_name(c);
+        const std::size_t dot = name.rfind('.');
+        const std::string layer = dot == std::string::npos ? "" : name.substr(0, dot);
+        std::string suffix = dot == std::string::npos ? name : name.substr(dot + 1);
+        for (char& ch : suffix) ch = char(std::toupper(static_cast<unsigned char>(ch)));
+        Layer& l = layers[layer];
+        int* slot = suffix == "R" || suffix == "RED" ? &l.r : suffix == "G" || suffix == "GREEN" ? &l.g
+                  : suffix == "B" || suffix == "BLUE" ? &l.b : suffix == "Y" ? &l.y : suffix == "A" || suffix == "ALPHA" ? &l.a : nullptr;
+        if (slot && *slot < 0) *slot = c;
+    }
+    std::vector<int> pick;
+    if (auto it = layers.find(""); it != layers.end() && it->second.any()) {
+        pick = it->second.pick();
+    } else {
+        std::vector<std::string> candidates;
+        for (const auto& [name, l] : layers)
+            if (!name.empty() && l.any()) candidates.push_back(name);
+        if (candidates.size() > 1)
+            throw Error(ErrorKind::Input, Location{path},
+                        fmt::format("its channels are layers '{}' and '{}'{} and none unlayered: which is the radiance is not "
+                                    "known; keep that one alone (or as R, G, B)",
+                                    printable(candidates[0]), printable(candidates[1]), candidates.size() > 2 ? " and more" : ""));
+        if (candidates.size() == 1) pick = layers[candidates[0]].pick();
+    }
+    // The first channels in order already: nothing to do.
+    bool identity = !pick.empty() && int(pick.size()) == spec.nchannels;
+    for (std::size_t i = 0; identity && i < pick.size(); ++i) identity = pick[i] == int(i);
+    return identity ? std::vector<int>{} : pick;
+}
+
 }  // namespace
 
 Image read(const std::string& path, ImageInfo* info) {
@@ -175,6 +227,27 @@ Image read(const std::string& path, ImageInfo* info) {
         const std::string oiio = OIIO::geterror();  // read (and cleared) whatever the header says
         const std::string why = hdr_pfm_header_error(path);
         throw Error(ErrorKind::Input, Location{path}, why.empty() ? "cannot read image: " + oiio : why);
+    }
+    // Several images in one file (a multi-part EXR, a multi-page TIFF): the first was read
+    // whatever it held (a part of zeros read as black radiance). Which one is the radiance is the
+    // user's to say.
+    const bool several = in->seek_subimage(1, 0);
+    (void)in->geterror();  // a reader with one image may record the failed seek as an error: not the file's
+    if (!several) in->seek_subimage(0, 0);
+    if (several) {
+        std::vector<std::string> names;
+        int parts = 1;
+        while (parts < 1000 && in->seek_subimage(parts, 0)) {
+            if (names.size() < 4) names.push_back(in->spec().get_string_attribute("oiio:subimagename"));
+            ++parts;
+        }
+        in->seek_subimage(0, 0);
+        names.insert(names.begin(), in->spec().get_string_attribute("oiio:subimagename"));
+        std::string listed;
+        for (std::size_t i = 0; i < names.size() && i < 4; ++i) listed += (i ? ", '" : "'") + printable(names[i]) + "'";
+        throw Error(ErrorKind::Input, Location{path},
+                    fmt::format("holds {} images (parts {}{}); delight reads a file of one: write the radiance alone", parts, listed,
+                                parts > 4 ? ", …" : ""));
     }
     const OIIO::ImageSpec& spec = in->spec();
     if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) {
@@ -237,6 +310,16 @@ Image read(const std::string& path, ImageInfo* info) {
             for (int x = 0; x < w; ++x)
                 for (int c = 0; c < nc; ++c) upright.at(x, y, c) = img.at(flip_x ? w - 1 - x : x, flip_y ? h - 1 - y : y, c);
         img = std::move(upright);
+    }
+    if (const std::vector<int> pick = chosen_channels(spec, path); !pick.empty()) {
+        Image chosen(img.width(), img.height(), int(pick.size()));
+        const std::size_t pixels = std::size_t(img.width()) * std::size_t(img.height());
+        const std::size_t from = std::size_t(img.channels()), to = pick.size();
+        const float* a = img.data().data();
+        float* b = chosen.data().data();
+        for (std::size_t i = 0; i < pixels; ++i)
+            for (std::size_t c = 0; c < to; ++c) b[i * to + c] = a[i * from + std::size_t(pick[c])];
+        img = std::move(chosen);
     }
     if (info) {
         info->bits = int(spec.format.size() * 8);

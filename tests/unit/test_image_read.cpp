@@ -3,6 +3,7 @@
 #include <fstream>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
@@ -196,5 +197,83 @@ TEST(ImageWrite, NoTimeStampSoTheSameImageGivesTheSameBytes) {
     ASSERT_TRUE(in);
     EXPECT_EQ(in->spec().get_string_attribute("DateTime"), "");
     in->close();
+    std::remove(path.c_str());
+}
+
+namespace {
+/// A 2×1 EXR with the given channels; channel c of pixel x holds 10·c + x.
+std::string exr_with_channels(const std::string& name, const std::vector<std::string>& channels) {
+    const std::string path = ::testing::TempDir() + name;
+    OIIO::ImageSpec spec(2, 1, int(channels.size()), OIIO::TypeDesc::FLOAT);
+    spec.channelnames = channels;
+    std::vector<float> px(2 * channels.size());
+    for (int x = 0; x < 2; ++x)
+        for (std::size_t c = 0; c < channels.size(); ++c) px[std::size_t(x) * channels.size() + c] = float(10 * c + x);
+    auto out = OIIO::ImageOutput::create(path);
+    EXPECT_TRUE(out && out->open(path, spec) && out->write_image(OIIO::TypeDesc::FLOAT, px.data()));
+    out->close();
+    return path;
+}
+}  // namespace
+
+TEST(ImageRead, ChannelsAreChosenByNameNotByOiiosOrder) {
+    // OIIO puts an EXR's channels in its own order: Y with a layer aaa.{R,G,B} was read from the
+    // layer. The unlayered picture wins; a lone layer is read; several layers are refused.
+    struct Case {
+        std::vector<std::string> channels;
+        std::vector<float> pixel0;  // the channels read at pixel 0, in order; empty: refused
+    };
+    const std::vector<Case> cases = {
+        {{"Y", "aaa.R", "aaa.G", "aaa.B"}, {0}},
+        {{"R", "G", "B", "albedo.R", "albedo.G", "albedo.B"}, {0, 10, 20}},
+        {{"diffuse.R", "diffuse.G", "diffuse.B"}, {0, 10, 20}},
+        {{"A", "B", "G", "R"}, {30, 20, 10, 0}},
+        {{"a.R", "a.G", "a.B", "b.R", "b.G", "b.B"}, {}},
+    };
+    for (std::size_t k = 0; k < cases.size(); ++k) {
+        const std::string path = exr_with_channels("delight_channels_" + std::to_string(k) + ".exr", cases[k].channels);
+        SCOPED_TRACE(path);
+        if (cases[k].pixel0.empty()) {
+            try {
+                image::read(path);
+                ADD_FAILURE() << "two layers read";
+            } catch (const Error& e) {
+                EXPECT_EQ(e.kind(), ErrorKind::Input);
+                EXPECT_NE(std::string(e.what()).find("layers 'a' and 'b'"), std::string::npos) << e.what();
+            }
+            continue;
+        }
+        const image::Image img = image::read(path);
+        ASSERT_EQ(std::size_t(img.channels()), cases[k].pixel0.size());
+        for (std::size_t c = 0; c < cases[k].pixel0.size(); ++c) {
+            EXPECT_EQ(img.at(0, 0, int(c)), cases[k].pixel0[c]) << "channel " << c;
+            EXPECT_EQ(img.at(1, 0, int(c)), cases[k].pixel0[c] + 1.0f) << "channel " << c;
+        }
+        std::remove(path.c_str());
+    }
+}
+
+TEST(ImageRead, AMultiPartExrIsRefused) {
+    // Its first part was read whatever it held.
+    const std::string path = ::testing::TempDir() + "delight_multipart.exr";
+    OIIO::ImageSpec a(2, 1, 3, OIIO::TypeDesc::FLOAT), b = a;
+    a.attribute("oiio:subimagename", "zeros");
+    b.attribute("oiio:subimagename", "beauty");
+    const OIIO::ImageSpec specs[2] = {a, b};
+    auto out = OIIO::ImageOutput::create(path);
+    ASSERT_TRUE(out && out->supports("multiimage"));
+    std::vector<float> px(6, 0.5f);
+    ASSERT_TRUE(out->open(path, 2, specs));
+    ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, px.data()));
+    ASSERT_TRUE(out->open(path, b, OIIO::ImageOutput::AppendSubimage));
+    ASSERT_TRUE(out->write_image(OIIO::TypeDesc::FLOAT, px.data()));
+    out->close();
+    try {
+        image::read(path);
+        ADD_FAILURE() << "a multi-part EXR was read";
+    } catch (const Error& e) {
+        EXPECT_EQ(e.kind(), ErrorKind::Input);
+        EXPECT_NE(std::string(e.what()).find("holds 2 images (parts 'zeros', 'beauty')"), std::string::npos) << e.what();
+    }
     std::remove(path.c_str());
 }
