@@ -197,6 +197,19 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
     // wavy grid at 2048², 2 cores): 16.7 s instead of 33.5 s, 512 charts instead of 350, 0.75 %
     // fewer texels used; 10 000: 11.9 s, 622 charts, 2.2 % fewer.
     std::vector<Part> parts = split_parts(mesh, std::size_t(std::max(1, o.part_triangles)));
+    // xatlas drops triangles below an absolute area (FLT_EPSILON): a shape 0.2 mm across in metres
+    // lost every triangle ("0 charts do not fit"), and a fine mesh its smallest ones. So it is
+    // given the mesh centred and scaled to a mean triangle area of 1 wherever that mean is far
+    // from 1 (below 10^-2 or above 10^4: shapes of ordinary size and detail are given as they
+    // are). Areas and texels per unit below are in its units.
+    const double mean_area = mesh.area() / double(mesh.triangles.size());
+    const double unit = mean_area > 0.0 && std::isfinite(mean_area) && (mean_area < 1e-2 || mean_area > 1e4) ? 1.0 / std::sqrt(mean_area) : 1.0;
+    if (unit != 1.0) {
+        const Vec3f centre = mesh.bounds().center();
+        for (Part& part : parts)
+            for (Vec3f& p : part.positions) p = Vec3f(Vec3d(p - centre) * unit);
+    }
+    const double unit2 = unit * unit;
     XatlasHandle h;
     for (const Part& part : parts) {
         xatlas::MeshDecl decl;
@@ -220,9 +233,9 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
     // xatlas parameterises each chart as a whole; a smooth sheet becomes one huge chart whose
     // solve grows superlinearly (10k triangles: 8 s; 100k: 580 s, measured). Bound charts to
     // about `max_chart_triangles` triangles' worth of area unless the user set a limit.
-    co.maxChartArea = o.max_chart_area;
+    co.maxChartArea = float(double(o.max_chart_area) * unit2);
     if (co.maxChartArea <= 0 && o.max_chart_triangles > 0 && mesh.triangles.size() > std::size_t(o.max_chart_triangles))
-        co.maxChartArea = float(mesh.area() * double(o.max_chart_triangles) / double(mesh.triangles.size()));
+        co.maxChartArea = float(mesh.area() * unit2 * double(o.max_chart_triangles) / double(mesh.triangles.size()));
     co.maxCost = o.max_cost;
     co.normalDeviationWeight = o.normal_deviation_weight;
     co.maxIterations = uint32_t(std::max(1, o.max_iterations));
@@ -238,7 +251,7 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
     po.padding = uint32_t(std::max(0, o.padding));
     po.bilinear = true;
     po.bruteForce = o.brute_force;
-    double area = std::max(mesh.area(), 1e-30);
+    double area = std::max(mesh.area() * unit2, 1e-30);
     int packs = 0;
     // Every chart's uv bounding box (texels) after the last pack: {min u, min v, max u, max v}.
     auto chart_boxes = [&] {

@@ -1,4 +1,5 @@
 // Mesh files (obj through tinyobjloader, ply through assimp), read with Mitsuba 3's conventions.
+#include <algorithm>
 #include <charconv>
 #include <climits>
 #include <cmath>
@@ -37,25 +38,36 @@ std::string read_mesh_file(const std::string& path, const Location& loc) {
 
 /// tinyobjloader reads a number it cannot parse as 0 (a coordinate "nan", "1.#QNAN", "abc") and
 /// an index beyond int's range as −1 (the last vertex): both are caught here first, by line.
-void check_obj_text(const std::string& text, const std::string& path, const Location& loc) {
-    const char* p = text.data();
-    const char* const end = p + text.size();
+/// Also: a vertex of fewer than 3 coordinates (read with zeros for the rest), a normal of other
+/// than 3, a texture coordinate of fewer than 2, a face of fewer than 3 vertices (dropped), a
+/// negative index counting back past the first element; and a comment after a face's indices,
+/// which tinyobjloader cannot parse, is blanked out (the line numbers stay).
+void check_obj_text(std::string& text, const std::string& path, const Location& loc) {
+    char* p = text.data();
+    char* const end = p + text.size();
+    long long defined[3] = {0, 0, 0};  // v, vt, vn so far (negative indices count back from them)
     auto space = [](char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; };
     for (std::size_t line = 1; p < end; ++line) {
-        const char* eol = static_cast<const char*>(std::memchr(p, '\n', std::size_t(end - p)));
+        char* eol = static_cast<char*>(std::memchr(p, '\n', std::size_t(end - p)));
         if (!eol) eol = end;
-        const char* q = p;
+        char* q = p;
         while (q < eol && space(*q)) ++q;
         const char* kw = q;
         while (q < eol && !space(*q)) ++q;
         const std::string_view key(kw, std::size_t(q - kw));
         const bool coords = key == "v" || key == "vt" || key == "vn", face = key == "f";
+        int tokens = 0;
         while ((coords || face) && q < eol) {
             while (q < eol && space(*q)) ++q;
-            if (q == eol || *q == '#') break;  // the rest of the line is a comment
+            if (q == eol) break;
+            if (*q == '#') {  // the rest of the line is a comment
+                std::fill(q, eol, ' ');
+                break;
+            }
             const char* t = q;
-            while (q < eol && !space(*q)) ++q;
+            while (q < eol && !space(*q) && *q != '#') ++q;
             const std::string_view tok(t, std::size_t(q - t));
+            ++tokens;
             if (coords) {
                 float v = 0.0f;
                 const char* first = tok.data() + (tok.size() > 1 && tok[0] == '+' ? 1 : 0);  // from_chars takes no '+'
@@ -77,8 +89,21 @@ void check_obj_text(const std::string& text, const std::string& path, const Loca
                 const auto r = std::from_chars(first, num.data() + num.size(), k);
                 if (r.ec != std::errc() || r.ptr != num.data() + num.size() || k == 0 || k < INT_MIN + 1 || k > INT_MAX)
                     input_error(loc, "mesh '{}': line {}: '{}' is not a valid face index", path, line, tok);
+                static constexpr const char* kWhat[3] = {"vertices", "texture coordinates", "normals"};
+                if (k < 0 && -k > defined[part])
+                    input_error(loc, "mesh '{}': line {}: '{}' counts back {} {}, but {} are defined before it", path, line, tok, -k,
+                                kWhat[part], defined[part]);
             }
         }
+        if (coords) {
+            const int need = key == "vt" ? 2 : 3;
+            const char* what = key == "v" ? "a vertex" : key == "vn" ? "a normal" : "a texture coordinate";
+            if (tokens < need || (key == "vn" && tokens > 3))
+                input_error(loc, "mesh '{}': line {}: {} needs {}{} numbers, got {}", path, line, what, key == "vn" ? "" : "at least ",
+                            need, tokens);
+            ++defined[key == "v" ? 0 : key == "vt" ? 1 : 2];
+        }
+        if (face && tokens < 3) input_error(loc, "mesh '{}': line {}: a face needs 3 or more vertices, got {}", path, line, tokens);
         p = eol + 1;
     }
 }
@@ -110,6 +135,7 @@ void check_ply_file(const std::string& path, const Location& loc) {
     if (hend == std::string::npos) bad("the PLY header has no end_header line (truncated?)");
     if (body > data.size()) bad("the PLY file ends after its header");
     struct Prop {
+        std::string name;
         bool list = false;
         int count_size = 0, size = 0;  // bytes (binary)
         bool count_signed = false;
@@ -159,9 +185,34 @@ void check_ply_file(const std::string& path, const Location& loc) {
             } else {
                 pr.size = type_size(t);
             }
+            ls >> pr.name;
             elems.back().props.push_back(pr);
         }
     }
+    // What delight reads (as Mitsuba does): vertices with x, y and z, and faces as lists of vertex
+    // indices. A missing coordinate was read as 0, a file of triangle strips as one triangle.
+    auto find_elem = [&](const char* name) -> const Elem* {
+        for (const Elem& e : elems)
+            if (e.name == name) return &e;
+        return nullptr;
+    };
+    const Elem* vertex = find_elem("vertex");
+    if (!vertex) bad("the PLY file has no 'vertex' element");
+    for (const char* axis : {"x", "y", "z"})
+        if (std::none_of(vertex->props.begin(), vertex->props.end(), [&](const Prop& pr) { return pr.name == axis && !pr.list; }))
+            bad(fmt::format("its vertices have no '{}' property", axis));
+    const Elem* faces = find_elem("face");
+    const bool has_index_list = faces && std::any_of(faces->props.begin(), faces->props.end(), [](const Prop& pr) {
+        return pr.list && (pr.name == "vertex_indices" || pr.name == "vertex_index");
+    });
+    if (!has_index_list)
+        bad(faces ? "its 'face' element has no 'vertex_indices' list"
+                  : "the PLY file has no 'face' element (triangle strips, edges or points are not read)");
+    // Faces of fewer than 3 vertices were dropped without a word.
+    auto face_size = [&](const Elem& e, const Prop& pr, uint64_t r, long long k) {
+        if (&e == faces && pr.list && (pr.name == "vertex_indices" || pr.name == "vertex_index") && k < 3)
+            bad(fmt::format("face {} has {} vertices; a face needs 3 or more", r + 1, k));
+    };
     const std::size_t n = data.size();
     if (format == "ascii") {
         // Whitespace-separated tokens in order, whatever the lines.
@@ -186,6 +237,7 @@ void check_ply_file(const std::string& path, const Location& loc) {
                     const auto res = std::from_chars(tok.data(), tok.data() + tok.size(), k);
                     if (res.ec != std::errc() || k < 0 || uint64_t(k) > (n - pos) / 2 + 1)
                         bad(fmt::format("element '{}' record {}: a list of '{}' items, more than the file holds", e.name, r + 1, tok));
+                    face_size(e, pr, r, k);
                     for (long long i = 0; i < k; ++i)
                         if (!next(&tok)) bad(fmt::format("the file ends inside element '{}' (record {} of {})", e.name, r + 1, e.count));
                 }
@@ -221,6 +273,7 @@ void check_ply_file(const std::string& path, const Location& loc) {
                     if (pr.count_signed && pr.count_size < 8 && (b[pr.count_size - 1] & 0x80)) k -= int64_t(1) << (8 * pr.count_size);
                     if (k < 0 || uint64_t(k) > (n - pos) / uint64_t(pr.size))
                         bad(fmt::format("element '{}' record {}: a list of {} items, more than the file holds", e.name, r + 1, k));
+                    face_size(e, pr, r, k);
                     pos += std::size_t(k) * std::size_t(pr.size);
                 }
             if (pos > n) bad(fmt::format("the file ends inside element '{}'", e.name));
@@ -351,8 +404,8 @@ Mesh load_ply(const std::string& path, bool flip_tex_coords, bool face_normals, 
             const aiFace& face = am->mFaces[f];
             for (unsigned i = 0; i < face.mNumIndices; ++i)
                 if (face.mIndices[i] >= am->mNumVertices)
-                    input_error(loc, "mesh '{}': face {} refers to vertex {}, but the file has {} vertices", path,
-                                face_no + 1, face.mIndices[i], am->mNumVertices);
+                    input_error(loc, "mesh '{}': face {} refers to vertex {}, but the file has {} vertices", path, face_no + 1,
+                                int64_t(int32_t(face.mIndices[i])), am->mNumVertices);  // a stored −1 reads as 2^32 − 1
             for (unsigned i = 2; i < face.mNumIndices; ++i)
                 mesh.triangles.push_back({base + face.mIndices[0], base + face.mIndices[i - 1], base + face.mIndices[i]});
         }

@@ -254,3 +254,75 @@ TEST(SceneBad, AShapeWithoutIdNeverTakesAnotherShapesId) {
     EXPECT_EQ(s.meshes[2].id, "rectangle_2");
     std::remove(xml.c_str());
 }
+
+namespace {
+/// Loads a one-shape scene of mesh file `name` holding `bytes`; returns the error message ("" if it loaded).
+std::string mesh_error(const std::string& name, const std::string& bytes, Scene* loaded = nullptr) {
+    const std::string mesh = write_temp(name, bytes);
+    const std::string type = name.substr(name.rfind('.') + 1);
+    const std::string xml = write_temp(name + ".xml", "<scene version=\"3.0.0\"><shape type=\"" + type + "\" id=\"t\"><string name=\"filename\" value=\"" +
+                                                          name + "\"/></shape></scene>\n");
+    std::string what;
+    try {
+        Scene s = load_scene(xml);
+        if (loaded) *loaded = std::move(s);
+    } catch (const Error& e) {
+        EXPECT_EQ(e.kind(), ErrorKind::Input) << e.what();
+        what = e.what();
+    }
+    std::remove(mesh.c_str());
+    std::remove(xml.c_str());
+    return what;
+}
+}  // namespace
+
+TEST(SceneBad, ObjRecordsCutShortAreRefusedNotFilledWithZeros) {
+    // tinyobjloader read "v -1" as (−1, 0, 0), a two-number normal with z = 0, and dropped a face
+    // of two vertices; Mitsuba refuses such lines.
+    const std::string tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+    EXPECT_NE(mesh_error("delight_v1.obj", "v -1\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").find("line 1: a vertex needs at least 3 numbers, got 1"),
+              std::string::npos);
+    EXPECT_NE(mesh_error("delight_vn2.obj", tri + "vn 0 1\nf 1//1 2//1 3//1\n").find("line 4: a normal needs 3 numbers, got 2"),
+              std::string::npos);
+    EXPECT_NE(mesh_error("delight_vt1.obj", tri + "vt 0.5\nf 1/1 2/1 3/1\n").find("line 4: a texture coordinate needs at least 2"),
+              std::string::npos);
+    EXPECT_NE(mesh_error("delight_f2.obj", tri + "f 1 2 3\nf 1 3\n").find("line 5: a face needs 3 or more vertices, got 2"),
+              std::string::npos);
+    // A negative index past the first vertex was named as "vertex 0".
+    EXPECT_NE(mesh_error("delight_neg.obj", tri + "f 1 2 -4\n").find("'-4' counts back 4 vertices, but 3 are defined before it"),
+              std::string::npos);
+    // A comment after a face's indices (Mitsuba reads the face; tinyobjloader failed on it).
+    Scene s;
+    EXPECT_EQ(mesh_error("delight_fc.obj", tri + "f 1 2 3 # the only face\nf 1 3 2#again\n", &s), "");
+    ASSERT_EQ(s.meshes.size(), 1u);
+    EXPECT_EQ(s.meshes[0].triangles.size(), 2u);
+    // What stays accepted: extra numbers (w, vertex colours), a third texture coordinate.
+    EXPECT_EQ(mesh_error("delight_extra.obj", "v 0 0 0 1\nv 1 0 0 0.5 0.5 0.5\nv 0 1 0\nvt 0 0 0\nf 1/1 2/1 3/1\n"), "");
+}
+
+TEST(SceneBad, PlyWithoutCoordinatesOrFacesIsRefused) {
+    const std::string head = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n";
+    const std::string verts = "0 0 0\n1 0 0\n0 1 0\n";
+    // No y: read as 0.
+    EXPECT_NE(mesh_error("delight_xy.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float z\n"
+                                           "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0\n1 0\n0 1\n3 0 1 2\n")
+                  .find("its vertices have no 'y' property"),
+              std::string::npos);
+    // Triangle strips: read as one triangle.
+    EXPECT_NE(mesh_error("delight_strip.ply", head + "element tristrips 1\nproperty list int int vertex_indices\nend_header\n" + verts +
+                                                  "4 0 1 2 0\n")
+                  .find("no 'face' element"),
+              std::string::npos);
+    // A face of two vertices: dropped.
+    EXPECT_NE(mesh_error("delight_f2.ply", head + "element face 2\nproperty list uchar int vertex_indices\nend_header\n" + verts +
+                                               "3 0 1 2\n2 0 1\n")
+                  .find("face 2 has 2 vertices"),
+              std::string::npos);
+    // A stored −1 was named as vertex 4294967295.
+    EXPECT_NE(mesh_error("delight_m1.ply", head + "element face 1\nproperty list uchar int vertex_indices\nend_header\n" + verts +
+                                               "3 0 1 -1\n")
+                  .find("refers to vertex -1"),
+              std::string::npos);
+    EXPECT_EQ(mesh_error("delight_ok.ply", head + "element face 1\nproperty list uchar int vertex_indices\nend_header\n" + verts + "3 0 1 2\n"),
+              "");
+}
