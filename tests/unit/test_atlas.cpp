@@ -279,3 +279,28 @@ TEST(Atlas, AdaptiveSizeGrowsWhenTheChartsCannotFit) {
         EXPECT_NE(std::string(e.what()).find("--texture-size too small"), std::string::npos) << e.what();
     }
 }
+
+TEST(Atlas, TinyAndHugeShapesUnwrapLikeOrdinaryOnes) {
+    // xatlas drops triangles below an absolute area: a cube 0.2 mm across (in metres) gave
+    // "0 charts do not fit". Given scaled to a mean triangle area of 1, it unwraps as a 2 m cube does.
+    const Atlas ref = build_atlas(unit_cube(), 64, AtlasOptions{});
+    for (float half : {1e-4f, 1e-6f, 3e3f}) {
+        SCOPED_TRACE(half);
+        scene::Mesh cube = unit_cube(half);
+        for (Vec3f& p : cube.positions) p = p + Vec3f{5.0f, 0.0f, 0.0f} * half;  // off the origin too
+        const Atlas a = build_atlas(cube, 64, AtlasOptions{});
+        EXPECT_EQ(a.chart_count, ref.chart_count);
+        ASSERT_EQ(a.uvs.size(), ref.uvs.size());
+        double used = 0.0, used_ref = 0.0;  // the uv area covered: the charts fill the atlas alike
+        for (std::size_t t = 0; t < a.triangles.size(); ++t) {
+            auto uv_area = [](const Atlas& at, std::size_t k) {
+                const Vec2f p = at.uvs[at.triangles[k][0]], q = at.uvs[at.triangles[k][1]], r = at.uvs[at.triangles[k][2]];
+                return 0.5 * std::abs(double((q.x - p.x) * (r.y - p.y) - (q.y - p.y) * (r.x - p.x)));
+            };
+            used += uv_area(a, t);
+            used_ref += uv_area(ref, t);
+        }
+        EXPECT_GT(used, 0.2);
+        EXPECT_NEAR(used, used_ref, 0.05 * used_ref);
+    }
+}
