@@ -70,8 +70,40 @@ Inputs load_inputs(const RecoverOptions& o) {
 
 /// Atlas, texel map and filled observed radiance of every shape (emitters too: the gather reads
 /// their observed radiance, but they are not solved).
+/// What the texture-space data of a shape holds per texel of its atlas, at most, in recover (its
+/// atlas and texel map, the observed radiance, variance and counts, E_d, E_i, ρ, error and the
+/// solver's buffers): measured as peak RSS against texture size on a two-shape scene (2 × 1024²:
+/// 650 MB, 2 × 2048²: 1955 MB), ~207 bytes a texel; in bake (no solve) 395 and 846 MB, ~72.
+constexpr double kRecoverBytesPerTexel = 200.0, kBakeBytesPerTexel = 75.0;
+
+/// Refuses up front (exit 3) textures whose data cannot fit in the memory available (or allowed
+/// by --max-memory, less the images'), rather than be killed halfway: `--texture-size 32768` on
+/// two shapes would need ~430 GB and ran for minutes before that.
+void check_texture_memory(const Inputs& in, const RecoverOptions& o, const std::vector<ShapeSummary>& sums, double texels,
+                          double bytes_per_texel) {
+    const double need = bytes_per_texel * texels;
+    double have = bake::available_memory_bytes();  // now: the images are already held
+    const bool budget = o.max_memory_gb > 0.0;
+    if (budget) {
+        double images = 0.0;
+        for (const auto& c : in.captures) images += 17.0 * double(c.image.width()) * double(c.image.height());
+        const double left = o.max_memory_gb * 1e9 - images;
+        if (have <= 0.0 || left < have) have = std::max(left, 0.0);
+    }
+    if (!(have > 0.0) || need <= have) return;
+    std::size_t largest = 0;
+    for (std::size_t k = 1; k < sums.size(); ++k)
+        if (sums[k].texture_size > sums[largest].texture_size) largest = k;
+    auto gb = [](double bytes) { return bytes >= 1e8 ? fmt::format("{:.1f} GB", bytes * 1e-9) : fmt::format("{:.3g} MB", bytes * 1e-6); };
+    throw Error(ErrorKind::IO, Location{in.scene.path},
+                fmt::format("the textures of {} shape(s) ({:.3g} texels; the largest, '{}', {}²: {}) need about {} (~{:.0f} bytes a "
+                            "texel) but {} {}: give a smaller --texture-size or --texture-range",
+                            sums.size(), texels, sums[largest].id, sums[largest].texture_size, sums[largest].size_reason, gb(need),
+                            bytes_per_texel, gb(have), budget ? "are allowed (--max-memory, less the images)" : "are available"));
+}
+
 std::vector<solve::ShapeData> bake_shapes(const Inputs& in, const trace::Tracer& tracer, const RecoverOptions& o,
-                                          std::vector<ShapeSummary>* summaries, double* atlas_seconds) {
+                                          std::vector<ShapeSummary>* summaries, double* atlas_seconds, double bytes_per_texel) {
     const scene::Scene& sc = in.scene;
     std::vector<bake::PixelOwners> owners;
     if (o.bake.reject_mixed)
@@ -86,19 +118,25 @@ std::vector<solve::ShapeData> bake_shapes(const Inputs& in, const trace::Tracer&
     std::vector<ShapeSummary> sums(meshes.size());
     std::vector<atlas::AtlasOptions> aos(meshes.size(), o.atlas);
     auto ta = Clock::now();
+    double texels = 0.0;
+    for (std::size_t k = 0; k < meshes.size(); ++k) {
+        const scene::Mesh& m = sc.meshes[meshes[k]];
+        atlas::AtlasOptions& ao = aos[k];
+        made[k].shape = meshes[k];
+        made[k].solved = m.emitter < 0;
+        sums[k].id = m.id;
+        if (!made[k].solved) ao.texture_size = std::min(o.atlas.texture_size > 0 ? o.atlas.texture_size : 256, 256);
+        ao.grow_when_crowded = true;  // adaptive sizes reach the views' texel density (atlas.h)
+        sums[k].texture_size = atlas::choose_texture_size(m, sc.sensors, ao, &sums[k].size_reason);
+        texels += double(sums[k].texture_size) * double(sums[k].texture_size);
+    }
+    check_texture_memory(in, o, sums, texels, bytes_per_texel);
     parallel_for(meshes.size(), 1, [&](std::size_t k0, std::size_t k1) {
         for (std::size_t k = k0; k < k1; ++k) {
-            const std::size_t i = meshes[k];
-            const scene::Mesh& m = sc.meshes[i];
+            const scene::Mesh& m = sc.meshes[meshes[k]];
             solve::ShapeData& sd = made[k];
             ShapeSummary& sum = sums[k];
-            atlas::AtlasOptions& ao = aos[k];
-            sd.shape = i;
-            sd.solved = m.emitter < 0;
-            sum.id = m.id;
-            if (!sd.solved) ao.texture_size = std::min(o.atlas.texture_size > 0 ? o.atlas.texture_size : 256, 256);
-            ao.grow_when_crowded = true;  // adaptive sizes reach the views' texel density (atlas.h)
-            sum.texture_size = atlas::choose_texture_size(m, sc.sensors, ao, &sum.size_reason);
+            const atlas::AtlasOptions& ao = aos[k];
             sd.atlas = atlas::build_atlas(m, sum.texture_size, ao);
             if (sd.atlas.size != sum.texture_size) {  // grown to fit the charts
                 sum.texture_size = sd.atlas.size;
@@ -320,7 +358,7 @@ RecoverResult recover(const RecoverOptions& o) {
 
     t0 = Clock::now();
     double atlas_seconds = 0;
-    std::vector<solve::ShapeData> shapes = bake_shapes(in, tracer, o, &result.shapes, &atlas_seconds);
+    std::vector<solve::ShapeData> shapes = bake_shapes(in, tracer, o, &result.shapes, &atlas_seconds, kRecoverBytesPerTexel);
     result.timings["atlas"] = atlas_seconds;
     result.timings["bake"] = since(t0) - atlas_seconds;
 
@@ -433,7 +471,7 @@ std::vector<ShapeSummary> bake(const RecoverOptions& o) {
     trace::Tracer tracer(in.scene);
     std::vector<ShapeSummary> summaries;
     double atlas_seconds = 0;
-    std::vector<solve::ShapeData> shapes = bake_shapes(in, tracer, o, &summaries, &atlas_seconds);
+    std::vector<solve::ShapeData> shapes = bake_shapes(in, tracer, o, &summaries, &atlas_seconds, kBakeBytesPerTexel);
     output::Staging staging(o.out);
     const fs::path out(staging.path());
     for (const char* sub : {"maps", "meshes"}) output::make_folders((out / sub).string());

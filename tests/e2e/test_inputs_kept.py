@@ -337,6 +337,19 @@ class InputsKept(unittest.TestCase):
         self.assertFalse((out / "evaluation.json").exists())
         self.assertIn("not evaluated", (out / "report.html").read_text())
 
+    def test_textures_too_big_for_memory_are_refused_up_front(self):
+        # --texture-size 32768 on two shapes (~430 GB of texture data) ran for minutes, deaf to the
+        # first Ctrl-C, on its way to being killed.
+        import time
+        for cmd, extra in (("recover", ["--texture-size", "32768"]), ("bake", ["--texture-size", "8192", "--max-memory", "1"])):
+            with self.subTest(command=cmd):
+                out = self.tmp / f"too_big_{cmd}"
+                t0 = time.time()
+                proc = self.run_delight(cmd, str(self.base / "scene.xml"), "--images", str(self.base / "views"), "-o", str(out), *extra, "-q")
+                self.assert_one_line(proc, 3, "need about", "GB", "--texture-size")
+                self.assertLess(time.time() - t0, 60)
+                self.assertFalse(out.exists())
+
     def test_an_interrupted_run_leaves_no_empty_folder(self):
         # Ctrl-C kept the files already complete, as it says, but also the empty OUT it had made.
         import signal
