@@ -368,17 +368,17 @@ void finish_job_options(JobArgs& a, const Common& c) {
     const int ts = o.atlas.texture_size;
     need(ts == 0 || (ts >= 8 && ts <= 32768), "--texture-size", "0 (adaptive) or from 8 to 32768", ts);
     need(o.atlas.padding >= 0 && o.atlas.padding <= 64, "--padding", "from 0 to 64 texels", o.atlas.padding);
-    need(o.atlas.max_chart_area >= 0.0f, "--max-chart-area", "0 (automatic) or a positive area", o.atlas.max_chart_area);
-    need(o.atlas.max_cost > 0.0f, "--chart-max-cost", "positive", o.atlas.max_cost);
+    need(o.atlas.max_chart_area >= 0.0f && std::isfinite(o.atlas.max_chart_area), "--max-chart-area", "0 (automatic) or a positive finite area", o.atlas.max_chart_area);
+    need(o.atlas.max_cost > 0.0f && std::isfinite(o.atlas.max_cost), "--chart-max-cost", "positive and finite", o.atlas.max_cost);
     need(o.atlas.max_iterations >= 1, "--chart-iterations", "at least 1", o.atlas.max_iterations);
     need(o.bake.median_radius >= 0 && o.bake.median_radius <= 64, "--median-filter", "0 (off) or a radius from 1 to 64 texels",
          o.bake.median_radius);
     need(o.solve.iterations >= 1, "--iterations", "at least 1", o.solve.iterations);
-    need(o.solve.tolerance >= 0.0, "--tolerance", "0 or positive", o.solve.tolerance);
-    need(o.solve.alpha0 > 0.0, "--alpha", "positive", o.solve.alpha0);
+    need(o.solve.tolerance >= 0.0 && std::isfinite(o.solve.tolerance), "--tolerance", "0 or a positive finite number", o.solve.tolerance);
+    need(o.solve.alpha0 > 0.0 && std::isfinite(o.solve.alpha0), "--alpha", "positive and finite", o.solve.alpha0);
     need(o.solve.gather_sampling.max_samples >= 1, "--gather-samples", "at least 1", o.solve.gather_sampling.max_samples);
     need(o.solve.direct_sampling.max_samples >= 1, "--direct-samples", "at least 1", o.solve.direct_sampling.max_samples);
-    need(o.solve.noise_budget >= 0.0, "--noise-budget", "0 (off) or positive", o.solve.noise_budget);
+    need(o.solve.noise_budget >= 0.0 && std::isfinite(o.solve.noise_budget), "--noise-budget", "0 (off) or a positive finite number", o.solve.noise_budget);
     if (a.photons_option && a.photons_option->count() > 0) {
         need(a.photons >= 1.0 && a.photons <= 1e15, "--photons", "a number of light paths from 1 to 1e15", a.photons);
         o.solve.photons = uint64_t(a.photons);

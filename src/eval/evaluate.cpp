@@ -127,7 +127,11 @@ json read_report(const fs::path& path) {
     try {
         j = json::parse(f);
     } catch (const json::exception& e) {
-        throw Error(ErrorKind::Input, Location{path.string()}, fmt::format("not valid JSON ({})", e.what()));
+        // nlohmann quotes the bytes it last read: bytes of invalid UTF-8 went raw to the terminal.
+        std::string why = e.what();
+        std::string shown;
+        for (unsigned char c : why) shown += c < 0x20 || c >= 0x7f ? fmt::format("\\x{:02X}", c) : std::string(1, char(c));
+        throw Error(ErrorKind::Input, Location{path.string()}, fmt::format("not valid JSON ({})", shown));
     }
     if (!j.is_object()) throw Error(ErrorKind::Input, Location{path.string()}, "not a report of `delight recover` (not a JSON object)");
     return j;
