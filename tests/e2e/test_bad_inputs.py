@@ -70,7 +70,8 @@ class BadInputs(unittest.TestCase):
                               ("--photons", "-1"), ("--texture-size", "-3"), ("--texture-size", "4"),
                               ("--alpha", "-1"), ("--padding", "-1"), ("--threads", "-4"), ("--threads", "5000"), ("--tolerance", "-1"),
                               ("--seed", "-1"), ("--seed", "99999999999999999999999"), ("--median-filter", "100000"),
-                              ("--texture-size", "abc"), ("--texture-range", "16:32abc"), ("--texture-range", "16:1e3")):
+                              ("--texture-size", "abc"), ("--texture-range", "16:32abc"), ("--texture-range", "16:1e3"),
+                              ("--noise-budget", "inf"), ("--tolerance", "inf"), ("--alpha", "inf"), ("--max-chart-area", "inf")):
             with self.subTest(option=option, value=value):
                 out = Path(os.environ.get("TMPDIR", "/tmp")) / f"delight-bad-option-{os.getpid()}"
                 proc = subprocess.run([os.environ["DELIGHT_BIN"], "recover", str(scene), "--images",
