@@ -68,8 +68,6 @@ Inputs load_inputs(const RecoverOptions& o) {
     return in;
 }
 
-/// Atlas, texel map and filled observed radiance of every shape (emitters too: the gather reads
-/// their observed radiance, but they are not solved).
 /// What the texture-space data of a shape holds per texel of its atlas, at most, in recover (its
 /// atlas and texel map, the observed radiance, variance and counts, E_d, E_i, ρ, error and the
 /// solver's buffers): measured as peak RSS against texture size on a two-shape scene (2 × 1024²:
@@ -102,6 +100,8 @@ void check_texture_memory(const Inputs& in, const RecoverOptions& o, const std::
                             bytes_per_texel, gb(have), budget ? "are allowed (--max-memory, less the images)" : "are available"));
 }
 
+/// Atlas, texel map and filled observed radiance of every shape (emitters too: the gather reads
+/// their observed radiance, but they are not solved). `bytes_per_texel`: for the memory check.
 std::vector<solve::ShapeData> bake_shapes(const Inputs& in, const trace::Tracer& tracer, const RecoverOptions& o,
                                           std::vector<ShapeSummary>* summaries, double* atlas_seconds, double bytes_per_texel) {
     const scene::Scene& sc = in.scene;
