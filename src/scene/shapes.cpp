@@ -265,6 +265,25 @@ void finish_mesh(Mesh& mesh, const Transform& to_world, bool flip_normals, bool 
         for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
         for (auto& n : mesh.normals) n = -n;
     }
+    // Mitsuba 3 decides a surface's sides by its shading normal alone; delight's bake, gather and
+    // light tracer tell front from back by the winding. A triangle wound against its vertex
+    // normals (a mesh wound clockwise with outward normals, which Mitsuba renders as if wound
+    // counter-clockwise) was then seen only from behind: no camera saw it and its light went
+    // nowhere. Such a triangle is turned to agree with the normals it is shaded with.
+    if (!mesh.normals.empty()) {
+        std::size_t turned = 0;
+        for (auto& t : mesh.triangles) {
+            const Vec3f& a = mesh.positions[t[0]];
+            const Vec3f ng = cross(mesh.positions[t[1]] - a, mesh.positions[t[2]] - a);
+            if (dot(mesh.normals[t[0]] + mesh.normals[t[1]] + mesh.normals[t[2]], ng) < 0.0f) {
+                std::swap(t[1], t[2]);
+                ++turned;
+            }
+        }
+        if (turned)
+            log::debug("{}: {} of {} triangles wound against their vertex normals, turned to agree (Mitsuba goes by the shading "
+                       "normal)", what, turned, mesh.triangles.size());
+    }
 }
 
 }  // namespace delight::scene::shapes

@@ -326,3 +326,16 @@ TEST(SceneBad, PlyWithoutCoordinatesOrFacesIsRefused) {
     EXPECT_EQ(mesh_error("delight_ok.ply", head + "element face 1\nproperty list uchar int vertex_indices\nend_header\n" + verts + "3 0 1 2\n"),
               "");
 }
+
+TEST(SceneBad, TrianglesWoundAgainstTheirNormalsAreTurned) {
+    // Mitsuba decides sides by the shading normal: a quad wound clockwise (seen from +z) with
+    // normals +z renders lit from +z. Its winding is turned to agree, so that the bake, the gather
+    // and the light tracer (which go by the winding) see its front where Mitsuba does.
+    Scene s;
+    ASSERT_EQ(mesh_error("delight_cw.obj", "v 0 0 0\nv 0 1 0\nv 1 1 0\nv 1 0 0\nvn 0 0 1\nf 1//1 2//1 3//1\nf 1//1 3//1 4//1\n", &s), "");
+    ASSERT_EQ(s.meshes.size(), 1u);
+    for (std::size_t t = 0; t < s.meshes[0].triangles.size(); ++t) EXPECT_GT(s.meshes[0].face_normal(t).z, 0.99f) << t;
+    // Without normals of its own (flat, or normals made from the winding) nothing changes.
+    ASSERT_EQ(mesh_error("delight_cw_flat.obj", "v 0 0 0\nv 0 1 0\nv 1 1 0\nv 1 0 0\nf 1 2 3\nf 1 3 4\n", &s), "");
+    for (std::size_t t = 0; t < s.meshes[0].triangles.size(); ++t) EXPECT_LT(s.meshes[0].face_normal(t).z, -0.99f) << t;
+}
