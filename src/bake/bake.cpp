@@ -146,6 +146,38 @@ Color fuse(std::vector<Sample>& s, Fusion mode, float trim, Color* variance) {
 
 }  // namespace
 
+std::size_t choose_sides(const scene::Scene& scene, std::size_t shape, atlas::TexelMap& texels, const std::vector<Capture>& captures) {
+    const scene::Mesh& mesh = scene.meshes[shape];
+    if (!(mesh.bsdf >= 0 && scene.bsdfs[std::size_t(mesh.bsdf)].twosided)) return 0;
+    std::vector<uint8_t> turned(texels.kind.size(), 0);
+    parallel_for(texels.kind.size(), 4096, [&](std::size_t b, std::size_t e) {
+        for (std::size_t i = b; i < e; ++i) {
+            if (texels.kind[i] != atlas::TexelKind::Inside && texels.kind[i] != atlas::TexelKind::Border) continue;
+            const Vec3f p = texels.position[i], ns = texels.normal[i];
+            double front = 0.0, back = 0.0;
+            for (const Capture& cap : captures) {
+                const auto& cam = scene.sensors[cap.sensor].camera;
+                Vec2d px;
+                if (!cam.project(Vec3d(p), &px) || !cam.inside(px)) continue;
+                const Vec3f to = Vec3f(cam.position()) - p;
+                const float d2 = dot(to, to);
+                if (!(d2 > 0.0f)) continue;
+                const float c = dot(ns, to) / std::sqrt(d2);
+                (c > 0.0f ? front : back) += double(std::abs(c)) / double(d2);
+            }
+            turned[i] = back > front ? 1 : 0;
+        }
+    });
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < turned.size(); ++i)
+        if (turned[i]) {
+            texels.normal[i] = -texels.normal[i];
+            ++n;
+        }
+    texels.sided = true;
+    return n;
+}
+
 RadianceMap bake_radiance(const scene::Scene& scene, const trace::Tracer& tracer, std::size_t shape, const atlas::Atlas& atlas,
                           const atlas::TexelMap& texels, const std::vector<Capture>& captures,
                           const std::vector<PixelOwners>& owners, const BakeOptions& o, BakeStats* stats_out) {
@@ -199,6 +231,7 @@ RadianceMap bake_radiance(const scene::Scene& scene, const trace::Tracer& tracer
                 const auto& vi = mesh.triangles[tri];
                 Vec3f ng = mesh.face_normal(tri);
                 Vec3f ns = texels.normal[i];
+                if (twosided && dot(ng, ns) < 0.0f) ng = -ng;  // recovered on its back (choose_sides)
                 Vec3f p = texels.position[i];
                 float side_len = std::sqrt(std::max(texels.area[i], 0.0f));
                 for (std::size_t c = 0; c < captures.size(); ++c) {
@@ -210,7 +243,6 @@ RadianceMap bake_radiance(const scene::Scene& scene, const trace::Tracer& tracer
                     if (!(dist > 0)) continue;
                     Vec3f wdir = to / dist;
                     float cos_g = dot(ng, wdir), cos_s = dot(ns, wdir);
-                    if (twosided && cos_g < 0) { cos_g = -cos_g; cos_s = -cos_s; }
                     if (cos_g <= 0 || cos_s <= 0) { ++st.backfacing; continue; }
                     // Sub-points so that no pixel the texel covers is skipped (no aliasing).
                     double footprint = dist * cam.pixel_angle();

@@ -57,6 +57,7 @@ struct ShapeInfo {
     const atlas::Atlas* atlas = nullptr;  // null: no texture, the path ends here
     const image::Image* albedo = nullptr;
     bool twosided = false;
+    const Vec3f* side = nullptr;  // two-sided: the texels' shading normals, on the side each is recovered on (bake::choose_sides)
     uint64_t base = 0;  // first slot of its texels in the accumulator (6 int64 per texel)
 };
 
@@ -242,7 +243,9 @@ struct Context {
         if (texel < 0) return false;
         const ShapeInfo& si = shapes[hit.shape];
         const float cos_g = -dot(d, hit.ng);
-        sink.add(slot(si, texel, st.bounces > 0), st.base * st.throughput);
+        // A two-sided texel counts the light arriving on the side it is recovered on; the path
+        // goes on from either side.
+        if (!si.side || dot(d, si.side[texel]) < 0.0f) sink.add(slot(si, texel, st.bounces > 0), st.base * st.throughput);
 
         if (!si.albedo) return false;
         if (max_bounces >= 0 && st.bounces >= max_bounces) return false;
@@ -530,6 +533,7 @@ LightTracerResult trace_light(const scene::Scene& scene, const trace::Tracer& tr
                                                       t.albedo->width(), t.albedo->height(), size));
         si.atlas = t.atlas;
         si.albedo = t.albedo;
+        if (si.twosided && t.texels->sided) si.side = t.texels->normal.data();
         si.base = texels;
         texels += uint64_t(size) * uint64_t(size);
     }

@@ -154,6 +154,8 @@ std::vector<solve::ShapeData> bake_shapes(const Inputs& in, const trace::Tracer&
         ShapeSummary& sum = sums[k];
         const atlas::AtlasOptions& ao = aos[k];
         bake::BakeStats st;
+        if (const std::size_t turned = bake::choose_sides(sc, i, sd.texels, in.captures))
+            log::info("{}: two-sided; {} of its texels recovered on their back, which the cameras see more of", m.id, turned);
         ProgressScope scope("bake " + m.id, "rows");
         sd.observed = bake::bake_radiance(sc, tracer, i, sd.atlas, sd.texels, in.captures, owners, o.bake, &st);
         bake::fill_holes(sd.observed, sd.texels, o.bake, bake::next_to_emitter(sc, i), ao.padding);

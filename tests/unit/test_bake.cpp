@@ -230,3 +230,41 @@ TEST(Bake, KnownTextureUnderAPointLightIsRecovered) {
         EXPECT_LT(err[err.size() * 9 / 10], bilinear ? 0.04f : 0.10f) << m.id;
     }
 }
+
+TEST(Bake, ATwoSidedShapeIsRecoveredOnTheSideItsCamerasSee) {
+    // A two-sided floor facing down, seen from above: its texels were baked from their back but
+    // given E on their front (no light there: a black texture), and a wall seen from both sides
+    // averaged its lit and its dark side (half the albedo). Each texel is now recovered on the
+    // side its cameras see more of.
+    scene::Scene sc;
+    sc.meshes.push_back(make_square_z({0, 0, 0}, 1.0f, false, "floor"));  // normal −z
+    sc.meshes[0].bsdf = add_diffuse(sc, Color{0.5f}, true);
+    sc.sensors.push_back(make_sensor({0, 0, 3}, {0, 0, 0}, {0, 1, 0}, 50, 64, 64));
+    trace::Tracer tr(sc);
+    std::vector<bake::Capture> caps{flat_capture(sc, 0, 1.0f)};
+    atlas::Atlas at = atlas::build_atlas(sc.meshes[0], 32, atlas::AtlasOptions{});
+    atlas::TexelMap texels = atlas::build_texel_map(sc.meshes[0], at, 4);
+    const std::size_t inside = texels.count(atlas::TexelKind::Inside) + texels.count(atlas::TexelKind::Border);
+    EXPECT_EQ(bake::choose_sides(sc, 0, texels, caps), inside);
+    EXPECT_TRUE(texels.sided);
+    for (std::size_t i = 0; i < texels.kind.size(); ++i)
+        if (texels.kind[i] == atlas::TexelKind::Inside) EXPECT_GT(texels.normal[i].z, 0.99f) << i;  // turned up, to the camera
+    bake::BakeStats st;
+    bake::bake_radiance(sc, tr, 0, at, texels, caps, {}, bake::BakeOptions{}, &st);
+    EXPECT_GT(st.observed, inside * 9 / 10);
+    // A second camera below, nearer: the texels go back to their front, and the camera above,
+    // now on their back, gives them nothing.
+    sc.sensors.push_back(make_sensor({0, 0, -2}, {0, 0, 0}, {0, 1, 0}, 60, 64, 64));
+    caps.push_back(flat_capture(sc, 1, 10.0f));
+    texels = atlas::build_texel_map(sc.meshes[0], at, 4);
+    EXPECT_EQ(bake::choose_sides(sc, 0, texels, caps), 0u);
+    bake::RadianceMap map = bake::bake_radiance(sc, tr, 0, at, texels, caps, {}, bake::BakeOptions{}, &st);
+    for (std::size_t i = 0; i < texels.kind.size(); ++i)
+        if (texels.kind[i] == atlas::TexelKind::Inside && map.count.data()[i] > 0)
+            EXPECT_NEAR(map.radiance.data()[3 * i], 10.0f, 1e-4f) << i;  // the camera below only
+    // One-sided shapes are left as they are.
+    sc.bsdfs[0].twosided = false;
+    texels = atlas::build_texel_map(sc.meshes[0], at, 4);
+    EXPECT_EQ(bake::choose_sides(sc, 0, texels, caps), 0u);
+    EXPECT_FALSE(texels.sided);
+}

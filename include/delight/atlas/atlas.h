@@ -71,6 +71,10 @@ struct TexelMap {
     std::vector<Vec3f> position;           ///< world position
     std::vector<Vec3f> normal;             ///< shading normal (unit)
     std::vector<float> area;               ///< world-space area the texel covers on the surface
+    /// Two-sided shapes: `normal` marks the side each texel is recovered on (bake::choose_sides),
+    /// and only the light arriving on that side is its irradiance. False: the front (E_d, the
+    /// gather), and the light tracer counts both sides.
+    bool sided = false;
     std::size_t index(int x, int y) const { return std::size_t(y) * size + x; }
     /// Number of texels of that kind.
     std::size_t count(TexelKind k) const;
