@@ -376,7 +376,10 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
     // An adaptive size (no --texture-size) grows ×1.5 when the charts cannot fit it at any scale:
     // every chart needs at least (2 · padding + 1)² texels, so many charts need a bigger atlas
     // than the pixel density asks for (1M triangles, ~3300 charts: 620² is too small).
-    const bool may_grow = o.texture_size == 0;
+    // A fixed size (--texture-size) grows too, but only when the charts fit it at no scale at all
+    // (a sphere's 47 charts at 64² with padding 4): one such shape stopped the whole run (exit 4).
+    // It is warned; a fixed size never grows for crowding alone.
+    const bool adaptive = o.texture_size == 0;
     const int largest = std::max(size, o.max_size);
     auto grow = [&](int side) { return std::min(largest, int(std::ceil(side * 1.5))); };
     const int asked = size;
@@ -396,7 +399,7 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
         return own > 0.0 ? padded / own : 1.0;
     };
     auto crowded_at = [&](int side, double tpu) {
-        return o.grow_when_crowded && may_grow && side < largest && tpu > 0.0 && tpu < 0.8 * want_tpu && padding_share(tpu) > 2.0;
+        return o.grow_when_crowded && adaptive && side < largest && tpu > 0.0 && tpu < 0.8 * want_tpu && padding_share(tpu) > 2.0;
     };
     bool crowded = false;
     for (;;) {
@@ -408,9 +411,9 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
             crowded = true;
         } else {
             ok = pack(size);
-            if (!ok && (!may_grow || size >= largest))
+            if (!ok && size >= largest)
                 throw Error(ErrorKind::Solver, fmt::format("shape '{}': {} charts do not fit a {}² atlas{}", mesh.id, h.a->chartCount, size,
-                                                           may_grow ? "" : " (--texture-size too small; try a larger one or a smaller --padding)"));
+                                                           adaptive ? "" : " (--texture-size too small; try a larger one or a smaller --padding)"));
             tpu = double(po.texelsPerUnit);
             crowded = ok && crowded_at(size, tpu);
             if (ok && !crowded) break;
@@ -432,9 +435,15 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
     }
     log::debug("shape '{}': {}² at {:.5g} texels/unit after {} packs", mesh.id, size, double(po.texelsPerUnit), packs);
     if (size != asked) {
-        log::info("shape '{}': {} charts need more room than {}²: atlas {}²", mesh.id, h.a->chartCount, asked, size);
         out.size = size;
-        out.size_reason = fmt::format("{} charts did not fit {}² at the views' texel density, raised to {}", h.a->chartCount, asked, size);
+        if (adaptive) {
+            log::info("shape '{}': {} charts need more room than {}²: atlas {}²", mesh.id, h.a->chartCount, asked, size);
+            out.size_reason = fmt::format("{} charts did not fit {}² at the views' texel density, raised to {}", h.a->chartCount, asked, size);
+        } else {
+            log::warn("shape '{}': its {} charts fit no {}² atlas with padding {}: its texture is {}² (a larger --texture-size or a "
+                      "smaller --padding keeps the size asked)", mesh.id, h.a->chartCount, asked, o.padding, size);
+            out.size_reason = fmt::format("{} charts fit no {}² atlas with padding {}, raised to {}", h.a->chartCount, asked, o.padding, size);
+        }
     }
 
     out.chart_count = int(h.a->chartCount);

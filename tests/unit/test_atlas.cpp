@@ -249,7 +249,8 @@ TEST(Atlas, BigMeshesAreUnwrappedInParts) {
 
 TEST(Atlas, AdaptiveSizeGrowsWhenTheChartsCannotFit) {
     // 120 separate triangles are 120 charts; with padding 4 each needs ≥ 81 texels, so 64² can
-    // never hold them: an adaptive size grows (and says why), a fixed one is an error.
+    // never hold them: an adaptive size grows (and says why); so does a fixed one, warned (one
+    // such shape stopped a whole recover with exit 4), up to --texture-range's upper end.
     scene::Mesh m;
     m.id = "confetti";
     for (int i = 0; i < 120; ++i) {
@@ -271,9 +272,13 @@ TEST(Atlas, AdaptiveSizeGrowsWhenTheChartsCannotFit) {
         ASSERT_LE(uv.y, 1.0f);
     }
     o.texture_size = 64;
+    const atlas::Atlas fixed = atlas::build_atlas(m, 64, o);
+    EXPECT_GT(fixed.size, 64);
+    EXPECT_NE(fixed.size_reason.find("fit no 64² atlas with padding 4"), std::string::npos) << fixed.size_reason;
+    o.max_size = 64;
     try {
         atlas::build_atlas(m, 64, o);
-        FAIL() << "a fixed 64² atlas cannot hold 120 charts";
+        FAIL() << "a 64² atlas cannot hold 120 charts";
     } catch (const Error& e) {
         EXPECT_EQ(e.kind(), ErrorKind::Solver);
         EXPECT_NE(std::string(e.what()).find("--texture-size too small"), std::string::npos) << e.what();
