@@ -146,7 +146,8 @@ Color fuse(std::vector<Sample>& s, Fusion mode, float trim, Color* variance) {
 
 }  // namespace
 
-std::size_t choose_sides(const scene::Scene& scene, std::size_t shape, atlas::TexelMap& texels, const std::vector<Capture>& captures) {
+std::size_t choose_sides(const scene::Scene& scene, std::size_t shape, atlas::TexelMap& texels, const std::vector<Capture>& captures,
+                         const std::vector<PixelOwners>& owners) {
     const scene::Mesh& mesh = scene.meshes[shape];
     if (!(mesh.bsdf >= 0 && scene.bsdfs[std::size_t(mesh.bsdf)].twosided)) return 0;
     std::vector<uint8_t> turned(texels.kind.size(), 0);
@@ -154,8 +155,11 @@ std::size_t choose_sides(const scene::Scene& scene, std::size_t shape, atlas::Te
         for (std::size_t i = b; i < e; ++i) {
             if (texels.kind[i] != atlas::TexelKind::Inside && texels.kind[i] != atlas::TexelKind::Border) continue;
             const Vec3f p = texels.position[i], ns = texels.normal[i];
-            double front = 0.0, back = 0.0;
-            for (const Capture& cap : captures) {
+            // [seen][side]: over the cameras whose pixel there shows this shape (or a mix, at a silhouette
+            // or crease), and over all it projects into (what decides where no camera sees it).
+            double sum[2][2] = {};
+            for (std::size_t k = 0; k < captures.size(); ++k) {
+                const Capture& cap = captures[k];
                 const auto& cam = scene.sensors[cap.sensor].camera;
                 Vec2d px;
                 if (!cam.project(Vec3d(p), &px) || !cam.inside(px)) continue;
@@ -163,8 +167,19 @@ std::size_t choose_sides(const scene::Scene& scene, std::size_t shape, atlas::Te
                 const float d2 = dot(to, to);
                 if (!(d2 > 0.0f)) continue;
                 const float c = dot(ns, to) / std::sqrt(d2);
-                (c > 0.0f ? front : back) += double(std::abs(c)) / double(d2);
+                const double w = double(std::abs(c)) / double(d2);
+                bool seen = owners.empty();
+                if (!seen) {  // another shape (or nothing) in the pixel: this camera does not see the texel; a mixed pixel may
+                    const PixelOwners& ow = owners[k];
+                    const int ix = std::clamp(int(px.x), 0, ow.width - 1), iy = std::clamp(int(px.y), 0, ow.height - 1);
+                    const int32_t owner = ow.shape[std::size_t(iy) * std::size_t(ow.width) + std::size_t(ix)];
+                    seen = owner == int32_t(shape) || owner == -1;
+                }
+                sum[1][c > 0.0f ? 0 : 1] += w;
+                if (seen) sum[0][c > 0.0f ? 0 : 1] += w;
             }
+            const double* s = sum[0][0] + sum[0][1] > 0.0 ? sum[0] : sum[1];
+            const double front = s[0], back = s[1];
             turned[i] = back > front ? 1 : 0;
         }
     });

@@ -154,7 +154,7 @@ std::vector<solve::ShapeData> bake_shapes(const Inputs& in, const trace::Tracer&
         ShapeSummary& sum = sums[k];
         const atlas::AtlasOptions& ao = aos[k];
         bake::BakeStats st;
-        if (const std::size_t turned = bake::choose_sides(sc, i, sd.texels, in.captures))
+        if (const std::size_t turned = bake::choose_sides(sc, i, sd.texels, in.captures, owners))
             log::info("{}: two-sided; {} of its texels recovered on their back, which the cameras see more of", m.id, turned);
         ProgressScope scope("bake " + m.id, "rows");
         sd.observed = bake::bake_radiance(sc, tracer, i, sd.atlas, sd.texels, in.captures, owners, o.bake, &st);
@@ -180,7 +180,7 @@ std::vector<solve::ShapeData> bake_shapes(const Inputs& in, const trace::Tracer&
 /// put there (solve::ShapeData::far_above_max on more than kFarShare of their observed texels):
 /// their albedo is clamped there, so it is wrong, and the cause is usually in the inputs.
 void warn_far_above_max(const scene::Scene& sc, const std::vector<solve::ShapeData>& shapes, float albedo_max) {
-    constexpr double kFarShare = 0.05;
+    using solve::kFarShare;
     std::vector<std::string> named;
     std::size_t count = 0;
     for (const auto& sd : shapes) {
@@ -436,7 +436,7 @@ RecoverResult recover(const RecoverOptions& o) {
             auto& j = rep["shapes"][sc.meshes[sd.shape].id];
             j["observation_noise"] = sd.observation_noise;  // median relative std error of L_obs (0: unknown)
             j["irradiance_noise_target"] = sd.target_noise;
-            j["albedo_far_above_max"] = sd.far_above_max;  // observed texels clamped from > kFarAboveMax × albedo_max
+            j["albedo_far_above_max"] = sd.far_above_max;  // observed texels whose ρ came out > kFarAboveMax × albedo_max (filled or clamped)
             j["unlit"] = sd.unlit_texels;                   // observed texels with no light in the scene and none seen
         }
     rep["iterations"] = nlohmann::json::array();

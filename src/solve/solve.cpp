@@ -48,11 +48,19 @@ bool on_surface(const ShapeData& s, std::size_t i) {
 }
 
 /// ρ from (2) on observed texels, at most rho_max (clamped by raising E_i, which is updated); the
-/// rest inpainted.
+/// rest inpainted. Texels whose ρ comes out far above rho_max (far_above_max: more light seen than
+/// the lights can put there) are failed estimates, not surfaces brighter than white: where they
+/// are a few (at most kFarShare of the observed texels: a texel in a deep shadow whose L and E are
+/// both near zero and noisy, a texel in a hard shadow whose pixels also saw the lit side, a pixel
+/// of a bright rim) they are filled from the texels around them like unseen ones; clamped to
+/// rho_max they read as white (a floor of albedo 0.5 under a point light, Mitsuba's renders: bias
+/// +2.9 % clamped, +0.8 % filled; under a spot light +3.7 %, +0.04 %). Where they are more, the
+/// inputs disagree with the scene (recover warns) and they are clamped.
 void albedo_from(ShapeData& s, float rho_max) {
     const int n = s.texels.size;
     s.albedo = image::Image(n, n, 3);
-    std::vector<uint8_t> known(std::size_t(n) * n, 0);
+    std::vector<uint8_t> known(std::size_t(n) * n, 0), far_at(known.size(), 0);
+    std::vector<Color> raised(known.size());  // E_i raised where ρ is clamped
     s.far_above_max = s.observed_texels = s.unlit_texels = 0;
     for (std::size_t i = 0; i < known.size(); ++i) {
         if (!observed(s, i)) continue;
@@ -81,10 +89,19 @@ void albedo_from(ShapeData& s, float rho_max) {
             continue;
         }
         ++s.observed_texels;
-        if (far) ++s.far_above_max;
-        s.indirect.set_rgb(x, y, Ei);
+        if (far) ++s.far_above_max, far_at[i] = 1;
+        raised[i] = Ei;
         s.albedo.set_rgb(x, y, rho);
         known[i] = 1;
+    }
+    const bool fill_far = double(s.far_above_max) <= kFarShare * double(s.observed_texels);
+    for (std::size_t i = 0; i < known.size(); ++i) {
+        if (!known[i]) continue;
+        if (far_at[i] && fill_far) {
+            known[i] = 0;  // E_i stays as estimated: the model does not reproduce this texel's L
+            continue;
+        }
+        s.indirect.set_rgb(int(i % std::size_t(n)), int(i / std::size_t(n)), raised[i]);
     }
     // Where the whole solve would be slow (thousands of small charts), only the texels a lookup
     // reads are inpainted; the rest of the gutter gets its nearest values.

@@ -247,8 +247,11 @@ TEST(Bake, ATwoSidedShapeIsRecoveredOnTheSideItsCamerasSee) {
     const std::size_t inside = texels.count(atlas::TexelKind::Inside) + texels.count(atlas::TexelKind::Border);
     EXPECT_EQ(bake::choose_sides(sc, 0, texels, caps), inside);
     EXPECT_TRUE(texels.sided);
-    for (std::size_t i = 0; i < texels.kind.size(); ++i)
-        if (texels.kind[i] == atlas::TexelKind::Inside) EXPECT_GT(texels.normal[i].z, 0.99f) << i;  // turned up, to the camera
+    for (std::size_t i = 0; i < texels.kind.size(); ++i) {
+        if (texels.kind[i] == atlas::TexelKind::Inside) {
+            EXPECT_GT(texels.normal[i].z, 0.99f) << i;  // turned up, to the camera
+        }
+    }
     bake::BakeStats st;
     bake::bake_radiance(sc, tr, 0, at, texels, caps, {}, bake::BakeOptions{}, &st);
     EXPECT_GT(st.observed, inside * 9 / 10);
@@ -259,9 +262,26 @@ TEST(Bake, ATwoSidedShapeIsRecoveredOnTheSideItsCamerasSee) {
     texels = atlas::build_texel_map(sc.meshes[0], at, 4);
     EXPECT_EQ(bake::choose_sides(sc, 0, texels, caps), 0u);
     bake::RadianceMap map = bake::bake_radiance(sc, tr, 0, at, texels, caps, {}, bake::BakeOptions{}, &st);
-    for (std::size_t i = 0; i < texels.kind.size(); ++i)
-        if (texels.kind[i] == atlas::TexelKind::Inside && map.count.data()[i] > 0)
+    for (std::size_t i = 0; i < texels.kind.size(); ++i) {
+        if (texels.kind[i] == atlas::TexelKind::Inside && map.count.data()[i] > 0) {
             EXPECT_NEAR(map.radiance.data()[3 * i], 10.0f, 1e-4f) << i;  // the camera below only
+        }
+    }
+    // A board between the floor and the camera below hides the floor from it: with the pixel
+    // owners that camera no longer counts, and the texels are turned up again, to the camera that
+    // sees them (without owners, occlusion is not looked at).
+    sc.meshes.push_back(make_square_z({0, 0, -1}, 3.0f, false, "board"));
+    sc.meshes[1].bsdf = add_diffuse(sc, Color{0.5f});
+    {
+        trace::Tracer tr2(sc);
+        std::vector<bake::PixelOwners> owners;
+        for (const auto& c : caps) owners.push_back(bake::pixel_owners(sc, tr2, c.sensor, 0.9f));
+        texels = atlas::build_texel_map(sc.meshes[0], at, 4);
+        EXPECT_EQ(bake::choose_sides(sc, 0, texels, caps), 0u);
+        texels = atlas::build_texel_map(sc.meshes[0], at, 4);
+        EXPECT_EQ(bake::choose_sides(sc, 0, texels, caps, owners), inside);
+    }
+    sc.meshes.pop_back();
     // One-sided shapes are left as they are.
     sc.bsdfs[0].twosided = false;
     texels = atlas::build_texel_map(sc.meshes[0], at, 4);

@@ -321,3 +321,74 @@ TEST(Solve, AlbedoMaxRemovesTheClampBiasOfBrightSurfaces) {
     EXPECT_LT(std::abs(free), 0.002);
     EXPECT_LT(clamped, free - 0.002);
 }
+
+TEST(Solve, AlbedoFarAboveTheMaximumIsFilledFromItsNeighboursWhereItIsRare) {
+    // A plane of albedo 0.5 under a point light, seen by one camera. A few pixels made ten times
+    // too bright (fireflies) give texels whose ρ = πL/E comes out near 5: failed estimates, not a
+    // surface brighter than white. Clamped to 1 they read as white; now they are filled from the
+    // texels around them. Where most texels are far above (the images four times too bright for
+    // the scene's light: the inputs disagree) they are still clamped, and counted either way.
+    scene::Scene sc;
+    sc.meshes.push_back(make_square_z({0, 0, 0}, 1.0f, true, "plane"));
+    sc.meshes[0].bsdf = add_diffuse(sc, Color{0.5f});
+    add_point_light(sc, {0.1, 0.2, 1.5}, Color{4.0f});
+    sc.sensors.push_back(make_sensor({0, 0, 2.2}, {0, 0, 0}, {0, 1, 0}, 60, 160, 160, 64));
+    trace::Tracer tr(sc);
+    const render::RenderResult r = render::render_view(sc, tr, 0, {.max_depth = -1, .seed = 5});
+    std::vector<bake::PixelOwners> owners{bake::pixel_owners(sc, tr, 0, 0.9f)};
+    struct Result {
+        std::size_t texels = 0, white = 0, far = 0;
+        double bias = 0;
+    };
+    auto solve_with = [&](float gain, double hot_share) {
+        bake::Capture cap;
+        cap.sensor = 0;
+        cap.name = "0";
+        cap.image = r.mean;
+        Pcg32 rng(23);
+        const int w = cap.image.width(), h = cap.image.height();
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const float k = gain * (rng.next_float() < hot_share ? 10.0f : 1.0f);
+                cap.image.set_rgb(x, y, cap.image.rgb(x, y) * k);
+            }
+        cap.valid.assign(std::size_t(w) * std::size_t(h), 1);
+        std::vector<bake::Capture> caps{cap};
+        std::vector<solve::ShapeData> shapes(1);
+        solve::ShapeData& sd = shapes[0];
+        sd.shape = 0;
+        sd.atlas = atlas::build_atlas(sc.meshes[0], 64, atlas::AtlasOptions{});
+        sd.texels = atlas::build_texel_map(sc.meshes[0], sd.atlas, 2);
+        sd.observed = bake::bake_radiance(sc, tr, 0, sd.atlas, sd.texels, caps, owners, bake::BakeOptions{});
+        solve::SolveOptions o;
+        o.solver = solve::Solver::Gather;
+        o.seed = 3;
+        solve::solve(sc, tr, shapes, o);
+        Result res;
+        res.far = sd.far_above_max;
+        for (std::size_t i = 0; i < sd.observed.state.size(); ++i) {
+            if (sd.observed.state[i] != bake::TexelState::Observed || sd.texels.kind[i] != atlas::TexelKind::Inside) continue;
+            const float got = sd.albedo.at(int(i % 64), int(i / 64), 1);
+            res.white += got > 0.99f;
+            res.bias += got / 0.5 - 1.0;
+            ++res.texels;
+        }
+        res.bias /= double(std::max<std::size_t>(1, res.texels));
+        fprintf(stderr, "gain %.0f, hot pixels %.1f %%: %zu texels, %zu far above, %zu white, bias %+.2f %%\n", gain,
+                100.0 * hot_share, res.texels, res.far, res.white, 100.0 * res.bias);
+        return res;
+    };
+    const Result clean = solve_with(1.0f, 0.0), hot = solve_with(1.0f, 0.004), bright = solve_with(4.0f, 0.0);
+    ASSERT_GT(clean.texels, 3000u);
+    EXPECT_EQ(clean.far, 0u);
+    EXPECT_LT(std::abs(clean.bias), 0.01);
+    // Some tens of texels far above, few enough to be outliers (≤ solve::kFarShare)…
+    EXPECT_GT(hot.far, 10u);
+    EXPECT_LE(double(hot.far), solve::kFarShare * double(hot.texels));
+    // …filled, not white: the bias stays that of the clean images.
+    EXPECT_EQ(hot.white, 0u);
+    EXPECT_LT(std::abs(hot.bias - clean.bias), 0.01);
+    // Images four times too bright: all far above, clamped.
+    EXPECT_GT(double(bright.far), 0.9 * double(bright.texels));
+    EXPECT_GT(double(bright.white), 0.9 * double(bright.texels));
+}

@@ -68,11 +68,14 @@ RadianceMap bake_radiance(const scene::Scene& scene, const trace::Tracer& tracer
 /// A two-sided shape has one albedo for both its sides but other light on each: a texel's
 /// radiance seen from the front and from the back cannot be averaged into one. Each texel of a
 /// two-sided shape is therefore recovered on one side, the one its cameras see more of (the sum
-/// over the cameras it projects into of cos / distance², occlusion aside): where that is the
-/// back, its shading normal is turned over, so that the bake takes the samples of that side only
-/// and E_d and E_i are computed on it. Returns the number of texels turned. One-sided shapes: 0,
-/// nothing changes.
-std::size_t choose_sides(const scene::Scene& scene, std::size_t shape, atlas::TexelMap& texels, const std::vector<Capture>& captures);
+/// over the cameras that see it of cos / distance²; with `owners` (owners[i] belongs to
+/// captures[i]), a camera whose pixel there shows another shape (or nothing) does not count,
+/// unless no camera sees it; without, occlusion is not looked at): where that is the back, its
+/// shading normal is turned over, so that the bake takes the samples of that side only and E_d
+/// and E_i are computed on it. Returns the number of texels turned. One-sided shapes: 0, nothing
+/// changes.
+std::size_t choose_sides(const scene::Scene& scene, std::size_t shape, atlas::TexelMap& texels, const std::vector<Capture>& captures,
+                         const std::vector<PixelOwners>& owners = {});
 
 /// True when a shape lies next to an emitter shape (where the paper applies its median filter).
 bool next_to_emitter(const scene::Scene& scene, std::size_t shape);

@@ -100,8 +100,8 @@ struct ShapeData {
     double target_noise = 0.0;        ///< relative noise the irradiance estimates were sampled to
     /// Observed texels whose albedo from (2) came out far above albedo_max (more than
     /// kFarAboveMax times it in some channel, or light seen where no irradiance arrives) and was
-    /// clamped: more light in the images than the scene's lights can put there. Noise alone
-    /// clamps texels just above the bound, not these.
+    /// clamped, or filled from its neighbours (kFarShare): more light in the images than the scene's
+    /// lights can put there. Noise alone clamps texels just above the bound, not these.
     std::size_t far_above_max = 0;
     std::size_t observed_texels = 0;  ///< observed texels with some irradiance or radiance (the share's denominator)
     std::size_t unlit_texels = 0;     ///< observed texels that neither receive light (E_d + E_i = 0) nor show any: albedo unknown
@@ -109,6 +109,10 @@ struct ShapeData {
 
 /// How far above albedo_max a texel's albedo must come out to count in far_above_max.
 constexpr float kFarAboveMax = 1.5f;
+/// At most this share of a shape's observed texels far above albedo_max are taken for failed
+/// estimates and filled from their neighbours; beyond it the inputs disagree with the scene
+/// (recover warns) and they are clamped to albedo_max.
+constexpr double kFarShare = 0.05;
 
 /// Figures of one iteration (or of the one pass).
 struct IterationStats {
