@@ -79,6 +79,7 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
     // Per shape, what a hit on it reads.
     struct Source {
         const float* px = nullptr;  // its radiance map (null: the shape returns no light)
+        const float* px_back = nullptr;  // a two-sided shape's map of its geometric back (null: px)
         int wi = 0, stride = 0;     // the map's width and channels
         float w = 0, h = 0;         // its size
         const std::array<uint32_t, 3>* tri = nullptr;  // its atlas
@@ -97,6 +98,9 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
         const atlas::Atlas* at = s < field.atlases.size() ? field.atlases[s] : nullptr;
         if (!map || !at || map->empty()) continue;
         sr.px = map->data().data();
+        if (const image::Image* b = s < field.back.size() ? field.back[s] : nullptr;
+            b && sr.twosided && b->width() == map->width() && b->height() == map->height() && b->channels() == map->channels())
+            sr.px_back = b->data().data();
         sr.wi = map->width(), sr.stride = map->channels();
         sr.w = float(map->width()), sr.h = float(map->height());
         sr.tri = at->triangles.data(), sr.uv = at->uvs.data(), sr.ntri = at->triangles.size();
@@ -259,7 +263,8 @@ image::Image gather_indirect(const scene::Scene& scene, const trace::Tracer& tra
                     if (!reads[l]) continue;
                     const Source& sr = *src[l];
                     Lookup& lk = lookups.emplace_back();
-                    lk.p00 = sr.px + (std::size_t(y0[l]) * std::size_t(sr.wi) + std::size_t(x0[l])) * sr.stride;
+                    lk.p00 = (!h.front[l] && sr.px_back ? sr.px_back : sr.px) +
+                             (std::size_t(y0[l]) * std::size_t(sr.wi) + std::size_t(x0[l])) * sr.stride;
                     lk.dx = uint32_t(x1[l] - x0[l]) * uint32_t(sr.stride);
                     lk.dy = uint32_t(y1[l] - y0[l]) * uint32_t(sr.wi) * uint32_t(sr.stride);
                     lk.wx = wxs[l], lk.wy = wys[l];

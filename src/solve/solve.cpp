@@ -556,6 +556,20 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
         rep.direct_rays += st.rays;
         log::debug("E_d {}: {} texels, {:.0f} samples/texel, {} capped, {:.2f} s", scene.meshes[s.shape].id, st.texels,
                    st.texels ? double(st.samples) / double(st.texels) : 0.0, st.capped, st.seconds);
+        // A two-sided shape's other side: what it sends into the scene is ρ/π E there, not what
+        // the cameras saw on the recovered side (the gather's second pass models it; E_d alone,
+        // its E_i is not estimated). Sampled as coarsely as unseen texels' E_i needs.
+        if (s.texels.sided && o.solver == Solver::Gather && o.model_unseen) {
+            atlas::TexelMap other = s.texels;
+            for (Vec3f& nrm : other.normal) nrm = -nrm;
+            std::vector<float> coarse(scale.size(), kUnobservedGatherNoise);
+            light::EstimatorStats st2;
+            ProgressScope scope2("E_d " + scene.meshes[s.shape].id + " (other side)", "rows");
+            s.direct_other = light::direct_irradiance(scene, tracer, lights, s.shape, other, so, &st2, nullptr, &coarse);
+            rep.direct_rays += st2.rays;
+            log::debug("E_d {} (other side): {} texels, {:.0f} samples/texel, {:.2f} s", scene.meshes[s.shape].id, st2.texels,
+                       st2.texels ? double(st2.samples) / double(st2.texels) : 0.0, st2.seconds);
+        }
     }
     rep.direct_seconds = since(t_start);
     auto t_solve = Clock::now();
@@ -596,9 +610,9 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
         // a camera saw; emitters keep theirs: what they emit is known, not modelled).
         if (o.model_unseen) {
             auto t1 = Clock::now();
-            std::vector<image::Image> deltas(shapes.size());
+            std::vector<image::Image> deltas(shapes.size()), back_deltas(shapes.size());
             std::vector<const image::Image*> dmaps(shapes.size(), nullptr);
-            double unseen = 0.0, seen = 0.0;  // Σ |ΔL| over unseen texels, Σ L over seen ones (luminance)
+            double unseen = 0.0, seen = 0.0;  // Σ |ΔL| over unseen texels (and sides), Σ L over seen ones (luminance)
             for (std::size_t j = 0; j < shapes.size(); ++j) {
                 ShapeData& s = shapes[j];
                 if (!s.solved || scene.meshes[s.shape].emitter >= 0) continue;
@@ -613,6 +627,30 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
                     if (observed(s, i)) seen += double(image::luminance(s.observed.radiance.rgb(x, y)));
                     else unseen += std::abs(double(image::luminance(deltas[j].rgb(x, y))));
                 }
+                if (!s.direct_other.empty()) {
+                    // By geometric side: the recovered side's difference, and the other side's ρ/π E_d
+                    // there less what the first pass read for it (the recovered side's map).
+                    const scene::Mesh& mesh = scene.meshes[s.shape];
+                    const image::Image other = surface_map(s, [&](std::size_t, int x, int y) {
+                        return s.albedo.rgb(x, y) * s.direct_other.rgb(x, y) * kInvPiF - s.observed.radiance.rgb(x, y);
+                    });
+                    image::Image front = deltas[j];
+                    back_deltas[j] = deltas[j];
+                    for (std::size_t i = 0; i < s.observed.state.size(); ++i) {
+                        if (!on_surface(s, i)) continue;
+                        const int x = int(i % std::size_t(s.texels.size)), y = int(i / std::size_t(s.texels.size));
+                        unseen += std::abs(double(image::luminance(other.rgb(x, y))));
+                        const bool recovered_on_front = dot(s.texels.normal[i], mesh.face_normal(std::size_t(s.texels.triangle[i]))) >= 0.0f;
+                        (recovered_on_front ? back_deltas[j] : front).set_rgb(x, y, other.rgb(x, y));
+                    }
+                    // Gutters: the side's own values carried out (what bilinear lookups at a chart's edge read).
+                    const std::vector<uint8_t> needed = atlas::lookup_texels(s.texels);
+                    std::vector<uint8_t> known(s.observed.state.size(), 0);
+                    for (std::size_t i = 0; i < known.size(); ++i) known[i] = on_surface(s, i) ? 1 : 0;
+                    image::inpaint(front, known, 3.0, &needed);
+                    image::inpaint(back_deltas[j], known, 3.0, &needed);
+                    deltas[j] = std::move(front);
+                }
                 dmaps[j] = &deltas[j];
             }
             if (unseen > 0.0) {
@@ -620,7 +658,11 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
                     if (shapes[j].solved) shapes[j].indirect = gathered[j];
                 IterationStats it2;
                 it2.iteration = 1;
-                it2.rays = gather_all(scene, tracer, shapes, field_of(shapes, dmaps, scene.meshes.size()), o, 1, gains, true);
+                light::RadianceField dfield = field_of(shapes, dmaps, scene.meshes.size());
+                dfield.back.assign(scene.meshes.size(), nullptr);
+                for (std::size_t j = 0; j < shapes.size(); ++j)
+                    if (!back_deltas[j].empty()) dfield.back[shapes[j].shape] = &back_deltas[j];
+                it2.rays = gather_all(scene, tracer, shapes, dfield, o, 1, gains, true);
                 for (std::size_t j = 0; j < shapes.size(); ++j)
                     if (shapes[j].solved) e_images[j] = shapes[j].indirect;
                 std::vector<image::Image> before;

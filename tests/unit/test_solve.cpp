@@ -125,6 +125,7 @@ Errors recover_and_measure(solve::SolveOptions options, solve::SolveReport* repo
         sd.shape = i;
         sd.atlas = atlas::build_atlas(sc.meshes[i], texture, atlas::AtlasOptions{});
         sd.texels = atlas::build_texel_map(sc.meshes[i], sd.atlas, 2);
+        bake::choose_sides(sc, i, sd.texels, bc.captures, owners);  // as recover does (two-sided shapes only)
         sd.observed = bake::bake_radiance(sc, tr, i, sd.atlas, sd.texels, bc.captures, owners, bake::BakeOptions{});
         bake::fill_holes(sd.observed, sd.texels, bake::BakeOptions{}, false, 2);
         shapes.push_back(std::move(sd));
@@ -226,6 +227,46 @@ TEST(Solve, GatherModelsTheRadianceOfWhatNoCameraSaw) {
     EXPECT_LT(two.near_mean_abs, 0.7 * one.near_mean_abs);
     EXPECT_LT(std::abs(two.bias), 0.6 * std::abs(one.bias));
     EXPECT_LT(two.mean_abs, 0.7 * one.mean_abs);
+}
+
+/// A two-sided wall standing on a floor, lit on its front by a point light and seen from that
+/// side only: its back, which no camera sees, lights the floor behind it.
+const BoxCase& wall_case() {
+    static std::unique_ptr<BoxCase> c = [] {
+        auto bc = std::make_unique<BoxCase>();
+        scene::Scene& sc = bc->scene;
+        sc.meshes.push_back(make_square_z({0, 0, 0}, 2.0f, true, "floor"));
+        sc.meshes.push_back(make_quad({0.0f, -1.0f, 0.0f}, {0, 2, 0}, {0, 0, 0.6f}, "wall"));  // x = 0, normal +x
+        sc.meshes[0].bsdf = add_diffuse(sc, Color{0.5f, 0.5f, 0.5f});
+        sc.meshes[1].bsdf = add_diffuse(sc, Color{0.8f, 0.7f, 0.6f}, true);
+        add_point_light(sc, {1.2, 0.3, 2.6}, Color{12.0f});
+        for (int k = 0; k < 3; ++k) {
+            const double y = -2.5 + 2.5 * k;
+            sc.sensors.push_back(make_sensor({3.2, y, 3.6}, {-0.6, 0, 0}, {0, 0, 1}, 55, 96, 96, 256));
+        }
+        render_captures(*bc, 7);
+        return bc;
+    }();
+    return *c;
+}
+
+TEST(Solve, TheUnseenSideOfATwoSidedShapeSendsItsOwnLight) {
+    // The first gather reads the wall's back with the radiance its lit front showed the cameras,
+    // so the floor behind it came out too dark (E_i too high). The second pass models the back's
+    // light as ρ/π E_d on that side (its E_i left out).
+    const BoxCase& c = wall_case();
+    solve::SolveOptions o;
+    o.solver = solve::Solver::Gather;
+    o.model_unseen = false;
+    const Disk behind{{-1.3f, 0.0f, 0.0f}, 0.5f};  // the floor seen behind the wall
+    const Errors one = recover_and_measure(o, nullptr, c, 0, 64, behind);
+    o.model_unseen = true;
+    const Errors two = recover_and_measure(o, nullptr, c, 0, 64, behind);
+    fprintf(stderr, "floor behind the wall: one pass bias %+.4f, two passes %+.4f\n", one.near_bias, two.near_bias);
+    EXPECT_GT(one.near_count, 100u);
+    EXPECT_LT(one.near_bias, -0.02);
+    EXPECT_LT(std::abs(two.near_bias), 0.4 * std::abs(one.near_bias));
+    EXPECT_LT(std::abs(two.bias), std::abs(one.bias));
 }
 
 TEST(Solve, FixedPointConverges) {

@@ -61,6 +61,9 @@ struct RadianceField {
     /// known emission is subtracted.
     std::vector<const image::Image*> radiance;
     std::vector<const atlas::Atlas*> atlases;
+    /// Per shape (optional; two-sided shapes): the map of its geometric back, where it sends
+    /// other light than from its front; null (or absent): `radiance` serves both sides.
+    std::vector<const image::Image*> back;
     /// The emitters' maps hold what the cameras saw, their emission included, which is taken off
     /// (E_d has it); false for fields of reflected light only (differences, single bounces).
     bool minus_emission = true;

@@ -94,6 +94,9 @@ struct ShapeData {
     atlas::TexelMap texels;
     bake::RadianceMap observed;       ///< filled and dilated
     image::Image direct, indirect;    ///< E_d, E_i (RGB)
+    /// Two-sided shapes recovered by side (texels.sided): E_d on each texel's other side, whose
+    /// light the gather's second pass models as ρ/π E_d there (empty otherwise).
+    image::Image direct_other;
     image::Image albedo;              ///< ρ (RGB), holes filled, gutters dilated
     image::Image error;               ///< relative error of L_render against L_obs (RGB), observed texels
     double observation_noise = 0.0;   ///< typical relative standard error of the observed radiance (0: unknown)
