@@ -557,8 +557,8 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
         log::debug("E_d {}: {} texels, {:.0f} samples/texel, {} capped, {:.2f} s", scene.meshes[s.shape].id, st.texels,
                    st.texels ? double(st.samples) / double(st.texels) : 0.0, st.capped, st.seconds);
         // A two-sided shape's other side: what it sends into the scene is ρ/π E there, not what
-        // the cameras saw on the recovered side (the gather's second pass models it; E_d alone,
-        // its E_i is not estimated). Sampled as coarsely as unseen texels' E_i needs.
+        // the cameras saw on the recovered side (the gather's second pass models it; its E_i is
+        // gathered after the first pass). Sampled as coarsely as unseen texels' E_i needs.
         if (s.texels.sided && o.solver == Solver::Gather && o.model_unseen) {
             atlas::TexelMap other = s.texels;
             for (Vec3f& nrm : other.normal) nrm = -nrm;
@@ -585,7 +585,28 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
         std::vector<const image::Image*> maps;
         for (auto& s : shapes) maps.push_back(&s.observed.radiance);
         IterationStats it;
-        it.rays = gather_all(scene, tracer, shapes, field_of(shapes, maps, scene.meshes.size()), o, 0, gains);
+        const light::RadianceField observed_field = field_of(shapes, maps, scene.meshes.size());
+        it.rays = gather_all(scene, tracer, shapes, observed_field, o, 0, gains);
+        // A two-sided shape's other side (see direct_other): its E_i, gathered from what the
+        // cameras saw, as coarsely as unseen texels need; the second pass models that side's light.
+        std::vector<image::Image> indirect_other(shapes.size());
+        for (std::size_t j = 0; j < shapes.size(); ++j) {
+            ShapeData& s = shapes[j];
+            if (!s.solved || s.direct_other.empty()) continue;
+            atlas::TexelMap other = s.texels;
+            for (Vec3f& nrm : other.normal) nrm = -nrm;
+            light::SamplingOptions so = o.gather_sampling;
+            so.seed = mix64(o.seed ^ 0x07e5de5ULL);
+            if (s.target_noise > 0.0) so.target_noise = float(s.target_noise);
+            std::vector<float> coarse(other.kind.size(), kUnobservedGatherNoise);
+            light::EstimatorStats st;
+            ProgressScope scope("gather " + scene.meshes[s.shape].id + " (other side)", "rows");
+            const image::Image raw = light::gather_indirect(scene, tracer, observed_field, s.shape, other, so, &s.direct_other, &st, &coarse);
+            indirect_other[j] = light::smooth_on_surface(raw, other, o.indirect_smoothing);
+            it.rays += st.rays;
+            log::debug("gather {} (other side): {} texels, {:.0f} rays/texel, {:.2f} s", scene.meshes[s.shape].id, st.texels,
+                       st.texels ? double(st.rays) / double(st.texels) : 0.0, st.seconds);
+        }
         // E_i as gathered (albedo_from raises it where ρ would pass albedo_max): the second pass adds to it.
         std::vector<image::Image> gathered;
         for (auto& s : shapes) gathered.push_back(s.solved ? s.indirect : image::Image());
@@ -632,7 +653,8 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
                     // there less what the first pass read for it (the recovered side's map).
                     const scene::Mesh& mesh = scene.meshes[s.shape];
                     const image::Image other = surface_map(s, [&](std::size_t, int x, int y) {
-                        return s.albedo.rgb(x, y) * s.direct_other.rgb(x, y) * kInvPiF - s.observed.radiance.rgb(x, y);
+                        return s.albedo.rgb(x, y) * (s.direct_other.rgb(x, y) + indirect_other[j].rgb(x, y)) * kInvPiF -
+                               s.observed.radiance.rgb(x, y);
                     });
                     image::Image front = deltas[j];
                     back_deltas[j] = deltas[j];

@@ -95,7 +95,7 @@ struct ShapeData {
     bake::RadianceMap observed;       ///< filled and dilated
     image::Image direct, indirect;    ///< E_d, E_i (RGB)
     /// Two-sided shapes recovered by side (texels.sided): E_d on each texel's other side, whose
-    /// light the gather's second pass models as ρ/π E_d there (empty otherwise).
+    /// light the gather's second pass models as ρ/π (E_d + E_i) there (empty otherwise).
     image::Image direct_other;
     image::Image albedo;              ///< ρ (RGB), holes filled, gutters dilated
     image::Image error;               ///< relative error of L_render against L_obs (RGB), observed texels
