@@ -11,6 +11,7 @@
 
 #include "delight/core/error.h"
 #include "delight/core/log.h"
+#include "delight/core/progress.h"
 
 namespace delight::atlas {
 
@@ -211,6 +212,9 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
     }
     const double unit2 = unit * unit;
     XatlasHandle h;
+    // A first Ctrl-C cancels xatlas's work (it asks this between steps of its charts and its
+    // packing), which took up to minutes on big meshes before the interrupt was seen.
+    xatlas::SetProgressCallback(h.a, [](xatlas::ProgressCategory, int, void*) { return !interrupted(); });
     for (const Part& part : parts) {
         xatlas::MeshDecl decl;
         decl.vertexPositionData = part.positions.data();
@@ -224,6 +228,7 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
         decl.indexCount = uint32_t(part.indices.size());
         decl.indexFormat = xatlas::IndexFormat::UInt32;
         xatlas::AddMeshError err = xatlas::AddMesh(h.a, decl, uint32_t(parts.size()));
+        check_interrupt();
         if (err != xatlas::AddMeshError::Success)
             throw Error(ErrorKind::Input, mesh.loc,
                         fmt::format("shape '{}': xatlas cannot unwrap it: {}", mesh.id, xatlas::StringForEnum(err)));
@@ -241,6 +246,7 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
     co.maxIterations = uint32_t(std::max(1, o.max_iterations));
     auto t_charts = std::chrono::steady_clock::now();
     xatlas::ComputeCharts(h.a, co);
+    check_interrupt();
     const double charts_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_charts).count();
 
     // Charts are scaled (texelsPerUnit) as large as they can be while all of them still fit one
@@ -286,6 +292,7 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
         po.texelsPerUnit = float(tpu);
         auto t_pack = std::chrono::steady_clock::now();
         xatlas::PackCharts(h.a, po);
+        check_interrupt();
         ++packs;
         // Only a chart longer than the atlas's room (xatlas: the side less 2·padding + 1) is shrunk.
         const double expected = longest_per_scale * tpu, room = double(po.resolution) - 2.0 * po.padding - 1.0;
@@ -311,6 +318,7 @@ Atlas build_atlas(const scene::Mesh& mesh, int size, const AtlasOptions& o) {
         po.texelsPerUnit = float(t0);
         auto t_pack = std::chrono::steady_clock::now();
         xatlas::PackCharts(h.a, po);
+        check_interrupt();
         ++packs;
         for (const auto& b : chart_boxes()) boxes.push_back({double(b[2] - b[0]) / t0, double(b[3] - b[1]) / t0});
         for (const Box& b : boxes) longest_per_scale = std::max({longest_per_scale, b.w, b.h});

@@ -58,6 +58,51 @@ class Interrupt(unittest.TestCase):
             for obj in (out / "meshes").glob("*.obj"):
                 self.assertTrue(obj.read_text().rstrip().splitlines()[-1].startswith("f "), obj)
 
+    def test_ctrl_c_during_the_atlas_stops_at_once(self):
+        # xatlas's charts and packing of a big mesh (here 180k triangles at 2048²: ~7 s of charts,
+        # then packs of ~0.8 s each) ran on after the first Ctrl-C until they were done (5.5 s
+        # measured); xatlas is now asked to cancel (its progress callback), so recover stops at once.
+        import math
+        with tempfile.TemporaryDirectory() as tmp:
+            d = Path(tmp)
+            n = 300
+            with open(d / "grid.obj", "w") as f:
+                for j in range(n + 1):
+                    for i in range(n + 1):
+                        x, z = i / n * 2 - 1, j / n * 2 - 1
+                        f.write(f"v {x:.5f} {0.05 * math.sin(9 * x) * math.cos(7 * z):.5f} {z:.5f}\n")
+                for j in range(n):
+                    for i in range(n):
+                        a = j * (n + 1) + i + 1
+                        f.write(f"f {a} {a + n + 1} {a + 1}\nf {a + 1} {a + n + 1} {a + n + 2}\n")
+            (d / "scene.xml").write_text("""<scene version="3.0.0">
+<sensor type="perspective"><float name="fov" value="45"/>
+<transform name="to_world"><lookat origin="0,3,3" target="0,0,0" up="0,1,0"/></transform>
+<film type="hdrfilm"><integer name="width" value="32"/><integer name="height" value="32"/></film></sensor>
+<shape type="obj"><string name="filename" value="grid.obj"/><bsdf type="diffuse"/></shape>
+<emitter type="point"><point name="position" x="0" y="3" z="0"/><rgb name="intensity" value="10"/></emitter>
+</scene>""")
+            r = subprocess.run([os.environ["DELIGHT_BIN"], "render", str(d / "scene.xml"), "-o", str(d / "views"), "--spp", "1", "-q"],
+                               capture_output=True, text=True, timeout=300)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            p = subprocess.Popen([os.environ["DELIGHT_BIN"], "recover", str(d / "scene.xml"), "--images", str(d / "views"),
+                                  "-o", str(d / "out"), "--texture-size", "2048", "-v"],
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            seen = ""
+            while "Embree" not in seen:  # the scene is loaded and its BVH built: the atlas is next
+                line = p.stderr.readline()
+                if not line:
+                    break
+                seen += line
+            self.assertIn("Embree", seen)
+            time.sleep(1.5)  # within the charts (~7 s here; more on a slower machine)
+            sent = time.time()
+            p.send_signal(signal.SIGINT)
+            _, err = p.communicate(timeout=300)
+            waited = time.time() - sent
+            self.assertEqual(p.returncode, 130, (seen + err)[-2000:])
+            self.assertLess(waited, 3.0, f"recover took {waited:.1f} s to stop after Ctrl-C")
+
     def test_no_bars_when_not_a_terminal(self):
         with tempfile.TemporaryDirectory() as tmp:
             out = Path(tmp) / "out"
