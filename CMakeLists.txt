@@ -66,7 +66,7 @@ delight_module(image SOURCES src/image/image.cpp src/image/filters.cpp PUBLIC de
 target_include_directories(delight_image SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 delight_module(scene SOURCES src/scene/camera.cpp src/scene/texture.cpp src/scene/lights.cpp
                # parser, builder, shapes, mesh files:
-               src/scene/scene.cpp src/scene/xml.cpp src/scene/builder.cpp src/scene/shapes.cpp src/scene/mesh_io.cpp
+               src/scene/scene.cpp src/scene/xml.cpp src/scene/builder.cpp src/scene/shapes.cpp src/scene/mesh_io.cpp src/scene/spectrum.cpp
                src/scene/serialized.cpp
                PUBLIC delight_image PRIVATE pugixml::pugixml tinyobjloader::tinyobjloader assimp::assimp ZLIB::ZLIB)
 delight_module(trace SOURCES src/trace/tracer.cpp PUBLIC delight_scene PRIVATE embree)

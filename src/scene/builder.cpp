@@ -160,12 +160,13 @@ private:
         return t;
     }
 
+    /// An emitter's colour (spectra as emission: not weighted by D65, not bounded by 1).
     Color color(Props& p, const std::string& name, const Color& def) {
         const Props::Entry* e = p.find(name);
         if (!e) return def;
         if (e->target->tag == "texture")
             input_error(e->site->loc, "property '{}' of {}: a texture is not supported here", name, p.what());
-        return parse_color(*e->target, "property '" + name + "' of " + p.what());
+        return parse_color(*e->target, "property '" + name + "' of " + p.what(), true);
     }
     /// A light's radiance or intensity: no component may be negative.
     Color emission(Props& p, const std::string& name) {

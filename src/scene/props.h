@@ -13,8 +13,10 @@
 #include <vector>
 
 #include "delight/core/error.h"
+#include "delight/core/log.h"
 #include "delight/core/math.h"
 #include "delight/scene/scene.h"
+#include "spectrum.h"
 #include "xml.h"
 
 namespace delight::scene::props {
@@ -84,7 +86,11 @@ inline Vec3d vec3_of(const Record& r, const std::string& what, double fill) {
     return out;
 }
 
-inline Color parse_color(const Record& r, const std::string& what) {
+/// A colour property: <rgb>, <float>, or a <spectrum> (one value, or wavelength:value pairs, which
+/// become the linear sRGB Mitsuba 3's RGB variants make of them: a reflectance (`emission`
+/// false) seen under D65 and clamped to [0, 1], an emission as it is, negatives clamped to 0;
+/// a clamp is warned, as Mitsuba warns).
+inline Color parse_color(const Record& r, const std::string& what, bool emission = false) {
     const std::string& value = *r.attr("value");
     // Colours are floats: 1e39 would become inf (a light of infinite power, NaN pixels), silently.
     auto as_float = [&](double v) {
@@ -100,23 +106,36 @@ inline Color parse_color(const Record& r, const std::string& what) {
     }
     if (r.tag == "spectrum") {
         if (r.attr("filename") || !r.type.empty())
-            input_error(r.loc, "{}: spectra from files or plugins are not supported; use <rgb>", what);
+            input_error(r.loc, "{}: spectra from files or plugins are not supported; give wavelength:value pairs or use <rgb>", what);
         if (!r.attr("value")) input_error(r.loc, "{}: <spectrum> needs a 'value'", what);
         if (value.find(':') == std::string::npos) {
             auto v = parse_list(value, r.loc, what);
             if (v.size() != 1) input_error(r.loc, "{}: <spectrum> takes one value (or wavelength:value pairs)", what);
             return Color(as_float(v[0]));
         }
-        // wavelength:value pairs: only a flat spectrum has an unambiguous RGB equivalent.
+        // wavelength:value pairs, separated by commas (or spaces).
         std::string s = value;
         for (char& c : s)
             if (c == ':') c = ' ';
         auto v = parse_list(s, r.loc, what);
-        if (v.size() < 2 || v.size() % 2) input_error(r.loc, "{}: malformed wavelength:value list", what);
-        for (std::size_t i = 3; i < v.size(); i += 2)
-            if (v[i] != v[1])
-                input_error(r.loc, "{}: spectral data (wavelength:value pairs) is not supported; use <rgb>", what);
-        return Color(as_float(v[1]));
+        if (v.size() < 4 || v.size() % 2 || std::count(value.begin(), value.end(), ':') != std::ptrdiff_t(v.size() / 2))
+            input_error(r.loc, "{}: a spectrum needs at least two wavelength:value pairs", what);
+        std::vector<double> wavelengths, values;
+        for (std::size_t i = 0; i < v.size(); i += 2) {
+            if (!std::isfinite(v[i]) || !std::isfinite(v[i + 1]))
+                input_error(r.loc, "{}: pair {} of the spectrum is not finite", what, i / 2 + 1);
+            if (!wavelengths.empty() && !(v[i] > wavelengths.back()))
+                input_error(r.loc, "{}: the spectrum's wavelengths must increase ({} nm after {} nm)", what, v[i], wavelengths.back());
+            wavelengths.push_back(v[i]);
+            values.push_back(v[i + 1]);
+        }
+        const Vec3d rgb = spectrum_to_linear_srgb(wavelengths, values, !emission);
+        Color c(as_float(rgb.x), as_float(rgb.y), as_float(rgb.z));
+        const Color clamped = emission ? vmax(c, Color{0.0f}) : vmin(vmax(c, Color{0.0f}), Color{1.0f});
+        if (clamped.x != c.x || clamped.y != c.y || clamped.z != c.z)
+            log::warn("{}: {}: the spectrum's sRGB ({:.6g}, {:.6g}, {:.6g}) is outside the gamut{}: clamped, as Mitsuba does", r.loc.str(),
+                      what, c.x, c.y, c.z, emission ? "" : " of a reflectance");
+        return clamped;
     }
     if (r.tag == "float" || r.tag == "integer") return Color(as_float(parse_double(value, r.loc, what)));
     input_error(r.loc, "{}: expected a colour (<rgb>, <spectrum> or <float>), got <{}>", what, r.tag);

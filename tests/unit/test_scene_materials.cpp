@@ -196,3 +196,27 @@ TEST(SceneMaterials, BitmapNaNAndNegativeTexelsReadAsZero) {
     EXPECT_EQ(t.bitmap->rgb(1, 0), Color{0.25f});
     fs::remove_all(dir);
 }
+
+TEST(SceneMaterials, SpectraBecomeTheRgbMitsubaMakesOfThem) {
+    // wavelength:value spectra, as Mitsuba 3.9.1's RGB variants load them (values from its
+    // mi.spectrum_list_to_srgb): a reflectance seen under D65 and clamped to [0, 1], an emission
+    // as it is with negatives clamped to 0. Before, only a flat spectrum was read (as its value)
+    // and any other refused.
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::temp_directory_path() / "delight_test_spectra";
+    fs::create_directories(dir);
+    std::ofstream(dir / "s.xml") << R"(<scene version="3.0.0">
+        <shape type="rectangle" id="flat"><bsdf type="diffuse"><spectrum name="reflectance" value="400:0.78, 500:0.78, 600:0.78, 700:0.78"/></bsdf></shape>
+        <shape type="rectangle" id="bright"><bsdf type="diffuse"><spectrum name="reflectance" value="400:2, 700:2"/></bsdf></shape>
+        <emitter type="point" id="red"><spectrum name="intensity" value="600:1, 700:1"/></emitter></scene>)";
+    const Scene s = load_scene((dir / "s.xml").string());
+    const Color flat = s.bsdfs[std::size_t(mesh_by_id(s, "flat").bsdf)].reflectance.value;
+    const Color want{0.77636677f, 0.779810011f, 0.77602911f};  // not quite grey: D65 from 400 to 700 nm only
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(flat[c], want[c], 1e-6f) << c;
+    EXPECT_EQ(s.bsdfs[std::size_t(mesh_by_id(s, "bright").bsdf)].reflectance.value, Color{1.0f});
+    const Color red = emitter_by_id(s, "red").intensity;
+    EXPECT_NEAR(red.x, 0.968726f, 1e-6f);
+    EXPECT_EQ(red.y, 0.0f);
+    EXPECT_EQ(red.z, 0.0f);
+    fs::remove_all(dir);
+}

@@ -65,16 +65,30 @@ TEST(SceneReal, CornellBoxDefinesOverride) {
     EXPECT_EQ(s.integrator.max_depth, 3);
 }
 
-TEST(SceneReal, CornellBoxSpectralIsRejectedClearly) {
+TEST(SceneReal, CornellBoxSpectralGivesMitsubasRgb) {
+    // Mitsuba's own Cornell box gives its reflectances and its light as wavelength:value spectra.
+    // Mitsuba 3's RGB variants load them as linear sRGB (reflectances under D65, clamped to
+    // [0, 1]; emission as it is): the values below are what Mitsuba 3.9.1 (scalar_rgb,
+    // mi.traverse of the loaded cbox.xml) holds, to float precision.
     REQUIRE_SHARED("cbox/cbox.xml");
-    try {
-        load_scene(shared("cbox/cbox.xml"));
-        FAIL() << "expected an error";
-    } catch (const Error& e) {
-        EXPECT_EQ(e.kind(), ErrorKind::Input);
-        EXPECT_NE(std::string(e.what()).find("spectral data"), std::string::npos) << e.what();
-        EXPECT_GT(e.location().line, 0);
-    }
+    Scene s = load_scene(shared("cbox/cbox.xml"));
+    auto reflectance = [&](const std::string& id) {
+        for (const Bsdf& b : s.bsdfs)
+            if (b.id == id) return b.reflectance.value;
+        ADD_FAILURE() << "no bsdf " << id;
+        return Color{0.0f};
+    };
+    auto near = [](const Color& got, const Color& want) {
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(got[c], want[c], 1e-6f * std::max(1.0f, want[c])) << c;
+    };
+    near(reflectance("box"), {0.735013008f, 0.735624611f, 0.736264348f});
+    near(reflectance("white"), {0.735013008f, 0.735624611f, 0.736264348f});
+    near(reflectance("red"), {0.491320044f, 0.0492281057f, 0.0509218983f});
+    near(reflectance("green"), {0.0682825372f, 0.397760183f, 0.0862908736f});
+    near(reflectance("light"), {0.77636677f, 0.779810011f, 0.77602911f});  // a flat 0.78: not quite grey under D65 at 400-700 nm
+    ASSERT_EQ(s.emitters.size(), 1u);
+    near(s.emitters[0].radiance, {20.7108364f, 10.8546343f, 2.77115202f});
+    EXPECT_NO_THROW(s.require_diffuse());
 }
 
 TEST(SceneReal, IntegratorTestScenes) {
