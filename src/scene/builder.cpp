@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <fstream>
 #include <limits>
 #include <optional>
 #include <set>
@@ -89,6 +90,36 @@ private:
         if (std::find(m_scene.files.begin(), m_scene.files.end(), path) == m_scene.files.end()) m_scene.files.push_back(path);
         return path;
     }
+    /// A colour property, a spectrum file (<spectrum filename>) read here (it needs the scene's
+    /// folders), the rest by parse_color.
+    Color colour_of(const Record& r, const std::string& what, bool emission) {
+        if (r.tag != "spectrum" || !r.attr("filename")) return parse_color(r, what, emission);
+        if (r.attr("value")) input_error(r.loc, "{}: a <spectrum> takes a 'value' or a 'filename', not both", what);
+        const std::string path = resolve(*r.attr("filename"), r.loc);
+        std::ifstream in(path);
+        if (!in) throw Error(ErrorKind::IO, r.loc, fmt::format("{}: cannot read the spectrum file '{}'", what, path));
+        // Mitsuba's spectrum files: a wavelength (nm) and a value per line; '#' starts a comment.
+        std::vector<double> wavelengths, values;
+        std::string line;
+        for (int n = 1; std::getline(in, line); ++n) {
+            if (const auto hash = line.find('#'); hash != std::string::npos) line.resize(hash);
+            for (char& c : line)
+                if (c == '\t' || c == '\r' || c == ',') c = ' ';
+            const Location at{path, n, 1};
+            std::vector<double> v = parse_list(line, at, "spectrum file '" + path + "'");
+            if (v.empty()) continue;
+            if (v.size() != 2) input_error(at, "spectrum file '{}': line {}: expected a wavelength and a value, got {} numbers", path, n, v.size());
+            if (!std::isfinite(v[0]) || !std::isfinite(v[1])) input_error(at, "spectrum file '{}': line {}: not finite", path, n);
+            if (!wavelengths.empty() && !(v[0] > wavelengths.back()))
+                input_error(at, "spectrum file '{}': line {}: the wavelengths must increase ({} nm after {} nm)", path, n, v[0],
+                            wavelengths.back());
+            wavelengths.push_back(v[0]);
+            values.push_back(v[1]);
+        }
+        if (wavelengths.size() < 2) input_error(r.loc, "{}: the spectrum file '{}' holds {} wavelength(s), at least two are needed", what, path,
+                                                wavelengths.size());
+        return spectrum_color(wavelengths, values, r.loc, what, emission);
+    }
     // --- textures and BSDFs ------------------------------------------------------------------
     /// A texture referenced from several places is read once.
     Texture build_texture(const Record& r) {
@@ -150,7 +181,7 @@ private:
         const Props::Entry* e = p.find(name);
         if (!e) return Texture::constant(def);
         if (e->target->tag == "texture") return build_texture(*e->target);
-        const Color c = parse_color(*e->target, "property '" + name + "' of " + p.what());
+        const Color c = colour_of(*e->target, "property '" + name + "' of " + p.what(), false);
         // A reflectance below 0 is no material (a bitmap's negative texels are read as 0, with a
         // warning; a constant is one number the user wrote).
         if (c.x < 0.0f || c.y < 0.0f || c.z < 0.0f)
@@ -166,7 +197,7 @@ private:
         if (!e) return def;
         if (e->target->tag == "texture")
             input_error(e->site->loc, "property '{}' of {}: a texture is not supported here", name, p.what());
-        return parse_color(*e->target, "property '" + name + "' of " + p.what(), true);
+        return colour_of(*e->target, "property '" + name + "' of " + p.what(), true);
     }
     /// A light's radiance or intensity: no component may be negative.
     Color emission(Props& p, const std::string& name) {

@@ -86,12 +86,31 @@ inline Vec3d vec3_of(const Record& r, const std::string& what, double fill) {
     return out;
 }
 
+/// The colour of a spectrum (wavelengths increasing, at least two) as Mitsuba 3's RGB variants
+/// load it: a reflectance seen under D65 and clamped to [0, 1], an emission as it is with
+/// negatives clamped to 0; a clamp is warned, as Mitsuba warns.
+inline Color spectrum_color(const std::vector<double>& wavelengths, const std::vector<double>& values, const Location& loc,
+                            const std::string& what, bool emission) {
+    const Vec3d rgb = spectrum_to_linear_srgb(wavelengths, values, !emission);
+    for (double x : {rgb.x, rgb.y, rgb.z})
+        if (!(std::abs(x) <= double(std::numeric_limits<float>::max())))
+            input_error(loc, "{}: the spectrum's colour is beyond the range of a float", what);
+    const Color c(float(rgb.x), float(rgb.y), float(rgb.z));
+    const Color clamped = emission ? vmax(c, Color{0.0f}) : vmin(vmax(c, Color{0.0f}), Color{1.0f});
+    if (clamped.x != c.x || clamped.y != c.y || clamped.z != c.z)
+        log::warn("{}: {}: the spectrum's sRGB ({:.6g}, {:.6g}, {:.6g}) is outside the gamut{}: clamped, as Mitsuba does", loc.str(), what,
+                  c.x, c.y, c.z, emission ? "" : " of a reflectance");
+    return clamped;
+}
+
 /// A colour property: <rgb>, <float>, or a <spectrum> (one value, or wavelength:value pairs, which
 /// become the linear sRGB Mitsuba 3's RGB variants make of them: a reflectance (`emission`
 /// false) seen under D65 and clamped to [0, 1], an emission as it is, negatives clamped to 0;
 /// a clamp is warned, as Mitsuba warns).
 inline Color parse_color(const Record& r, const std::string& what, bool emission = false) {
-    const std::string& value = *r.attr("value");
+    static const std::string kNone;
+    const std::string* value_attr = r.attr("value");
+    const std::string& value = value_attr ? *value_attr : kNone;  // each kind below says when it is missing
     // Colours are floats: 1e39 would become inf (a light of infinite power, NaN pixels), silently.
     auto as_float = [&](double v) {
         if (!(std::abs(v) <= double(std::numeric_limits<float>::max())))
@@ -105,8 +124,10 @@ inline Color parse_color(const Record& r, const std::string& what, bool emission
         return Color(as_float(v[0]), as_float(v[1]), as_float(v[2]));
     }
     if (r.tag == "spectrum") {
-        if (r.attr("filename") || !r.type.empty())
-            input_error(r.loc, "{}: spectra from files or plugins are not supported; give wavelength:value pairs or use <rgb>", what);
+        if (r.attr("filename")) input_error(r.loc, "{}: a spectrum file is read by the scene builder", what);  // Builder::spectrum_file
+        if (!r.type.empty())
+            input_error(r.loc, "{}: spectrum plugins ('{}') are not supported; give wavelength:value pairs, a file of them, or use <rgb>",
+                        what, r.type);
         if (!r.attr("value")) input_error(r.loc, "{}: <spectrum> needs a 'value'", what);
         if (value.find(':') == std::string::npos) {
             auto v = parse_list(value, r.loc, what);
@@ -129,13 +150,7 @@ inline Color parse_color(const Record& r, const std::string& what, bool emission
             wavelengths.push_back(v[i]);
             values.push_back(v[i + 1]);
         }
-        const Vec3d rgb = spectrum_to_linear_srgb(wavelengths, values, !emission);
-        Color c(as_float(rgb.x), as_float(rgb.y), as_float(rgb.z));
-        const Color clamped = emission ? vmax(c, Color{0.0f}) : vmin(vmax(c, Color{0.0f}), Color{1.0f});
-        if (clamped.x != c.x || clamped.y != c.y || clamped.z != c.z)
-            log::warn("{}: {}: the spectrum's sRGB ({:.6g}, {:.6g}, {:.6g}) is outside the gamut{}: clamped, as Mitsuba does", r.loc.str(),
-                      what, c.x, c.y, c.z, emission ? "" : " of a reflectance");
-        return clamped;
+        return spectrum_color(wavelengths, values, r.loc, what, emission);
     }
     if (r.tag == "float" || r.tag == "integer") return Color(as_float(parse_double(value, r.loc, what)));
     input_error(r.loc, "{}: expected a colour (<rgb>, <spectrum> or <float>), got <{}>", what, r.tag);

@@ -110,6 +110,11 @@ BAD_CASE(nul_character_reference, 3, 35, "character reference to U+0000")
 BAD_CASE(mesh_is_a_device, 3, 9, "'/dev/zero' is not a regular file (a folder, a pipe or a device)")
 
 // An error inside an included file names that file, not the includer.
+TEST(SceneBad, SpectrumFileLineNamed) {
+    // A spectrum file's bad line is named in that file (Mitsuba's format: a wavelength and a value a line).
+    expect_error("spectrum_file_bad.xml", "spectrum_file_bad.spd", 2, 1, "line 2: expected a wavelength and a value, got 3 numbers");
+}
+
 TEST(SceneBad, include_error) {
     expect_error("include_error.xml", "fragments/bad_fragment.xml", 4, 9, "sphere radius must be positive");
 }

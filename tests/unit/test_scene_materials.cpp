@@ -208,11 +208,15 @@ TEST(SceneMaterials, SpectraBecomeTheRgbMitsubaMakesOfThem) {
     std::ofstream(dir / "s.xml") << R"(<scene version="3.0.0">
         <shape type="rectangle" id="flat"><bsdf type="diffuse"><spectrum name="reflectance" value="400:0.78, 500:0.78, 600:0.78, 700:0.78"/></bsdf></shape>
         <shape type="rectangle" id="bright"><bsdf type="diffuse"><spectrum name="reflectance" value="400:2, 700:2"/></bsdf></shape>
+        <shape type="rectangle" id="file"><bsdf type="diffuse"><spectrum name="reflectance" filename="flat.spd"/></bsdf></shape>
         <emitter type="point" id="red"><spectrum name="intensity" value="600:1, 700:1"/></emitter></scene>)";
+    std::ofstream(dir / "flat.spd") << "# Mitsuba's spectrum file format\n400 0.78\n\n550\t0.78  # a comment\n700 0.78\n";
     const Scene s = load_scene((dir / "s.xml").string());
     const Color flat = s.bsdfs[std::size_t(mesh_by_id(s, "flat").bsdf)].reflectance.value;
     const Color want{0.77636677f, 0.779810011f, 0.77602911f};  // not quite grey: D65 from 400 to 700 nm only
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(flat[c], want[c], 1e-6f) << c;
+    const Color from_file = s.bsdfs[std::size_t(mesh_by_id(s, "file").bsdf)].reflectance.value;  // the same spectrum from a file
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(from_file[c], want[c], 1e-6f) << c;
     EXPECT_EQ(s.bsdfs[std::size_t(mesh_by_id(s, "bright").bsdf)].reflectance.value, Color{1.0f});
     const Color red = emitter_by_id(s, "red").intensity;
     EXPECT_NEAR(red.x, 0.968726f, 1e-6f);
