@@ -78,6 +78,7 @@ const char* emitter_type_name(scene::Emitter::Type t) {
         case scene::Emitter::Type::Point: return "point";
         case scene::Emitter::Type::Spot: return "spot";
         case scene::Emitter::Type::Constant: return "constant";
+        case scene::Emitter::Type::Directional: return "directional";
     }
     return "?";
 }
@@ -120,6 +121,10 @@ int cmd_info(const std::string& path, const Common& c) {
                 break;
             }
             case scene::Emitter::Type::Constant: what = fmt::format("radiance {}", color_str(e.radiance)); break;
+            case scene::Emitter::Type::Directional:
+                what = fmt::format("irradiance {} along ({:.6g}, {:.6g}, {:.6g})", color_str(e.irradiance), e.direction.x, e.direction.y,
+                                   e.direction.z);
+                break;
         }
         fmt::print("  {:<20} {:<9} {}\n", e.id.empty() ? "-" : e.id, emitter_type_name(e.type), what);
     }

@@ -112,6 +112,11 @@ std::string mitsuba_scene_xml(const scene::Scene& sc, const std::vector<Exported
                 s += fmt::format("    <emitter type=\"constant\"{}>\n        <rgb name=\"radiance\" value=\"{}\"/>\n    </emitter>\n", id,
                                  rgb(e.radiance));
                 break;
+            case scene::Emitter::Type::Directional:
+                s += fmt::format("    <emitter type=\"directional\"{}>\n        <rgb name=\"irradiance\" value=\"{}\"/>\n"
+                                 "        <vector name=\"direction\" value=\"{:.17g}, {:.17g}, {:.17g}\"/>\n    </emitter>\n",
+                                 id, rgb(e.irradiance), e.direction.x, e.direction.y, e.direction.z);
+                break;
         }
     }
     for (const auto& es : shapes) {

@@ -146,8 +146,19 @@ EmitterSampler::EmitterSampler(const scene::Scene& scene) : m_mesh_light(scene.m
         m_mesh_light[m] = int(m_lights.size());
         m_lights.push_back(light);
     }
+    if (const Bounds3 b = scene.bounds(); b.valid()) {
+        m_centre = b.center();
+        m_radius = 0.5f * length(b.extent());
+    }
     for (const scene::Emitter& em : scene.emitters) {
-        if (em.type == Type::Point || em.type == Type::Spot) {
+        if (em.type == Type::Directional) {
+            Light light;
+            light.type = em.type;
+            light.intensity = em.irradiance;
+            light.towards = -Vec3f(em.direction);
+            light.emitter = &em;
+            m_lights.push_back(light);
+        } else if (em.type == Type::Point || em.type == Type::Spot) {
             Light light;
             light.type = em.type;
             light.intensity = em.intensity;
@@ -380,6 +391,18 @@ LightSample EmitterSampler::sample(const Local& local, float u0, float u1, float
 LightSample EmitterSampler::delta_sample(const Light& light, const Vec3f& p) const {
     LightSample s;
     s.delta = true;
+    if (light.type == scene::Emitter::Type::Directional) {
+        // Light from infinitely far along `towards`: its point lies beyond the scene's bounding
+        // sphere (twice its radius past p's distance to the centre), where a shadow ray ends.
+        s.wi = light.towards;
+        s.dist = 2.0f * (length(p - m_centre) + m_radius) + 1.0f;
+        s.q = p + s.wi * s.dist;
+        if (!(max_component(light.intensity) > 0.0f) || !std::isfinite(s.dist)) return s;
+        s.value = light.intensity;
+        s.pdf = m_select_pdf;
+        s.analytic = true;
+        return s;
+    }
     s.q = light.position;
     Vec3f d = s.q - p;
     float d2 = dot(d, d);

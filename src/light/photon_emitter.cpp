@@ -70,7 +70,34 @@ PhotonEmitter::PhotonEmitter(const scene::Scene& scene) {
         m_sources.push_back(s);
     }
     Color env{0.f};
+    bool directional = false;
+    for (const scene::Emitter& em : scene.emitters) directional |= em.type == Type::Directional && max_component(em.irradiance) > 0.0f;
+    if (max_component([&] {
+            Color e{0.f};
+            for (const scene::Emitter& em : scene.emitters)
+                if (em.type == Type::Constant) e += em.radiance;
+            return e;
+        }()) > 0.0f || directional) {
+        const Bounds3 b = scene.bounds();
+        if (b.valid()) {
+            m_centre = b.center();
+            // A little larger than the bounding sphere, so the disk lies wholly outside the scene.
+            m_radius = 0.5f * length(b.extent()) * 1.001f + 1e-4f;
+        }
+    }
     for (const scene::Emitter& em : scene.emitters) {
+        if (em.type == Type::Directional) {
+            // Parallel light: photons from a disk of the bounding sphere's radius across the
+            // beam, upstream of the scene; flux E · πR².
+            if (!(m_radius > 0.0f) || !(max_component(em.irradiance) > 0.0f)) continue;
+            Source s;
+            s.type = Type::Directional;
+            s.emitter = &em;
+            s.direction = Vec3f(em.direction);
+            s.power = em.irradiance * float(kPi * double(m_radius) * double(m_radius));
+            m_sources.push_back(s);
+            continue;
+        }
         if (em.type == Type::Point) {
             Source s;
             s.type = Type::Point;
@@ -104,11 +131,7 @@ PhotonEmitter::PhotonEmitter(const scene::Scene& scene) {
         }
     }
     if (max_component(env) > 0.0f) {
-        const Bounds3 b = scene.bounds();
-        if (b.valid()) {
-            m_centre = b.center();
-            // A little larger than the bounding sphere, so the disk lies wholly outside the scene.
-            m_radius = 0.5f * length(b.extent()) * 1.001f + 1e-4f;
+        if (m_radius > 0.0f) {
             Source s;
             s.type = Type::Constant;
             // Every direction: the flux through a disk of radius R facing it, L · πR² per steradian.
@@ -189,6 +212,13 @@ bool PhotonEmitter::sample(Pcg32& rng, AreaStart& area, trace::TRay& ray, Color&
             ray.o = s.position;
             ray.d = Vec3f(normalize(s.emitter->to_world.vector(local)));
             weight = s.weight * s.emitter->spot_factor(local);
+            break;
+        }
+        case Type::Directional: {
+            Frame f(s.direction);
+            float r = m_radius * std::sqrt(u1), phi = 2.0f * kPiF * u2;
+            ray.o = m_centre - s.direction * m_radius + f.s * (r * std::cos(phi)) + f.t * (r * std::sin(phi));
+            ray.d = s.direction;
             break;
         }
         case Type::Constant: {

@@ -50,6 +50,7 @@ private:
         Color weight{0.f};        // power / select_pdf (spot: intensity · cone solid angle / select_pdf)
         const scene::Emitter* emitter = nullptr;  // spot: spot_factor, to_world
         Vec3f position;           // point, spot
+        Vec3f direction;          // directional: of travel
         uint32_t first = 0, count = 0;  // area: range in m_triangles / m_tri_cdf
         float cos_cutoff = 1.0f;  // spot
     };
@@ -57,7 +58,7 @@ private:
     std::vector<double> m_cdf;       // over sources, normalised running sums
     std::vector<Triangle> m_triangles;
     std::vector<float> m_tri_cdf;    // per area source, normalised running sums of triangle areas
-    Vec3f m_centre;                  // environment: bounding sphere of the scene
+    Vec3f m_centre;                  // environment, directional: bounding sphere of the scene
     float m_radius = 0.0f;
     double m_max_weight = 0.0;
     Color m_total_power{0.f};

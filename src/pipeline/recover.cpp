@@ -277,7 +277,7 @@ void require_light_and_shapes(const scene::Scene& sc) {
     bool lit = false;
     for (const scene::Emitter& e : sc.emitters) {
         const bool radiant = e.type == scene::Emitter::Type::Area || e.type == scene::Emitter::Type::Constant;
-        const Color c = radiant ? e.radiance : e.intensity;
+        const Color c = radiant ? e.radiance : e.type == scene::Emitter::Type::Directional ? e.irradiance : e.intensity;
         const bool has_area = e.type != scene::Emitter::Type::Area ||
                               (e.shape >= 0 && std::size_t(e.shape) < sc.meshes.size() && !sc.meshes[std::size_t(e.shape)].triangles.empty());
         if (max_component(c) > 0.0f && std::isfinite(max_component(c)) && has_area) lit = true;

@@ -386,8 +386,18 @@ private:
                     e.texture = build_texture(*t->target);
                 }
             }
+        } else if (r.type == "directional") {
+            // Mitsuba: light travelling along `direction`, or along local +z of `to_world`.
+            e.type = Emitter::Type::Directional;
+            e.irradiance = emission(p, "irradiance");
+            auto dir = p.opt_point("direction");
+            auto tw = p.opt_transform("to_world");
+            if (dir && tw) input_error(r.loc, "{}: give either 'direction' or 'to_world', not both", describe(r));
+            const Vec3d d = dir ? *dir : tw ? tw->vector(Vec3d{0, 0, 1}) : Vec3d{0, 0, 1};
+            if (!(length(d) > 0.0) || !std::isfinite(length(d))) input_error(r.loc, "{}: the direction is zero or not finite", describe(r));
+            e.direction = d / length(d);
         } else {
-            input_error(r.loc, "unsupported emitter type '{}' (area, point, spot, constant)", r.type);
+            input_error(r.loc, "unsupported emitter type '{}' (area, point, spot, constant, directional)", r.type);
         }
         p.check();
         return e;

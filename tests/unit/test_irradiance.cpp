@@ -78,6 +78,40 @@ TEST(Irradiance, PointLightOverAPlaneIsICosOverR2) {
     EXPECT_GT(checked, 500);
 }
 
+TEST(Irradiance, DirectionalLightOverAPlaneIsECos) {
+    // A directional light: E_d = irradiance · cos θ on every texel, one shared ray a texel; a box
+    // on the plane shades the texels behind it, and only those.
+    const Vec3d dir = normalize(Vec3d{0.5, 0.2, -1.0});
+    Plane p = plane_with([&](scene::Scene& sc) {
+        add_directional_light(sc, dir, Color{2.0f, 1.0f, 0.5f});
+        sc.meshes.push_back(make_square_z({0.0f, 0.0f, 0.5f}, 0.2f, true, "blocker"));
+        sc.meshes.back().bsdf = sc.meshes[0].bsdf;
+    });
+    trace::Tracer tr(p.sc);
+    light::EmitterSampler lights(p.sc);
+    image::Image e = light::direct_irradiance(p.sc, tr, lights, 0, p.tm, light::SamplingOptions{});
+    const float expected = 2.0f * float(-dir.z);
+    int lit = 0, shaded = 0;
+    for (std::size_t i = 0; i < p.tm.kind.size(); ++i) {
+        if (p.tm.kind[i] != atlas::TexelKind::Inside) continue;
+        const Vec3f q = p.tm.position[i];
+        // Where the blocker (|x|, |y| ≤ 0.2 at z = 0.5) lies on the way to the light.
+        const float t = 0.5f / float(-dir.z);
+        const float bx = q.x - float(dir.x) * t, by = q.y - float(dir.y) * t;
+        const bool behind = std::abs(bx) < 0.19f && std::abs(by) < 0.19f, clear = std::abs(bx) > 0.21f || std::abs(by) > 0.21f;
+        const float got = e.at(int(i % 32), int(i / 32), 0);
+        if (behind) {
+            EXPECT_EQ(got, 0.0f) << i;
+            ++shaded;
+        } else if (clear) {
+            EXPECT_NEAR(got, expected, 1e-5f * expected) << i;
+            ++lit;
+        }
+    }
+    EXPECT_GT(lit, 500);
+    EXPECT_GT(shaded, 5);
+}
+
 TEST(Irradiance, PointLightSamplesShareOneRayATexel) {
     // Every sample of a point light from one texel is the same ray: E_d traces it once a texel
     // and pass and shares its answer. Under a point light and a blocker (a strip at z 0.4) each

@@ -219,6 +219,26 @@ TEST(LightTracer, PointLightOverPlane) {
     EXPECT_EQ(flux(r.indirect[0], *t.maps[0]), 0.0);
 }
 
+TEST(LightTracer, DirectionalLightOverPlane) {
+    // Parallel light: every texel receives irradiance · cos θ; photons leave a disk across the
+    // beam of the scene's bounding-sphere radius, so the plane gets E · cos θ · its area in all.
+    scene::Scene sc = plane_scene();
+    const Vec3d dir = normalize(Vec3d{0.3, -0.4, -1.0});
+    const double E = 2.0;
+    add_directional_light(sc, dir, Color{float(E)});
+    trace::Tracer tracer(sc);
+    Targets t = make_targets(sc, 32, {0.5f});
+    light::LightTracerOptions o;
+    o.photons = 4'000'000;
+    light::LightTracerResult r = light::trace_light(sc, tracer, t.targets, o);
+    const double full = 4.0 / (32.0 * 32.0);
+    const double R = 0.5 * length(Vec3d(sc.bounds().extent())) * 1.001 + 1e-4;  // the disk's radius
+    const double F = E * kPi * R * R / double(o.photons);                        // one photon's flux
+    expect_matches(r.direct[0], *t.maps[0], [&](Vec3f) { return E * -dir.z; }, [&](Vec3f) { return F; }, full);
+    EXPECT_NEAR(flux(r.direct[0], *t.maps[0]) / (E * -dir.z * 4.0), 1.0, 0.005);
+    EXPECT_EQ(flux(r.indirect[0], *t.maps[0]), 0.0);
+}
+
 TEST(LightTracer, SpotLightOverPlane) {
     scene::Scene sc = plane_scene();
     scene::Emitter e;

@@ -102,6 +102,21 @@ TEST(RenderAnalytic, PointLightOverDiffusePlane) {
     expect_agrees(c, 32 * 24 - 10);
 }
 
+TEST(RenderAnalytic, DirectionalLightOverDiffusePlane) {
+    // Parallel light: E = irradiance · cos θ everywhere on the plane (the plane is the scene).
+    const float rho = 0.5f, E = 3.0f;
+    const Vec3d dir = normalize(Vec3d{0.4, -0.3, -1.0});
+    scene::Scene sc = floor_scene(rho, 32, 24, 32);
+    add_directional_light(sc, dir, Color{E});
+    trace::Tracer tr(sc);
+    render::RenderResult r = render::render_view(sc, tr, 0, {.max_depth = -1, .seed = 1});
+    Comparison c = compare(sc.sensors[0], r, [&](const scene::Ray& ray) -> std::optional<double> {
+        if (!hit_floor(ray, 50)) return std::nullopt;
+        return rho / kPi * E * -dir.z;
+    });
+    expect_agrees(c, 32 * 24 - 10);
+}
+
 TEST(RenderAnalytic, SpotLightOverDiffusePlane) {
     const float rho = 0.7f, I = 4.0f;
     scene::Scene sc = floor_scene(rho, 32, 24, 32);

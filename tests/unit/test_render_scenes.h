@@ -125,4 +125,13 @@ inline void add_point_light(scene::Scene& sc, Vec3d pos, Color intensity) {
     sc.emitters.push_back(e);
 }
 
+/// A directional light (Mitsuba's `directional`): light travelling along `direction`.
+inline void add_directional_light(scene::Scene& sc, Vec3d direction, Color irradiance) {
+    scene::Emitter e;
+    e.type = scene::Emitter::Type::Directional;
+    e.irradiance = irradiance;
+    e.direction = direction / length(direction);
+    sc.emitters.push_back(e);
+}
+
 }  // namespace delight::testing

@@ -224,3 +224,35 @@ TEST(SceneMaterials, SpectraBecomeTheRgbMitsubaMakesOfThem) {
     EXPECT_EQ(red.z, 0.0f);
     fs::remove_all(dir);
 }
+
+TEST(SceneMaterials, DirectionalEmitter) {
+    // Mitsuba's `directional`: light travelling along `direction`, or along local +z of
+    // `to_world` (default +z); `irradiance` on a surface facing it.
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::temp_directory_path() / "delight_test_directional";
+    fs::create_directories(dir);
+    std::ofstream(dir / "s.xml") << R"(<scene version="3.0.0">
+        <emitter type="directional" id="a"><vector name="direction" value="0, 0, -2"/><rgb name="irradiance" value="3, 2, 1"/></emitter>
+        <emitter type="directional" id="b"><transform name="to_world"><rotate x="1" angle="90"/></transform></emitter>
+        <emitter type="directional" id="c"/></scene>)";
+    const Scene s = load_scene((dir / "s.xml").string());
+    const Emitter& a = emitter_by_id(s, "a");
+    EXPECT_EQ(a.type, Emitter::Type::Directional);
+    EXPECT_EQ(a.irradiance, (Color{3.0f, 2.0f, 1.0f}));
+    EXPECT_NEAR(a.direction.z, -1.0, 1e-12);  // normalised
+    const Emitter& b = emitter_by_id(s, "b");  // +z turned 90° about x: −y
+    EXPECT_NEAR(b.direction.y, -1.0, 1e-12);
+    EXPECT_NEAR(b.direction.z, 0.0, 1e-12);
+    EXPECT_EQ(b.irradiance, Color{1.0f});
+    EXPECT_NEAR(emitter_by_id(s, "c").direction.z, 1.0, 1e-12);
+    std::ofstream(dir / "bad.xml") << R"(<scene version="3.0.0">
+        <emitter type="directional"><vector name="direction" value="0, 0, 0"/></emitter></scene>)";
+    try {
+        load_scene((dir / "bad.xml").string());
+        ADD_FAILURE() << "a zero direction was accepted";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("the direction is zero"), std::string::npos) << e.what();
+        EXPECT_EQ(e.location().line, 2);
+    }
+    fs::remove_all(dir);
+}

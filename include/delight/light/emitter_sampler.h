@@ -126,8 +126,9 @@ private:
     struct Light {
         scene::Emitter::Type type;
         Color radiance{0.f};    // area
-        Color intensity{0.f};   // point, spot
+        Color intensity{0.f};   // point, spot; directional: irradiance
         Vec3f position;         // point, spot
+        Vec3f towards;          // directional: unit direction towards the light (−direction of travel)
         const scene::Emitter* emitter = nullptr;  // spot: for spot_factor and to_world
         Transform world_to_local;                 // spot
         uint32_t first = 0, count = 0;            // area: range in m_triangles / m_cdf
@@ -143,7 +144,7 @@ private:
         double weight = 0.0, omega = 0.0;
     };
     static Strategy strategy(const Triangle& t, const Vec3d& p);
-    /// The sample of point or spot light `light` from p (it needs no random numbers).
+    /// The sample of point, spot or directional light `light` from p (it needs no random numbers).
     LightSample delta_sample(const Light& light, const Vec3f& p) const;
     /// Fills local's entries of light k (a small area light, or a point or spot light's sample)
     /// for local.p.
@@ -166,6 +167,8 @@ private:
     bool m_has_environment = false;
     bool m_all_analytic = true;
     bool m_has_delta = false;
+    Vec3f m_centre{0.f};  ///< bounding sphere of the scene (directional lights: their shadow rays end beyond it)
+    float m_radius = 0.f;
 };
 
 }  // namespace delight::light

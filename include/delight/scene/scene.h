@@ -53,11 +53,13 @@ struct Mesh {
 
 /// A light source.
 struct Emitter {
-    enum class Type { Area, Point, Spot, Constant };
+    enum class Type { Area, Point, Spot, Constant, Directional };
     Type type = Type::Area;
     std::string id;
     Color radiance{1.0f};       ///< area, constant: emitted radiance
     Color intensity{1.0f};      ///< point, spot: radiant intensity
+    Color irradiance{1.0f};     ///< directional: irradiance on a surface facing the light
+    Vec3d direction{0, 0, 1};   ///< directional: unit direction the light travels in (world)
     Transform to_world;         ///< point, spot: local frame (spot looks along local +z)
     double cutoff_angle = 20.0; ///< spot, degrees
     double beam_width = 15.0;   ///< spot, degrees (default 0.75 · cutoff)
