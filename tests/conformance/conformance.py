@@ -172,6 +172,28 @@ def render_delight(scene, name, spp, **kw):
     return img, var, dt
 
 
+def mitsuba_views(scene_path, views, names):
+    """Renders every sensor of the scene with Mitsuba (its own spp, seed = the sensor's index) to
+    VIEWS/<names[k]>.exr, the images recover reads."""
+    mi = mitsuba()
+    Path(views).mkdir(parents=True, exist_ok=True)
+    scene = mi.load_file(str(scene_path))
+    for k, s in enumerate(scene.sensors()):
+        mi.util.write_bitmap(str(Path(views) / f"{names[k]}.exr"), mi.render(scene, sensor=s, seed=k), write_async=False)
+
+
+def recover_albedo_bias(scene, views, out, extra=()):
+    """`delight recover SCENE --images VIEWS -o OUT` (+ extra arguments), then `evaluate --truth
+    SCENE`; returns {shape: ratio bias of its observed texels' albedo}. Raises DelightError."""
+    for cmd in ([str(delight_bin()), "recover", str(scene), "--images", str(views), "-o", str(out), "--force", "-q", *extra],
+                [str(delight_bin()), "evaluate", str(out), "--truth", str(scene), "--no-render", "-q"]):
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=1200)
+        if proc.returncode != 0:
+            raise DelightError(f"{' '.join(cmd)}: exit {proc.returncode}: {proc.stderr.strip()}")
+    ev = json.loads((Path(out) / "evaluation.json").read_text())
+    return {s: v["albedo"]["observed"]["ratio_bias"] for s, v in ev["shapes"].items()}
+
+
 # --- metrics -----------------------------------------------------------------------------------
 def bias(img: np.ndarray, ref: np.ndarray) -> float:
     """Relative difference of the means over all pixels and channels."""

@@ -5,7 +5,6 @@ delight's own render of the scene agrees with Mitsuba's, and `recover` gives bac
 Measured (96² views, 512 spp, 64² textures): render means within 0.014 % of Mitsuba's, 8×8 block
 means within 0.07 %; recovered albedo bias floor +0.5 %, sphere +0.1 %. The test takes ~15 s.
 """
-import json
 import os
 import subprocess
 import sys
@@ -52,12 +51,8 @@ def run(cmd):
 class Directional(C.ConformanceCase):
     def test_directional_light_renders_and_recovers_as_in_mitsuba(self):
         d = C.work_dir("directional")
-        (d / "views").mkdir(exist_ok=True)
         write_scene(d)
-        mi = C.mitsuba()
-        scene = mi.load_file(str(d / "scene.xml"))
-        for k, s in enumerate(scene.sensors()):
-            mi.util.write_bitmap(str(d / "views" / f"{SENSORS[k][0]}.exr"), mi.render(scene, sensor=s, seed=k), write_async=False)
+        C.mitsuba_views(d / "scene.xml", d / "views", [name for name, _ in SENSORS])
         run([str(C.delight_bin()), "render", str(d / "scene.xml"), "-o", str(d / "mine"), "-q"])
         for name, _ in SENSORS:
             ref, img = C.read_exr(d / "views" / f"{name}.exr")[..., :3], C.read_exr(d / "mine" / f"{name}.exr")[..., :3]
@@ -67,12 +62,7 @@ class Directional(C.ConformanceCase):
             print(f"{name}: delight / Mitsuba mean {100 * ratio:+.4f} %, 8x8 blocks {100 * block:.3f} %")
             self.assertLess(abs(ratio), 0.003, name)
             self.assertLess(block, 0.01, name)
-        out = d / "out"
-        run([str(C.delight_bin()), "recover", str(d / "scene.xml"), "--images", str(d / "views"), "-o", str(out), "--force", "-q",
-             "--texture-size", "64"])
-        run([str(C.delight_bin()), "evaluate", str(out), "--truth", str(d / "scene.xml"), "--no-render", "-q"])
-        ev = json.loads((out / "evaluation.json").read_text())
-        bias = {s: v["albedo"]["observed"]["ratio_bias"] for s, v in ev["shapes"].items()}
+        bias = C.recover_albedo_bias(d / "scene.xml", d / "views", d / "out", ["--texture-size", "64"])
         print(f"albedo bias: floor {100 * bias['floor']:+.2f} %, ball {100 * bias['ball']:+.2f} %")
         self.assertLess(abs(bias["floor"]), 0.02)
         self.assertLess(abs(bias["ball"]), 0.03)

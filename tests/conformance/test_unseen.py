@@ -7,10 +7,8 @@ with `--one-pass` it is inpainted from the sphere's lit sides and the floor come
 Measured (96² views, 256 spp, automatic texture sizes): floor albedo bias -9.1 % in one pass,
 +1.0 % with the second; the sphere's -2.5 % / +0.1 %. The whole test takes ~10 s.
 """
-import json
 import math
 import os
-import subprocess
 import sys
 from pathlib import Path
 
@@ -70,26 +68,14 @@ def write_scene(d: Path):
 
 def recover_bias(d: Path, name: str, extra):
     """recover + evaluate; returns {shape: ratio bias of the observed texels' albedo}."""
-    out = d / name
-    for cmd in ([str(C.delight_bin()), "recover", str(d / "scene.xml"), "--images", str(d / "views"), "-o", str(out),
-                 "--force", "-q"] + extra,
-                [str(C.delight_bin()), "evaluate", str(out), "--truth", str(d / "scene.xml"), "--no-render", "-q"]):
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
-        if proc.returncode != 0:
-            raise C.DelightError(f"{' '.join(cmd)}: exit {proc.returncode}: {proc.stderr.strip()}")
-    ev = json.loads((out / "evaluation.json").read_text())
-    return {s: v["albedo"]["observed"]["ratio_bias"] for s, v in ev["shapes"].items()}
+    return C.recover_albedo_bias(d / "scene.xml", d / "views", d / name, extra)
 
 
 class Unseen(C.ConformanceCase):
     def test_floor_next_to_an_unseen_underside(self):
         d = C.work_dir("unseen")
-        (d / "views").mkdir(exist_ok=True)
         write_scene(d)
-        mi = C.mitsuba()
-        scene = mi.load_file(str(d / "scene.xml"))
-        for k, s in enumerate(scene.sensors()):
-            mi.util.write_bitmap(str(d / "views" / f"view{k}.exr"), mi.render(scene, sensor=s, seed=k), write_async=False)
+        C.mitsuba_views(d / "scene.xml", d / "views", [f"view{k}" for k in range(4)])
         two = recover_bias(d, "two-passes", [])
         one = recover_bias(d, "one-pass", ["--one-pass"])
         print(f"floor albedo bias: one pass {100 * one['floor']:+.2f} %, two passes {100 * two['floor']:+.2f} %; "

@@ -197,21 +197,35 @@ TEST(SceneMaterials, BitmapNaNAndNegativeTexelsReadAsZero) {
     fs::remove_all(dir);
 }
 
+namespace {
+
+/// A scene file (and files beside it) written to a folder of the temp directory, removed at the end.
+struct TempScene {
+    std::filesystem::path dir;
+    TempScene(const std::string& name, const std::string& xml, const std::vector<std::pair<std::string, std::string>>& files = {})
+        : dir(std::filesystem::temp_directory_path() / name) {
+        std::filesystem::create_directories(dir);
+        std::ofstream(dir / "s.xml") << xml;
+        for (const auto& [file, text] : files) std::ofstream(dir / file) << text;
+    }
+    ~TempScene() { std::filesystem::remove_all(dir); }
+    Scene load() const { return load_scene((dir / "s.xml").string()); }
+};
+
+}  // namespace
+
 TEST(SceneMaterials, SpectraBecomeTheRgbMitsubaMakesOfThem) {
     // wavelength:value spectra, as Mitsuba 3.9.1's RGB variants load them (values from its
     // mi.spectrum_list_to_srgb): a reflectance seen under D65 and clamped to [0, 1], an emission
     // as it is with negatives clamped to 0. Before, only a flat spectrum was read (as its value)
     // and any other refused.
-    namespace fs = std::filesystem;
-    const fs::path dir = fs::temp_directory_path() / "delight_test_spectra";
-    fs::create_directories(dir);
-    std::ofstream(dir / "s.xml") << R"(<scene version="3.0.0">
+    const TempScene t("delight_test_spectra", R"(<scene version="3.0.0">
         <shape type="rectangle" id="flat"><bsdf type="diffuse"><spectrum name="reflectance" value="400:0.78, 500:0.78, 600:0.78, 700:0.78"/></bsdf></shape>
         <shape type="rectangle" id="bright"><bsdf type="diffuse"><spectrum name="reflectance" value="400:2, 700:2"/></bsdf></shape>
         <shape type="rectangle" id="file"><bsdf type="diffuse"><spectrum name="reflectance" filename="flat.spd"/></bsdf></shape>
-        <emitter type="point" id="red"><spectrum name="intensity" value="600:1, 700:1"/></emitter></scene>)";
-    std::ofstream(dir / "flat.spd") << "# Mitsuba's spectrum file format\n400 0.78\n\n550\t0.78  # a comment\n700 0.78\n";
-    const Scene s = load_scene((dir / "s.xml").string());
+        <emitter type="point" id="red"><spectrum name="intensity" value="600:1, 700:1"/></emitter></scene>)",
+                      {{"flat.spd", "# Mitsuba's spectrum file format\n400 0.78\n\n550\t0.78  # a comment\n700 0.78\n"}});
+    const Scene s = t.load();
     const Color flat = s.bsdfs[std::size_t(mesh_by_id(s, "flat").bsdf)].reflectance.value;
     const Color want{0.77636677f, 0.779810011f, 0.77602911f};  // not quite grey: D65 from 400 to 700 nm only
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(flat[c], want[c], 1e-6f) << c;
@@ -222,20 +236,18 @@ TEST(SceneMaterials, SpectraBecomeTheRgbMitsubaMakesOfThem) {
     EXPECT_NEAR(red.x, 0.968726f, 1e-6f);
     EXPECT_EQ(red.y, 0.0f);
     EXPECT_EQ(red.z, 0.0f);
-    fs::remove_all(dir);
 }
 
 TEST(SceneMaterials, DirectionalEmitter) {
     // Mitsuba's `directional`: light travelling along `direction`, or along local +z of
     // `to_world` (default +z); `irradiance` on a surface facing it.
-    namespace fs = std::filesystem;
-    const fs::path dir = fs::temp_directory_path() / "delight_test_directional";
-    fs::create_directories(dir);
-    std::ofstream(dir / "s.xml") << R"(<scene version="3.0.0">
+    const TempScene t("delight_test_directional", R"(<scene version="3.0.0">
         <emitter type="directional" id="a"><vector name="direction" value="0, 0, -2"/><rgb name="irradiance" value="3, 2, 1"/></emitter>
         <emitter type="directional" id="b"><transform name="to_world"><rotate x="1" angle="90"/></transform></emitter>
-        <emitter type="directional" id="c"/></scene>)";
-    const Scene s = load_scene((dir / "s.xml").string());
+        <emitter type="directional" id="c"/></scene>)",
+                      {{"bad.xml", R"(<scene version="3.0.0">
+        <emitter type="directional"><vector name="direction" value="0, 0, 0"/></emitter></scene>)"}});
+    const Scene s = t.load();
     const Emitter& a = emitter_by_id(s, "a");
     EXPECT_EQ(a.type, Emitter::Type::Directional);
     EXPECT_EQ(a.irradiance, (Color{3.0f, 2.0f, 1.0f}));
@@ -245,14 +257,11 @@ TEST(SceneMaterials, DirectionalEmitter) {
     EXPECT_NEAR(b.direction.z, 0.0, 1e-12);
     EXPECT_EQ(b.irradiance, Color{1.0f});
     EXPECT_NEAR(emitter_by_id(s, "c").direction.z, 1.0, 1e-12);
-    std::ofstream(dir / "bad.xml") << R"(<scene version="3.0.0">
-        <emitter type="directional"><vector name="direction" value="0, 0, 0"/></emitter></scene>)";
     try {
-        load_scene((dir / "bad.xml").string());
+        load_scene((t.dir / "bad.xml").string());
         ADD_FAILURE() << "a zero direction was accepted";
     } catch (const Error& e) {
         EXPECT_NE(std::string(e.what()).find("the direction is zero"), std::string::npos) << e.what();
         EXPECT_EQ(e.location().line, 2);
     }
-    fs::remove_all(dir);
 }

@@ -305,43 +305,70 @@ TEST(Solve, PaperLoopRunsAsWritten) {
     EXPECT_TRUE(std::isfinite(e.mean_abs));
 }
 
+namespace {
+
+/// A 2×2 plane of albedo `rho` under a point light, seen from above by one camera (160², its
+/// view rendered by delight): the case of the albedo clamp's tests.
+struct PlaneView {
+    scene::Scene sc;
+    std::unique_ptr<trace::Tracer> tr;
+    image::Image view;
+    std::vector<bake::PixelOwners> owners;
+};
+/// (Held by pointer: the tracer refers to the scene, which must not move.)
+std::unique_ptr<PlaneView> plane_view(float rho) {
+    auto ptr = std::make_unique<PlaneView>();
+    PlaneView& pv = *ptr;
+    pv.sc.meshes.push_back(make_square_z({0, 0, 0}, 1.0f, true, "plane"));
+    pv.sc.meshes[0].bsdf = add_diffuse(pv.sc, Color{rho});
+    add_point_light(pv.sc, {0.1, 0.2, 1.5}, Color{4.0f});
+    pv.sc.sensors.push_back(make_sensor({0, 0, 2.2}, {0, 0, 0}, {0, 1, 0}, 60, 160, 160, 64));
+    pv.tr = std::make_unique<trace::Tracer>(pv.sc);
+    pv.view = render::render_view(pv.sc, *pv.tr, 0, {.max_depth = -1, .seed = 5}).mean;
+    pv.owners = {bake::pixel_owners(pv.sc, *pv.tr, 0, 0.9f)};
+    return ptr;
+}
+/// The plane baked at 64² from `image` (the camera's view, changed by the test) and solved by
+/// the gather solver.
+solve::ShapeData solve_plane(const PlaneView& pv, const image::Image& image, float albedo_max = 1.0f) {
+    bake::Capture cap;
+    cap.sensor = 0;
+    cap.name = "0";
+    cap.image = image;
+    cap.valid.assign(std::size_t(image.width()) * std::size_t(image.height()), 1);
+    const std::vector<bake::Capture> caps{cap};
+    std::vector<solve::ShapeData> shapes(1);
+    solve::ShapeData& sd = shapes[0];
+    sd.shape = 0;
+    sd.atlas = atlas::build_atlas(pv.sc.meshes[0], 64, atlas::AtlasOptions{});
+    sd.texels = atlas::build_texel_map(pv.sc.meshes[0], sd.atlas, 2);
+    sd.observed = bake::bake_radiance(pv.sc, *pv.tr, 0, sd.atlas, sd.texels, caps, pv.owners, bake::BakeOptions{});
+    solve::SolveOptions o;
+    o.solver = solve::Solver::Gather;
+    o.albedo_max = albedo_max;
+    o.seed = 3;
+    solve::solve(pv.sc, *pv.tr, shapes, o);
+    return std::move(shapes[0]);
+}
+
+}  // namespace
+
 TEST(Solve, AlbedoMaxRemovesTheClampBiasOfBrightSurfaces) {
     // A plane of albedo 0.96 under a point light (E_d exact, no E_i), seen by one camera whose
     // pixels carry 8 % multiplicative noise (Box–Muller, seeded): ρ = πL/E per texel is noisy
     // around 0.96 (the bake averages a few pixels per texel). Clamped at
     // 1 (the default) the noise is cut on one side and the mean falls; with albedo_max = 2 it
     // stays unbiased.
-    scene::Scene sc;
-    sc.meshes.push_back(make_square_z({0, 0, 0}, 1.0f, true, "plane"));
-    sc.meshes[0].bsdf = add_diffuse(sc, Color{0.96f});
-    add_point_light(sc, {0.1, 0.2, 1.5}, Color{4.0f});
-    sc.sensors.push_back(make_sensor({0, 0, 2.2}, {0, 0, 0}, {0, 1, 0}, 60, 160, 160, 64));
-    trace::Tracer tr(sc);
-    render::RenderResult r = render::render_view(sc, tr, 0, {.max_depth = -1, .seed = 5});
-    bake::Capture cap;
-    cap.sensor = 0;
-    cap.name = "0";
-    cap.image = r.mean;
+    const auto pvp = plane_view(0.96f);
+    const PlaneView& pv = *pvp;
+    image::Image noisy = pv.view;
     Pcg32 rng(17);
-    for (float& v : cap.image.data()) {
+    for (float& v : noisy.data()) {
         const float g = std::sqrt(-2.0f * std::log(std::max(rng.next_float(), 1e-7f))) * std::cos(6.2831853f * rng.next_float());
         v *= 1.0f + 0.08f * g;
     }
-    cap.valid.assign(std::size_t(cap.image.width()) * cap.image.height(), 1);
-    std::vector<bake::Capture> caps{cap};
-    std::vector<bake::PixelOwners> owners{bake::pixel_owners(sc, tr, 0, 0.9f)};
     auto bias_with = [&](float albedo_max) {
-        std::vector<solve::ShapeData> shapes(1);
-        solve::ShapeData& sd = shapes[0];
-        sd.shape = 0;
-        sd.atlas = atlas::build_atlas(sc.meshes[0], 64, atlas::AtlasOptions{});
-        sd.texels = atlas::build_texel_map(sc.meshes[0], sd.atlas, 2);
-        sd.observed = bake::bake_radiance(sc, tr, 0, sd.atlas, sd.texels, caps, owners, bake::BakeOptions{});
-        solve::SolveOptions o;
-        o.solver = solve::Solver::Gather;
-        o.albedo_max = albedo_max;
-        o.seed = 3;
-        solve::solve(sc, tr, shapes, o);
+        const solve::ShapeData sd = solve_plane(pv, noisy, albedo_max);
         double sum = 0;
         std::size_t n = 0, over = 0;
         for (std::size_t i = 0; i < sd.observed.state.size(); ++i) {
@@ -369,42 +396,21 @@ TEST(Solve, AlbedoFarAboveTheMaximumIsFilledFromItsNeighboursWhereItIsRare) {
     // surface brighter than white. Clamped to 1 they read as white; now they are filled from the
     // texels around them. Where most texels are far above (the images four times too bright for
     // the scene's light: the inputs disagree) they are still clamped, and counted either way.
-    scene::Scene sc;
-    sc.meshes.push_back(make_square_z({0, 0, 0}, 1.0f, true, "plane"));
-    sc.meshes[0].bsdf = add_diffuse(sc, Color{0.5f});
-    add_point_light(sc, {0.1, 0.2, 1.5}, Color{4.0f});
-    sc.sensors.push_back(make_sensor({0, 0, 2.2}, {0, 0, 0}, {0, 1, 0}, 60, 160, 160, 64));
-    trace::Tracer tr(sc);
-    const render::RenderResult r = render::render_view(sc, tr, 0, {.max_depth = -1, .seed = 5});
-    std::vector<bake::PixelOwners> owners{bake::pixel_owners(sc, tr, 0, 0.9f)};
+    const auto pvp = plane_view(0.5f);
+    const PlaneView& pv = *pvp;
     struct Result {
         std::size_t texels = 0, white = 0, far = 0;
         double bias = 0;
     };
     auto solve_with = [&](float gain, double hot_share) {
-        bake::Capture cap;
-        cap.sensor = 0;
-        cap.name = "0";
-        cap.image = r.mean;
+        image::Image image = pv.view;
         Pcg32 rng(23);
-        const int w = cap.image.width(), h = cap.image.height();
-        for (int y = 0; y < h; ++y)
-            for (int x = 0; x < w; ++x) {
+        for (int y = 0; y < image.height(); ++y)
+            for (int x = 0; x < image.width(); ++x) {
                 const float k = gain * (rng.next_float() < hot_share ? 10.0f : 1.0f);
-                cap.image.set_rgb(x, y, cap.image.rgb(x, y) * k);
+                image.set_rgb(x, y, image.rgb(x, y) * k);
             }
-        cap.valid.assign(std::size_t(w) * std::size_t(h), 1);
-        std::vector<bake::Capture> caps{cap};
-        std::vector<solve::ShapeData> shapes(1);
-        solve::ShapeData& sd = shapes[0];
-        sd.shape = 0;
-        sd.atlas = atlas::build_atlas(sc.meshes[0], 64, atlas::AtlasOptions{});
-        sd.texels = atlas::build_texel_map(sc.meshes[0], sd.atlas, 2);
-        sd.observed = bake::bake_radiance(sc, tr, 0, sd.atlas, sd.texels, caps, owners, bake::BakeOptions{});
-        solve::SolveOptions o;
-        o.solver = solve::Solver::Gather;
-        o.seed = 3;
-        solve::solve(sc, tr, shapes, o);
+        const solve::ShapeData sd = solve_plane(pv, image);
         Result res;
         res.far = sd.far_above_max;
         for (std::size_t i = 0; i < sd.observed.state.size(); ++i) {
