@@ -9,9 +9,10 @@ import unittest
 from pathlib import Path
 
 BAD_DIR = Path(__file__).resolve().parent.parent / "data" / "bad"
-# Mistakes inside an included file are reported in that file.
+# Mistakes inside an included file (or a spectrum file) are reported in that file.
 REPORTED_FILE = {"include_error.xml": BAD_DIR / "fragments" / "bad_fragment.xml",
-                 "include_not_scene.xml": BAD_DIR / "fragments" / "shape_root.xml"}
+                 "include_not_scene.xml": BAD_DIR / "fragments" / "shape_root.xml",
+                 "spectrum_file_bad.xml": BAD_DIR / "spectrum_file_bad.spd"}  # the bad line is in the spectrum file
 LINE_RE = re.compile(r"^(?P<file>.+?):(?P<line>\d+):(?P<col>\d+): \S")
 
 
