@@ -47,6 +47,13 @@ bool on_surface(const ShapeData& s, std::size_t i) {
     return k == atlas::TexelKind::Inside || k == atlas::TexelKind::Border;
 }
 
+/// A two-sided shape's texel map for the side each texel is not recovered on (its normals turned).
+atlas::TexelMap other_side(const atlas::TexelMap& texels) {
+    atlas::TexelMap other = texels;
+    for (Vec3f& nrm : other.normal) nrm = -nrm;
+    return other;
+}
+
 /// ρ from (2) on observed texels, at most rho_max (clamped by raising E_i, which is updated); the
 /// rest inpainted. Texels whose ρ comes out far above rho_max (far_above_max: more light seen than
 /// the lights can put there) are failed estimates, not surfaces brighter than white: where they
@@ -560,8 +567,7 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
         // the cameras saw on the recovered side (the gather's second pass models it; its E_i is
         // gathered after the first pass). Sampled as coarsely as unseen texels' E_i needs.
         if (s.texels.sided && o.solver == Solver::Gather && o.model_unseen) {
-            atlas::TexelMap other = s.texels;
-            for (Vec3f& nrm : other.normal) nrm = -nrm;
+            const atlas::TexelMap other = other_side(s.texels);
             std::vector<float> coarse(scale.size(), kUnobservedGatherNoise);
             light::EstimatorStats st2;
             ProgressScope scope2("E_d " + scene.meshes[s.shape].id + " (other side)", "rows");
@@ -593,8 +599,7 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
         for (std::size_t j = 0; j < shapes.size(); ++j) {
             ShapeData& s = shapes[j];
             if (!s.solved || s.direct_other.empty()) continue;
-            atlas::TexelMap other = s.texels;
-            for (Vec3f& nrm : other.normal) nrm = -nrm;
+            const atlas::TexelMap other = other_side(s.texels);
             light::SamplingOptions so = o.gather_sampling;
             so.seed = mix64(o.seed ^ 0x07e5de5ULL);
             if (s.target_noise > 0.0) so.target_noise = float(s.target_noise);
@@ -649,8 +654,8 @@ SolveReport solve(const scene::Scene& scene, const trace::Tracer& tracer, std::v
                     else unseen += std::abs(double(image::luminance(deltas[j].rgb(x, y))));
                 }
                 if (!s.direct_other.empty()) {
-                    // By geometric side: the recovered side's difference, and the other side's ρ/π E_d
-                    // there less what the first pass read for it (the recovered side's map).
+                    // By geometric side: the recovered side's difference, and the other side's
+                    // ρ/π (E_d + E_i) there less what the first pass read for it (the recovered side's map).
                     const scene::Mesh& mesh = scene.meshes[s.shape];
                     const image::Image other = surface_map(s, [&](std::size_t, int x, int y) {
                         return s.albedo.rgb(x, y) * (s.direct_other.rgb(x, y) + indirect_other[j].rgb(x, y)) * kInvPiF -
