@@ -69,15 +69,15 @@ PhotonEmitter::PhotonEmitter(const scene::Scene& scene) {
         s.emitter = &em;
         m_sources.push_back(s);
     }
+    // The environment and directional lights send their photons from a disk across the
+    // scene's bounding sphere.
     Color env{0.f};
     bool directional = false;
-    for (const scene::Emitter& em : scene.emitters) directional |= em.type == Type::Directional && max_component(em.irradiance) > 0.0f;
-    if (max_component([&] {
-            Color e{0.f};
-            for (const scene::Emitter& em : scene.emitters)
-                if (em.type == Type::Constant) e += em.radiance;
-            return e;
-        }()) > 0.0f || directional) {
+    for (const scene::Emitter& em : scene.emitters) {
+        if (em.type == Type::Constant) env += em.radiance;
+        directional |= em.type == Type::Directional && max_component(em.irradiance) > 0.0f;
+    }
+    if (max_component(env) > 0.0f || directional) {
         const Bounds3 b = scene.bounds();
         if (b.valid()) {
             m_centre = b.center();
@@ -126,8 +126,6 @@ PhotonEmitter::PhotonEmitter(const scene::Scene& scene) {
             // Kept for the weight bound: per-photon weight is I · factor · Ω / pdf.
             s.weight = em.intensity * Color(peak * omega);
             m_sources.push_back(s);
-        } else if (em.type == Type::Constant) {
-            env += em.radiance;
         }
     }
     if (max_component(env) > 0.0f) {
