@@ -29,9 +29,6 @@ namespace {
 /// Embree's stream calls busy while the item's state (~2 MB) stays in L2/L3.
 constexpr uint64_t kItemPhotons = uint64_t(1) << 14;
 
-/// Hits ahead whose accumulator lines are prefetched in the wavefront loop.
-constexpr std::size_t kPrefetch = 8;
-
 /// Fixed-point units given to the largest possible photon weight W_max (flux × N). All N photons'
 /// first hits together carry at most W_max into any one texel, whatever N, so direct light uses at
 /// most 2^56 of the 2^63 range; the other 2^7 are headroom for indirect light (repeated deposits of
@@ -59,6 +56,34 @@ struct ShapeInfo {
     bool twosided = false;
     const Vec3f* side = nullptr;  // two-sided: the texels' shading normals, on the side each is recovered on (bake::choose_sides)
     uint64_t base = 0;  // first slot of its texels in the accumulator (6 int64 per texel)
+    const scene::Mesh* mesh = nullptr;
+    uint32_t first_tri = 0, tri_count = 0;  // its triangles' place in Context::tris (textured shapes only)
+    float size = 0.0f;                      // its atlas's size
+    bool smooth = false;                    // vertex normals interpolated (else ns = ng)
+};
+
+/// One triangle of a textured shape, flattened for the hit stage: the face normal (as
+/// Tracer::face_normal), the atlas uv of its corners in texels (uv × size) and its vertices'
+/// indices. One cache line, where the texel of a hit took three dependent reads.
+struct alignas(64) TexTri {
+    float ng[3];
+    float u[3], v[3];
+    uint32_t vertex[3];
+};
+
+/// Up to eight hits, lane by lane: the wavefront's rays i … i+7 in the order made, or the
+/// one-by-one path's one hit in lane 0. What Embree's cheap record gives (shape ~0u: no hit),
+/// and the ray's direction.
+struct HitLanes {
+    simd::v8u shape, tri;
+    simd::v8f b1, b2, dx, dy, dz;
+};
+
+/// What texels8 finds of eight hits: the texel each deposits in (−1: the path ends there with
+/// no deposit), the cosine with the geometric normal and the normal itself.
+struct TexelLanes {
+    simd::v8i texel;
+    simd::v8f cos_g, ngx, ngy, ngz;
 };
 
 /// State of one light path between two hits.
@@ -176,6 +201,7 @@ struct Context {
     const PhotonEmitter* emitter = nullptr;
     const RaySorter* sorter = nullptr;
     std::vector<ShapeInfo> shapes;
+    std::vector<TexTri> tris;  // the textured shapes' triangles (ShapeInfo::first_tri)
     uint64_t photons = 0;
     uint64_t seed_key = 0;
     float units_per_weight = 0;  // fixed-point units of one photon's weight: kFixedRange / (W_max · N)
@@ -207,70 +233,127 @@ struct Context {
         return out;
     }
 
-    /// Texel that receives the flux of `hit` (d: the direction of the ray that found it), or −1 when the path
-    /// ends there without a deposit.
-    long texel_hit(const trace::Hit& hit, const Vec3f& d) const {
-        if (!hit.valid) return -1;
-        const ShapeInfo& si = shapes[hit.shape];
-        float cos_g = -dot(d, hit.ng);
-        // Back of a one-sided surface: absorbed, as Mitsuba's one-sided diffuse is black there.
-        // Exactly grazing hits carry no flux across the surface either.
-        if (!(cos_g > 0.0f) && !(si.twosided && cos_g < 0.0f)) return -1;
-        if (!si.atlas) return -1;
-        return texel_of(*si.atlas, hit.triangle, hit.b1, hit.b2);
-    }
     /// Accumulator slot of a deposit: 6 per texel, direct RGB then indirect RGB.
     static uint64_t slot(const ShapeInfo& si, long texel, bool indirect) { return (si.base + uint64_t(texel)) * 6 + (indirect ? 3 : 0); }
-    /// The texel of a later hit (texel_hit), and a prefetch of the accumulator line (and albedo)
-    /// it will touch: the deposits go to random texels of a buffer far larger than the caches,
-    /// and their misses cost more than the rest of a hit's work. Forced inline: GCC 12 deems an
-    /// out-of-line function whose only effect is a prefetch to be const and deletes its calls.
-    template <class Sink> [[gnu::always_inline]] long prefetch(const trace::Hit& hit, const Vec3f& d, bool indirect, const Sink& sink) const {
-        const long texel = texel_hit(hit, d);
-        if (texel < 0) return texel;
-        const ShapeInfo& si = shapes[hit.shape];
-        sink.prefetch(slot(si, texel, indirect));
-        if (si.albedo) __builtin_prefetch(si.albedo->data().data() + std::size_t(texel) * std::size_t(si.albedo->channels()));
-        return texel;
+
+    /// The first half of the hit stage, eight hits at a time (lanes [0, lanes)): the texel that
+    /// receives each one's flux (−1 where the path ends with no deposit: no hit, a shape with no
+    /// texture, the back of a one-sided surface, an exactly grazing hit), and a prefetch of the
+    /// accumulator lines (and albedo) each will touch: the deposits go to random texels of a
+    /// buffer far larger than the caches, and their misses cost more than the rest of a hit's
+    /// work. `indirect`: the paths have bounced (every path of a wave has, or none).
+    template <class Sink>
+    [[gnu::always_inline]] void texels8(const HitLanes& h, std::size_t lanes, bool indirect, const Sink& sink, TexelLanes& t) const {
+        using namespace simd;
+        static constexpr TexTri kNone{};
+        v8f ng[3], u[3], v[3], size{};
+        v8i twosided{}, has{};
+        for (std::size_t l = 0; l < 8; ++l) {
+            const TexTri* r = &kNone;
+            if (l < lanes && h.shape[l] != ~0u) {
+                const ShapeInfo& si = shapes[h.shape[l]];
+                if (si.atlas && h.tri[l] < si.tri_count) {
+                    r = &tris[si.first_tri + h.tri[l]];
+                    size[l] = si.size;
+                    twosided[l] = si.twosided ? -1 : 0;
+                    has[l] = -1;
+                }
+            }
+            for (int c = 0; c < 3; ++c) ng[c][l] = r->ng[c], u[c][l] = r->u[c], v[c][l] = r->v[c];
+        }
+        // Back of a one-sided surface: absorbed, as Mitsuba's one-sided diffuse is black there.
+        // Exactly grazing hits carry no flux across the surface either.
+        const v8f cos_g = -(h.dx * ng[0] + h.dy * ng[1] + h.dz * ng[2]);
+        const v8f b0 = 1.0f - h.b1 - h.b2;
+        const v8f uu = u[0] * b0 + u[1] * h.b1 + u[2] * h.b2, vv = v[0] * b0 + v[1] * h.b1 + v[2] * h.b2;
+        const v8i x = to_int(uu), y = to_int(vv), n = to_int(size);  // NaN and out of range: INT_MIN
+        const v8i in = has & ((cos_g > 0.0f) | (twosided & (cos_g < 0.0f))) & (x >= 0) & (y >= 0) & (x < n) & (y < n);
+        t.texel = select(in, reinterpret_cast<v8i>(reinterpret_cast<v8u>(y) * reinterpret_cast<v8u>(n) + reinterpret_cast<v8u>(x)), v8i{} - 1);
+        t.cos_g = cos_g;
+        t.ngx = ng[0], t.ngy = ng[1], t.ngz = ng[2];
+        for (unsigned m = mask_bits(in); m; m &= m - 1) {
+            const int l = __builtin_ctz(m);
+            const ShapeInfo& si = shapes[h.shape[l]];
+            sink.prefetch(slot(si, t.texel[l], indirect));
+            if (si.albedo) __builtin_prefetch(si.albedo->data().data() + std::size_t(t.texel[l]) * std::size_t(si.albedo->channels()));
+        }
     }
 
-    /// What happens at a hit whose texel_hit is `texel`: the deposit, then absorption or a
-    /// bounce. A path that goes on is pushed to `out` (at wave place `index`) for bounce8 to give
-    /// its ray; its RNG has drawn the direction's two numbers and, past rr_bounces, survived
-    /// Russian roulette. Returns whether it was pushed.
-    template <class Sink> bool interact(const trace::Hit& hit, long texel, const Vec3f& d, PathState& st, const Sink& sink, Bounces& out,
-                                        uint32_t index) const {
-        if (texel < 0) return false;
-        const ShapeInfo& si = shapes[hit.shape];
-        const float cos_g = -dot(d, hit.ng);
-        // A two-sided texel counts the light arriving on the side it is recovered on; the path
-        // goes on from either side.
-        if (!si.side || dot(d, si.side[texel]) < 0.0f) sink.add(slot(si, texel, st.bounces > 0), st.base * st.throughput);
-
-        if (!si.albedo) return false;
-        if (max_bounces >= 0 && st.bounces >= max_bounces) return false;
-        st.throughput *= si.albedo->rgb_at(std::size_t(texel));  // texel = y · size + x
-        if (!(max_component(st.throughput) > 0.0f)) return false;
-        const float u1 = st.rng.next_float(), u2 = st.rng.next_float();
-        // Roulette before the direction is known: a path whose direction falls below the surface
-        // ends there anyway, so the numbers drawn and the outcome are those of roulette after it.
-        if (st.bounces >= rr_bounces) {
-            float q = std::min(max_component(st.throughput), 0.95f);
-            if (!(st.rng.next_float() < q)) return false;
-            st.throughput = st.throughput / q;
+    /// The second half: what happens at each hit with a texel (texels8): the deposit, then
+    /// absorption or a bounce. The path of lane l is states[l]; one that goes on is pushed to
+    /// `out` (at wave place place0 + l) for bounce8 to give its ray; its RNG has drawn the
+    /// direction's two numbers and, past rr_bounces, survived Russian roulette. The hit's
+    /// position and shading normal are made only for those, eight lanes at a time.
+    template <class Sink>
+    [[gnu::always_inline]] void deposits8(const HitLanes& h, const TexelLanes& t, std::size_t lanes, PathState* states, const Sink& sink,
+                                          Bounces& out, uint32_t place0) const {
+        using namespace simd;
+        v8f r1{}, r2{};
+        unsigned go = 0;
+        for (unsigned m = mask_bits(t.texel >= 0) & ((1u << lanes) - 1u); m; m &= m - 1) {
+            const int l = __builtin_ctz(m);
+            const ShapeInfo& si = shapes[h.shape[l]];
+            const long texel = t.texel[l];
+            PathState& st = states[l];
+            // A two-sided texel counts the light arriving on the side it is recovered on; the path
+            // goes on from either side.
+            if (!si.side || h.dx[l] * si.side[texel].x + h.dy[l] * si.side[texel].y + h.dz[l] * si.side[texel].z < 0.0f)
+                sink.add(slot(si, texel, st.bounces > 0), st.base * st.throughput);
+            if (!si.albedo) continue;
+            if (max_bounces >= 0 && st.bounces >= max_bounces) continue;
+            st.throughput *= si.albedo->rgb_at(std::size_t(texel));  // texel = y · size + x
+            if (!(max_component(st.throughput) > 0.0f)) continue;
+            r1[l] = st.rng.next_float();
+            r2[l] = st.rng.next_float();
+            // Roulette before the direction is known: a path whose direction falls below the
+            // surface ends there anyway, so the numbers drawn and the outcome are those of
+            // roulette after it.
+            if (st.bounces >= rr_bounces) {
+                const float q = std::min(max_component(st.throughput), 0.95f);
+                if (!(st.rng.next_float() < q)) continue;
+                st.throughput = st.throughput / q;
+            }
+            go |= 1u << l;
         }
-        // The hit's position and shading normal, only for paths that go on (the tracer returns
-        // cheap hit records: shape, triangle, barycentrics, ng).
-        trace::Hit full = hit;
-        tracer->surface(full);
+        if (!go) return;
+        // The hit's position, and its shading normal where the mesh has vertex normals.
+        v8f p[3][3] = {}, n[3][3] = {};  // lanes that stop: zeros, unused
+        v8i smooth{};
+        for (unsigned m = go; m; m &= m - 1) {
+            const int l = __builtin_ctz(m);
+            const ShapeInfo& si = shapes[h.shape[l]];
+            const TexTri& r = tris[si.first_tri + h.tri[l]];
+            for (int k = 0; k < 3; ++k) {
+                const Vec3f& q = si.mesh->positions[r.vertex[k]];
+                p[k][0][l] = q.x, p[k][1][l] = q.y, p[k][2][l] = q.z;
+            }
+            if (si.smooth) {
+                smooth[l] = -1;
+                for (int k = 0; k < 3; ++k) {
+                    const Vec3f& q = si.mesh->normals[r.vertex[k]];
+                    n[k][0][l] = q.x, n[k][1][l] = q.y, n[k][2][l] = q.z;
+                }
+            }
+        }
+        const v8f b0 = 1.0f - h.b1 - h.b2;
+        v8f pos[3], s[3];
+        for (int c = 0; c < 3; ++c) {
+            pos[c] = p[0][c] * b0 + p[1][c] * h.b1 + p[2][c] * h.b2;
+            s[c] = n[0][c] * b0 + n[1][c] * h.b1 + n[2][c] * h.b2;
+        }
+        const v8f sl = simd::sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
+        const v8i use = smooth & (sl > 0.0f) & (sl < INFINITY);
         // Reflect on the side the photon arrived from.
-        Vec3f ng = full.ng, ns = full.ns;
-        if (cos_g < 0.0f) {
-            ng = -ng;
-            ns = -ns;
+        const v8f flip = select(t.cos_g < 0.0f, v8f{} - 1.0f, v8f{} + 1.0f);
+        const v8f len = select(use, sl, v8f{} + 1.0f);
+        const v8f g[3] = {t.ngx * flip, t.ngy * flip, t.ngz * flip};
+        v8f ns[3];
+        for (int c = 0; c < 3; ++c) ns[c] = select(use, s[c] / len * flip, g[c]);
+        for (unsigned m = go; m; m &= m - 1) {
+            const int l = __builtin_ctz(m);
+            out.push({pos[0][l], pos[1][l], pos[2][l]}, {ns[0][l], ns[1][l], ns[2][l]}, {g[0][l], g[1][l], g[2][l]}, r1[l], r2[l],
+                     place0 + uint32_t(l));
         }
-        out.push(full.p, ns, ng, u1, u2, index);
-        return true;
     }
 };
 
@@ -390,11 +473,20 @@ uint64_t trace_item(const Context& cx, uint64_t item, bool wavefront, Scratch& s
                 ray = Context::emitted(b, 0, next[0], ok[0]);
             }
             for (;;) {
-                trace::Hit hit = cx.tracer->intersect(ray, false);
+                const trace::Hit hit = cx.tracer->intersect(ray, false);
                 ++rays;
                 if (record) record->push_back(ray);
+                // The wavefront's hit stage with one lane: the same operations, the same bytes.
+                HitLanes hl{};
+                hl.shape[0] = hit.valid ? hit.shape : ~0u;
+                hl.tri[0] = hit.triangle;
+                hl.b1[0] = hit.b1, hl.b2[0] = hit.b2;
+                hl.dx[0] = ray.d.x, hl.dy[0] = ray.d.y, hl.dz[0] = ray.d.z;
+                TexelLanes tl;
+                cx.texels8(hl, 1, st.bounces > 0, sink, tl);
                 b.n = 0;
-                if (!cx.interact(hit, cx.texel_hit(hit, ray.d), ray.d, st, sink, b, 0)) break;
+                cx.deposits8(hl, tl, 1, &st, sink, b, 0);
+                if (b.n == 0) break;
                 b.pad();
                 bounce8(b, 0, next, ok);
                 if (!ok[0]) break;
@@ -447,32 +539,35 @@ uint64_t trace_item(const Context& cx, uint64_t item, bool wavefront, Scratch& s
         cx.tracer->intersect(*batch, std::span<const uint32_t>(sc.order.data(), active), trace::Order::Sorted);
         clock.to(sc.phases.trace);
         rays += active;
-        // Cheap hit record of ray k (as Tracer::intersect(ray, false) gives it).
-        auto hit_at = [&](std::size_t k) {
-            trace::Hit h;
-            if (!b_.hit(k)) return h;
-            h.valid = true;
-            h.shape = b_.shape(k);
-            h.triangle = b_.triangle(k);
-            h.b1 = b_.b1(k);
-            h.b2 = b_.b2(k);
-            h.ng = cx.tracer->face_normal(h.shape, h.triangle);
-            return h;
+        // The hits eight at a time in the order made: the texels of the next eight (and the
+        // prefetch of their accumulator lines) before the deposits of these.
+        auto lanes_at = [&](std::size_t i0, HitLanes& hl) {
+            for (std::size_t l = 0; l < 8; ++l) {
+                const std::size_t k = i0 + l;
+                if (k >= active) {
+                    hl.shape[l] = ~0u, hl.tri[l] = 0;
+                    hl.b1[l] = hl.b2[l] = hl.dx[l] = hl.dy[l] = hl.dz[l] = 0.0f;
+                    continue;
+                }
+                hl.shape[l] = b_.shape(k);  // ~0u where nothing was hit
+                hl.tri[l] = b_.triangle(k);
+                hl.b1[l] = b_.b1(k), hl.b2[l] = b_.b2(k);
+                const Vec3f d = b_.dir(k);
+                hl.dx[l] = d.x, hl.dy[l] = d.y, hl.dz[l] = d.z;
+            }
         };
         Bounces& b = sc.bounces;
         b.n = 0;
-        long ahead[kPrefetch];
-        trace::Hit ahead_hit[kPrefetch];
-        auto look_ahead = [&](std::size_t k) {
-            ahead_hit[k % kPrefetch] = hit_at(k);
-            ahead[k % kPrefetch] = cx.prefetch(ahead_hit[k % kPrefetch], b_.dir(k), indirect, sink);
-        };
-        for (std::size_t i = 0; i < std::min(kPrefetch, active); ++i) look_ahead(i);
-        for (std::size_t i = 0; i < active; ++i) {
-            const trace::Hit hit = ahead_hit[i % kPrefetch];
-            const long texel = ahead[i % kPrefetch];
-            if (i + kPrefetch < active) look_ahead(i + kPrefetch);
-            cx.interact(hit, texel, b_.dir(i), sc.states[i], sink, b, uint32_t(i));
+        HitLanes hl[2];
+        TexelLanes tl[2];
+        lanes_at(0, hl[0]);
+        cx.texels8(hl[0], std::min<std::size_t>(8, active), indirect, sink, tl[0]);
+        for (std::size_t i0 = 0, cur = 0; i0 < active; i0 += 8, cur ^= 1) {
+            if (i0 + 8 < active) {
+                lanes_at(i0 + 8, hl[cur ^ 1]);
+                cx.texels8(hl[cur ^ 1], std::min<std::size_t>(8, active - i0 - 8), indirect, sink, tl[cur ^ 1]);
+            }
+            cx.deposits8(hl[cur], tl[cur], std::min<std::size_t>(8, active - i0), &sc.states[i0], sink, b, uint32_t(i0));
         }
         b.pad();
         clock.to(sc.phases.hits);
@@ -533,6 +628,23 @@ LightTracerResult trace_light(const scene::Scene& scene, const trace::Tracer& tr
                                                       t.albedo->width(), t.albedo->height(), size));
         si.atlas = t.atlas;
         si.albedo = t.albedo;
+        si.mesh = &mesh;
+        si.size = float(size);
+        si.smooth = !mesh.normals.empty() && !mesh.face_normals;
+        si.first_tri = uint32_t(cx.tris.size());
+        si.tri_count = uint32_t(std::min(t.atlas->triangles.size(), mesh.triangles.size()));
+        for (uint32_t k = 0; k < si.tri_count; ++k) {
+            TexTri r;
+            const Vec3f& ng = tracer.face_normal(uint32_t(m), k);
+            const auto& at = t.atlas->triangles[k];
+            for (int c = 0; c < 3; ++c) {
+                r.ng[c] = ng[c];
+                r.u[c] = t.atlas->uvs[at[c]].x * si.size;
+                r.v[c] = t.atlas->uvs[at[c]].y * si.size;
+                r.vertex[c] = mesh.triangles[k][c];
+            }
+            cx.tris.push_back(r);
+        }
         if (si.twosided && t.texels->sided) si.side = t.texels->normal.data();
         si.base = texels;
         texels += uint64_t(size) * uint64_t(size);
