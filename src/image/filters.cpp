@@ -133,22 +133,26 @@ void inpaint(Image& img, const std::vector<uint8_t>& known, double radius, const
             const auto& b = boxes[gi];
             const int x0 = std::max(0, b[0] - reach), y0 = std::max(0, b[1] - reach);
             const int x1 = std::min(w - 1, b[2] + reach), y1 = std::min(h - 1, b[3] + reach);
-            const int cw = x1 - x0 + 1, ch = y1 - y0 + 1;
-            cv::Mat mask(ch, cw, CV_8UC1), src(ch, cw, CV_32FC1), dst;
-            for (int y = 0; y < ch; ++y)
-                for (int x = 0; x < cw; ++x) {
-                    const std::size_t i = std::size_t(y + y0) * w + (x + x0);
+            // One more texel on every side, marked unknown: OpenCV's NS inpainting reads zeros
+            // beyond the edge of what it is given as known, which pulled texels near the edge of
+            // the texture towards 0 (a hole 1–3 texels from the edge, 8 or more from any known
+            // texel: 0.03–0.11 where its neighbourhood holds 0.50–0.56; with the ring, 0.50–0.56).
+            const int cw = x1 - x0 + 3, ch = y1 - y0 + 3;
+            cv::Mat mask(ch, cw, CV_8UC1, cv::Scalar(255)), src(ch, cw, CV_32FC1, cv::Scalar(0.0f)), dst;
+            for (int y = 1; y + 1 < ch; ++y)
+                for (int x = 1; x + 1 < cw; ++x) {
+                    const std::size_t i = std::size_t(y - 1 + y0) * w + (x - 1 + x0);
                     const bool mine = group[i] == int32_t(gi);
                     mask.at<uint8_t>(y, x) = mine ? 255 : 0;
                     // Another group's texels are beyond the reach: whatever they hold is never read.
-                    src.at<float>(y, x) = fixed[i] ? img.at(x + x0, y + y0, c) : 0.0f;
+                    src.at<float>(y, x) = fixed[i] ? img.at(x - 1 + x0, y - 1 + y0, c) : 0.0f;
                 }
             // Navier–Stokes inpainting: OpenCV's Telea method overshoots wildly on float data
             // (values outside the known range by 30×, measured), the NS one stays within it.
             cv::inpaint(src, mask, dst, radius, cv::INPAINT_NS);
             for (uint32_t i : members[gi]) {
                 const int x = int(i % uint32_t(w)), y = int(i / uint32_t(w));
-                img.at(x, y, c) = dst.at<float>(y - y0, x - x0);
+                img.at(x, y, c) = dst.at<float>(y - y0 + 1, x - x0 + 1);
             }
         }
     });

@@ -28,6 +28,38 @@ TEST(Filters, InpaintStaysWithinTheKnownRange) {
         }
 }
 
+TEST(Filters, InpaintAtTheTexturesEdgeReadsNoZerosBeyondIt) {
+    // A hole along the top edge, far from the known texels: OpenCV read zeros beyond the edge
+    // and the fill there came out near 0 (0.03 where everything known is 0.5).
+    const int n = 64;
+    image::Image img(n, n, 1, 0.0f);
+    std::vector<uint8_t> known(std::size_t(n) * n, 0);
+    for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x)
+            if (y >= 20 || x < 4 || x >= n - 4) {
+                known[std::size_t(y) * n + x] = 1;
+                img.at(x, y, 0) = 0.5f;
+            }
+    image::inpaint(img, known);
+    for (int y = 0; y < 20; ++y)
+        for (int x = 0; x < n; ++x) EXPECT_NEAR(img.at(x, y, 0), 0.5f, 1e-3f) << x << "," << y;
+    // The same along the other three edges.
+    for (int turn = 0; turn < 3; ++turn) {
+        image::Image t(n, n, 1, 0.0f);
+        std::vector<uint8_t> k(known.size(), 0);
+        for (int y = 0; y < n; ++y)
+            for (int x = 0; x < n; ++x) {
+                const int sx = turn == 0 ? n - 1 - y : turn == 1 ? x : y, sy = turn == 0 ? x : turn == 1 ? n - 1 - y : x;
+                k[std::size_t(y) * n + x] = known[std::size_t(sy) * n + sx];
+                if (k[std::size_t(y) * n + x]) t.at(x, y, 0) = 0.5f;
+            }
+        image::inpaint(t, k);
+        float lo = 1.0f;
+        for (float v : t.data()) lo = std::min(lo, v);
+        EXPECT_NEAR(lo, 0.5f, 1e-3f) << "turn " << turn;
+    }
+}
+
 TEST(Filters, DilateFillsRingsFromKnownNeighbours) {
     image::Image img(5, 1, 1);
     std::vector<uint8_t> known{0, 0, 1, 0, 0};
