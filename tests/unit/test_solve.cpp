@@ -219,7 +219,8 @@ TEST(Solve, GatherModelsTheRadianceOfWhatNoCameraSaw) {
     // the build (its floats give xatlas another layout of the sphere): within one radius of the
     // foot −48.9 % here (release) and −29.0 % in the sanitizer build (RelWithDebInfo, ASan), the
     // whole floor −6.9 % and −3.7 %; two passes +9.6 % and +5.1 % at the foot, +2.1 % and +1.6 %
-    // on the floor. So the precondition (one pass is wrong) is checked at the foot, where the
+    // on the floor (+7.6 % and +4.1 %, +1.9 % and +1.4 % since the inpainting no longer reads zeros
+    // beyond the texture's edge, 2026-12-22). So the precondition (one pass is wrong) is checked at the foot, where the
     // effect is, and the correction both at the foot and over the floor.
     EXPECT_GT(one.near_count, 100u);
     EXPECT_LT(one.near_bias, -0.15);
