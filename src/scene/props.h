@@ -125,6 +125,10 @@ inline Color parse_color(const Record& r, const std::string& what, bool emission
     }
     if (r.tag == "spectrum") {
         if (r.attr("filename")) input_error(r.loc, "{}: a spectrum file is read by the scene builder", what);  // Builder::spectrum_file
+        if (r.type == "blackbody")
+            input_error(r.loc, "{}: a blackbody spectrum is not supported: Mitsuba 3 evaluates it only in its spectral variants (its RGB "
+                        "variants fail on it when rendering), and delight works in RGB as they do; give an <rgb> instead",
+                        what);
         if (!r.type.empty())
             input_error(r.loc, "{}: spectrum plugins ('{}') are not supported; give wavelength:value pairs, a file of them, or use <rgb>",
                         what, r.type);

@@ -394,7 +394,10 @@ private:
                                                           "rfilter", "sampler", "integrator", "medium", "phase", "volume"};
             if (objects.count(r.tag) && !r.attr("type")) input_error(r.loc, "<{}> needs a 'type' attribute", r.tag);
             // Values and transform steps are leaves; anything nested in them would be silently lost.
-            if (!objects.count(r.tag) && r.tag != "transform" && !r.children.empty())
+            // A spectrum plugin (<spectrum type="blackbody"> and its <float>s) is an object: the
+            // builder says it is not supported, and why.
+            const bool spectrum_plugin = r.tag == "spectrum" && r.attr("type");
+            if (!objects.count(r.tag) && r.tag != "transform" && !spectrum_plugin && !r.children.empty())
                 input_error(r.children.front().loc, "<{}> cannot contain <{}>", r.tag, r.children.front().tag);
             out.push_back(std::move(r));
         }

@@ -86,6 +86,8 @@ BAD_CASE(missing_include, 3, 5, "included file not found")
 BAD_CASE(include_cycle, 2, 5, "includes itself")
 BAD_CASE(spectrum_unordered, 3, 9, "the spectrum's wavelengths must increase (450 nm after 500 nm)")
 BAD_CASE(spectrum_one_pair, 3, 9, "a spectrum needs at least two wavelength:value pairs")
+// Mitsuba 3.9's RGB variants load it but fail on it when rendering ("Not implemented for non-spectral modes").
+BAD_CASE(spectrum_blackbody, 4, 13, "a blackbody spectrum is not supported: Mitsuba 3 evaluates it only in its spectral variants")
 BAD_CASE(unexpected_attribute, 3, 9, "unexpected attribute 'vaule' in <float>")
 BAD_CASE(fov_and_focal_length, 2, 5, "either 'fov' or 'focal_length'")
 BAD_CASE(negative_radiance, 3, 30, "(1, -2, 1) has a negative component")
